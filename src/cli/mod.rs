@@ -1,0 +1,30 @@
+//! The `spair` command line: one file per subcommand; `main.rs` only calls [`run`].
+
+use clap::{Parser, Subcommand};
+
+/// spair: robots that notice when a skill goes wrong, say what went wrong, and recover.
+#[derive(Debug, Parser)]
+#[command(name = "spair", version, about)]
+pub struct Cli {
+    /// The subcommand to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Every subcommand of `spair`.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Print the spair version and the model-file schema versions it reads.
+    Version,
+}
+
+/// Parse the command line and run the chosen subcommand.
+pub fn run() -> anyhow::Result<std::process::ExitCode> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Version => {
+            println!("spair {}", env!("CARGO_PKG_VERSION"));
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+    }
+}

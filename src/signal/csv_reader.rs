@@ -1,0 +1,201 @@
+//! Strict CSV reading: a header line, then one row per sample.
+//!
+//! Nothing is dropped silently: a row with the wrong number of fields, a value that
+//! is not a number, NaN or infinity in a selected column, a time stamp that does not
+//! increase, a missing column or an empty file is an error that names the file, the
+//! line and the problem.
+
+use super::{SignalError, TimeSeries};
+use std::path::{Path, PathBuf};
+
+/// Which columns of a CSV file to read.
+#[derive(Debug, Clone)]
+pub struct CsvSpec {
+    /// Signal columns, in the order wanted. `None` = every column but time and the
+    /// label columns.
+    pub columns: Option<Vec<String>>,
+    /// Name of the time column (seconds).
+    pub time_column: String,
+    /// Optional integer label columns to read beside the signals (ground truth,
+    /// skill). A label may be any integer, including -1 for "undefined".
+    pub label_columns: Vec<String>,
+}
+
+impl Default for CsvSpec {
+    fn default() -> Self {
+        Self {
+            columns: None,
+            time_column: "time".into(),
+            label_columns: Vec::new(),
+        }
+    }
+}
+
+/// A file read by [`read_csv`]: its signals and the label columns asked for.
+#[derive(Debug, Clone)]
+pub struct Recording {
+    /// Where it came from.
+    pub path: PathBuf,
+    /// The selected signal columns.
+    pub series: TimeSeries,
+    /// One vector per requested label column, in [`CsvSpec::label_columns`] order.
+    pub labels: Vec<Vec<i64>>,
+}
+
+fn index_of(
+    path: &Path,
+    header: &[String],
+    name: &str,
+) -> Result<usize, SignalError> {
+    header
+        .iter()
+        .position(|h| h == name)
+        .ok_or_else(|| SignalError::MissingColumn {
+            path: path.to_path_buf(),
+            column: name.to_string(),
+            available: header.join(","),
+        })
+}
+
+/// Parse one field as a finite `f64`.
+pub(crate) fn parse_finite(field: &str) -> Result<f64, String> {
+    let v: f64 = field
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{field}` is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("`{field}` is not finite"))
+    }
+}
+
+/// Read a CSV file according to `spec`.
+pub fn read_csv(path: &Path, spec: &CsvSpec) -> Result<Recording, SignalError> {
+    let file = std::fs::File::open(path).map_err(|source| SignalError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    read_csv_from(path, file, spec)
+}
+
+/// Read CSV text from any reader (`path` is used in error messages only).
+pub fn read_csv_from<R: std::io::Read>(
+    path: &Path,
+    reader: R,
+    spec: &CsvSpec,
+) -> Result<Recording, SignalError> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_reader(reader);
+    let csv_err = |e: csv::Error| {
+        let line = e.position().map(|p| p.line()).unwrap_or(1);
+        SignalError::BadRow {
+            path: path.to_path_buf(),
+            line,
+            problem: e.to_string(),
+        }
+    };
+    let header: Vec<String> = rdr
+        .headers()
+        .map_err(csv_err)?
+        .iter()
+        .map(|h| h.trim().to_string())
+        .collect();
+    if header.is_empty() || header.iter().all(|h| h.is_empty()) {
+        return Err(SignalError::Empty {
+            path: path.to_path_buf(),
+            what: "no header line",
+        });
+    }
+    let time_idx = index_of(path, &header, &spec.time_column)?;
+    let label_idx: Vec<usize> = spec
+        .label_columns
+        .iter()
+        .map(|c| index_of(path, &header, c))
+        .collect::<Result<_, _>>()?;
+    let columns: Vec<String> = match &spec.columns {
+        Some(c) if c.is_empty() => {
+            return Err(SignalError::Mismatch {
+                path: path.to_path_buf(),
+                problem: "no signal column selected".into(),
+            })
+        }
+        Some(c) => c.clone(),
+        None => header
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != time_idx && !label_idx.contains(i))
+            .map(|(_, h)| h.clone())
+            .collect(),
+    };
+    let col_idx: Vec<usize> = columns
+        .iter()
+        .map(|c| index_of(path, &header, c))
+        .collect::<Result<_, _>>()?;
+
+    let mut time = Vec::new();
+    let mut data = Vec::new();
+    let mut labels: Vec<Vec<i64>> = vec![Vec::new(); label_idx.len()];
+    let mut record = csv::StringRecord::new();
+    loop {
+        match rdr.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => return Err(csv_err(e)),
+        }
+        let line = record.position().map(|p| p.line()).unwrap_or(0);
+        let bad = |problem: String| SignalError::BadRow {
+            path: path.to_path_buf(),
+            line,
+            problem,
+        };
+        if record.len() != header.len() {
+            return Err(bad(format!(
+                "{} fields, the header has {}",
+                record.len(),
+                header.len()
+            )));
+        }
+        let t = parse_finite(&record[time_idx])
+            .map_err(|p| bad(format!("column `{}`: {p}", spec.time_column)))?;
+        if let Some(&prev) = time.last() {
+            if t <= prev {
+                return Err(bad(format!(
+                    "time stamp {t} does not increase (previous {prev})"
+                )));
+            }
+        }
+        time.push(t);
+        for (&ci, name) in col_idx.iter().zip(&columns) {
+            let v = parse_finite(&record[ci]).map_err(|p| bad(format!("column `{name}`: {p}")))?;
+            data.push(v);
+        }
+        for (k, &li) in label_idx.iter().enumerate() {
+            let field = record[li].trim();
+            let v: i64 = field.parse().map_err(|_| {
+                bad(format!(
+                    "column `{}`: `{field}` is not an integer label",
+                    spec.label_columns[k]
+                ))
+            })?;
+            labels[k].push(v);
+        }
+    }
+    if time.is_empty() {
+        return Err(SignalError::Empty {
+            path: path.to_path_buf(),
+            what: "no data row after the header",
+        });
+    }
+    let series = TimeSeries::new(time, columns, data).map_err(|problem| SignalError::Mismatch {
+        path: path.to_path_buf(),
+        problem,
+    })?;
+    Ok(Recording {
+        path: path.to_path_buf(),
+        series,
+        labels,
+    })
+}

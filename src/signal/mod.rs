@@ -1,0 +1,143 @@
+//! Signals: multivariate time series, their strict CSV reader, the IMP feature map
+//! and per-column standardisation.
+//!
+//! A [`TimeSeries`] is the unit every later stage consumes: one demonstration or one
+//! live run, a strictly increasing time axis and named columns stored row-major.
+
+mod csv_reader;
+mod features;
+mod standardize;
+
+pub use csv_reader::{read_csv, CsvSpec, Recording};
+pub use features::{imp_features, imp_features_row, ImpFeatureInput, IMP_FEATURE_NAMES};
+pub use standardize::Standardizer;
+
+use std::path::PathBuf;
+
+/// Errors from reading or validating signals. Every variant names the file and,
+/// where there is one, the 1-based line of the CSV file (the header is line 1).
+#[derive(Debug, thiserror::Error)]
+pub enum SignalError {
+    /// The file could not be opened or read.
+    #[error("{path}: {source}")]
+    Io {
+        /// File concerned.
+        path: PathBuf,
+        /// Underlying error.
+        source: std::io::Error,
+    },
+    /// The file has no header or no data row.
+    #[error("{path}: empty file ({what})")]
+    Empty {
+        /// File concerned.
+        path: PathBuf,
+        /// What is missing.
+        what: &'static str,
+    },
+    /// A requested column is not in the header.
+    #[error("{path}: line 1: no column `{column}` in the header (columns: {available})")]
+    MissingColumn {
+        /// File concerned.
+        path: PathBuf,
+        /// The column asked for.
+        column: String,
+        /// The header's columns, comma separated.
+        available: String,
+    },
+    /// A row could not be parsed (wrong field count, bad number, NaN/inf, ...).
+    #[error("{path}: line {line}: {problem}")]
+    BadRow {
+        /// File concerned.
+        path: PathBuf,
+        /// 1-based line number.
+        line: u64,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// Inputs that should agree do not (columns of several files, model vs data).
+    #[error("{path}: {problem}")]
+    Mismatch {
+        /// File concerned.
+        path: PathBuf,
+        /// What does not match.
+        problem: String,
+    },
+}
+
+/// A multivariate time series: `n` samples of `d` named channels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeSeries {
+    /// Sample times in seconds, strictly increasing.
+    pub time: Vec<f64>,
+    /// Channel names, `d` of them.
+    pub columns: Vec<String>,
+    /// Row-major samples: `data[t * d + i]` is channel `i` at time `time[t]`.
+    pub data: Vec<f64>,
+}
+
+impl TimeSeries {
+    /// Build a series, checking shapes, finiteness and the time axis.
+    pub fn new(time: Vec<f64>, columns: Vec<String>, data: Vec<f64>) -> Result<Self, String> {
+        let d = columns.len();
+        if d == 0 {
+            return Err("a time series needs at least one column".into());
+        }
+        if data.len() != time.len() * d {
+            return Err(format!(
+                "data has {} values, expected {} samples x {} columns",
+                data.len(),
+                time.len(),
+                d
+            ));
+        }
+        if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "non-finite value in sample {} column `{}`",
+                i / d,
+                columns[i % d]
+            ));
+        }
+        for w in time.windows(2) {
+            if !(w[1] > w[0]) {
+                return Err(format!("time stamps not strictly increasing: {} then {}", w[0], w[1]));
+            }
+        }
+        Ok(Self { time, columns, data })
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.time.len()
+    }
+
+    /// True when there is no sample.
+    pub fn is_empty(&self) -> bool {
+        self.time.is_empty()
+    }
+
+    /// Number of channels.
+    pub fn dim(&self) -> usize {
+        self.columns.len()
+    }
+
+    /// Sample `t` as a slice of `d` values.
+    pub fn row(&self, t: usize) -> &[f64] {
+        let d = self.dim();
+        &self.data[t * d..(t + 1) * d]
+    }
+
+    /// Channel `i` as a new vector.
+    pub fn column(&self, i: usize) -> Vec<f64> {
+        (0..self.len()).map(|t| self.row(t)[i]).collect()
+    }
+
+    /// Median sampling period in seconds (0 for fewer than two samples).
+    pub fn sample_period(&self) -> f64 {
+        if self.len() < 2 {
+            return 0.0;
+        }
+        let mut dt: Vec<f64> = self.time.windows(2).map(|w| w[1] - w[0]).collect();
+        dt.sort_by(f64::total_cmp);
+        dt[dt.len() / 2]
+    }
+}
