@@ -1,0 +1,396 @@
+//! The weak-limit blocked Gibbs sampler of the sticky HDP-VAR-HMM
+//! (Fox, Sudderth, Jordan, Willsky 2011, IEEE TSP 59(4), Algorithm 1 with the
+//! sticky-HDP auxiliary variables of Fox et al. 2011, Ann. Appl. Stat., App. A, C).
+//!
+//! One sweep:
+//! 1. `z | θ, π`: per sequence, backward messages in log space and forward sampling
+//!    ([`super::messages`]); O(n·L² + n·L·d·p).
+//! 2. `(A_k, Σ_k) | z, y` from the MNIW posterior of each state; an empty state
+//!    draws from the prior ([`super::mniw`]).
+//! 3. Tables m, overrides w, m̄ → `β`, then `π_j` ([`super::hdp`]).
+//! 4. (α+κ), γ, ρ under their Gamma/Beta priors.
+//!
+//! The initial distribution of each sequence, π_0, is **uniform** over the L
+//! states (it is not learned), so β only receives transition counts.
+//!
+//! After burn-in, the sample with the highest log joint
+//! `log p(y | z, θ) + Σ_k log p(A_k, Σ_k) + log p(z | β, α, κ)` (π integrated out,
+//! which keeps the score free of the Dirichlet density of unused states) is kept —
+//! a single coherent sample, never an average of labels across samples (which would
+//! be meaningless under label switching). Several chains run in parallel (rayon),
+//! each with its own RNG seeded from `(seed, chain)`, so results do not depend on
+//! thread scheduling.
+
+use super::design::Design;
+use super::hdp::HdpState;
+use super::messages::{backward, emission_logliks, sample_states, Emission, Transitions};
+use super::mniw::{MniwPrior, SuffStats};
+use super::model::HdpVarHmm;
+use super::params::HdpVarHmmParams;
+use super::HmmError;
+use nalgebra::DMatrix;
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use statrs::function::gamma::ln_gamma;
+
+/// Per-iteration traces of one chain.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct ChainTrace {
+    /// Chain index.
+    pub chain: usize,
+    /// The seed this chain used.
+    pub seed: u64,
+    /// log p(y | θ, π), summed over sequences, per iteration.
+    pub log_likelihood: Vec<f64>,
+    /// Log joint (see the module docs) per iteration.
+    pub log_joint: Vec<f64>,
+    /// Number of states with at least one sample, per iteration.
+    pub states_used: Vec<usize>,
+    /// κ per iteration.
+    pub kappa: Vec<f64>,
+    /// α per iteration.
+    pub alpha: Vec<f64>,
+    /// γ per iteration.
+    pub gamma: Vec<f64>,
+}
+
+/// Result of [`fit`]: the best sample over all chains and the traces.
+#[derive(Debug, Clone)]
+pub struct FitResult {
+    /// The fitted model (parameters of the best sample).
+    pub model: HdpVarHmm,
+    /// The state sequence of the best sample, per sequence (modelled samples only,
+    /// i.e. `T − r` per sequence, raw state indices < L).
+    pub states: Vec<Vec<usize>>,
+    /// Chain that produced the best sample.
+    pub best_chain: usize,
+    /// Iteration of the best sample within its chain.
+    pub best_iteration: usize,
+    /// Best log joint.
+    pub best_log_joint: f64,
+    /// Traces of all chains.
+    pub traces: Vec<ChainTrace>,
+}
+
+/// Build the MNIW prior from the data, as in the IMP work: ν = d + `nu_offset`,
+/// `S_0 = (ν − d − 1) s_F Cov(y)` so that E[Σ] = s_F Cov(y), M = 0, K = k_scale·I.
+pub fn data_prior(designs: &[Design], params: &HdpVarHmmParams) -> Result<MniwPrior, HmmError> {
+    let first = designs
+        .first()
+        .ok_or_else(|| HmmError::Data("no sequence".into()))?;
+    let (d, p) = (first.d, first.p);
+    let mut n = 0usize;
+    let mut mean = vec![0.0; d];
+    for s in designs {
+        for t in 0..s.n {
+            for (m, v) in mean.iter_mut().zip(s.y(t)) {
+                *m += v;
+            }
+        }
+        n += s.n;
+    }
+    if n < 2 {
+        return Err(HmmError::Data("fewer than two modelled samples".into()));
+    }
+    for m in &mut mean {
+        *m /= n as f64;
+    }
+    let mut cov = DMatrix::<f64>::zeros(d, d);
+    for s in designs {
+        for t in 0..s.n {
+            let y = s.y(t);
+            for i in 0..d {
+                for j in 0..d {
+                    cov[(i, j)] += (y[i] - mean[i]) * (y[j] - mean[j]);
+                }
+            }
+        }
+    }
+    cov /= (n - 1) as f64;
+    if let Some(i) = (0..d).find(|&i| cov[(i, i)] <= 0.0) {
+        return Err(HmmError::Data(format!(
+            "signal column {i} is constant over all training data; drop it"
+        )));
+    }
+    let nu = d as f64 + params.nu_offset;
+    let s0 = cov * ((nu - d as f64 - 1.0) * params.s_f);
+    Ok(MniwPrior {
+        nu,
+        s0,
+        m: DMatrix::zeros(d, p),
+        k: DMatrix::identity(p, p) * params.k_scale,
+    })
+}
+
+/// Derive the seed of chain `c` from the master seed (SplitMix64 finaliser).
+pub fn chain_seed(seed: u64, c: usize) -> u64 {
+    let mut z = seed
+        ^ (c as u64)
+            .wrapping_add(1)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Fit the model to `designs` (all sharing d and p). `on_iteration` is called once per
+/// iteration of every chain (for progress bars); it must be thread-safe.
+pub fn fit<F>(
+    designs: &[Design],
+    params: &HdpVarHmmParams,
+    on_iteration: F,
+) -> Result<FitResult, HmmError>
+where
+    F: Fn() + Sync,
+{
+    let params = params.clone().check().map_err(HmmError::Param)?;
+    let first = designs
+        .first()
+        .ok_or_else(|| HmmError::Data("no sequence".into()))?;
+    if let Some(s) = designs.iter().find(|s| s.d != first.d || s.p != first.p) {
+        return Err(HmmError::Data(format!(
+            "sequences differ in dimension ({}x{} vs {}x{})",
+            s.d, s.p, first.d, first.p
+        )));
+    }
+    let prior = data_prior(designs, &params)?;
+    let results: Vec<Result<ChainResult, HmmError>> = (0..params.chains)
+        .into_par_iter()
+        .map(|c| run_chain(designs, &params, &prior, c, &on_iteration))
+        .collect();
+    let mut traces = Vec::new();
+    let mut best: Option<ChainResult> = None;
+    for r in results {
+        let r = r?;
+        traces.push(r.trace.clone());
+        if best
+            .as_ref()
+            .is_none_or(|b| r.best_log_joint > b.best_log_joint)
+        {
+            best = Some(r);
+        }
+    }
+    let best = best.ok_or_else(|| HmmError::Numerics("no chain produced a sample".into()))?;
+    let model = HdpVarHmm {
+        d: first.d,
+        ar_order: params.ar_order,
+        affine: params.affine,
+        a: best.a,
+        sigma: best.sigma,
+        log_pi: best.log_pi,
+        log_pi0: vec![-(params.truncation as f64).ln(); params.truncation],
+        hdp: best.hdp,
+        prior,
+        params: params.clone(),
+    };
+    Ok(FitResult {
+        model,
+        states: best.z,
+        best_chain: best.trace.chain,
+        best_iteration: best.best_iteration,
+        best_log_joint: best.best_log_joint,
+        traces,
+    })
+}
+
+struct ChainResult {
+    trace: ChainTrace,
+    best_log_joint: f64,
+    best_iteration: usize,
+    z: Vec<Vec<usize>>,
+    a: Vec<DMatrix<f64>>,
+    sigma: Vec<DMatrix<f64>>,
+    log_pi: Vec<f64>,
+    hdp: HdpState,
+}
+
+/// Current dynamics of every state.
+struct Theta {
+    a: Vec<DMatrix<f64>>,
+    sigma: Vec<DMatrix<f64>>,
+    emissions: Vec<Emission>,
+    log_prior: f64,
+}
+
+fn sample_theta(
+    rng: &mut StdRng,
+    prior: &MniwPrior,
+    designs: &[Design],
+    z: &[Vec<usize>],
+    l: usize,
+) -> Result<Theta, HmmError> {
+    let (d, p) = (prior.d(), prior.p());
+    let mut stats: Vec<SuffStats> = (0..l).map(|_| SuffStats::zeros(d, p)).collect();
+    for (s, zs) in designs.iter().zip(z) {
+        for (t, &k) in zs.iter().enumerate() {
+            stats[k].add(s.y(t), s.x(t));
+        }
+    }
+    let mut theta = Theta {
+        a: Vec::with_capacity(l),
+        sigma: Vec::with_capacity(l),
+        emissions: Vec::with_capacity(l),
+        log_prior: 0.0,
+    };
+    for st in &mut stats {
+        st.symmetrize();
+        let post = prior.posterior(st).map_err(HmmError::Numerics)?;
+        let (a, chol) = post.sample(rng).map_err(HmmError::Numerics)?;
+        theta.log_prior += prior.log_density(&a, &chol);
+        let lmat = chol.l();
+        theta.emissions.push(Emission::new(&a, &lmat));
+        theta.sigma.push(&lmat * lmat.transpose());
+        theta.a.push(a);
+    }
+    Ok(theta)
+}
+
+fn transition_counts(z: &[Vec<usize>], l: usize) -> Vec<u64> {
+    let mut n = vec![0u64; l * l];
+    for zs in z {
+        for w in zs.windows(2) {
+            n[w[0] * l + w[1]] += 1;
+        }
+    }
+    n
+}
+
+/// `log p(z | β, α, κ)` with π integrated out (Dirichlet–multinomial per row):
+/// `Σ_j [ln Γ(α+κ) − ln Γ(α+κ+n_j·) + Σ_k (ln Γ(a_jk + n_jk) − ln Γ(a_jk))]`,
+/// `a_jk = αβ_k + κδ_jk`. The initial states add `n_seq · log(1/L)`.
+fn log_z_prior(hdp: &HdpState, n: &[u64], n_seq: usize) -> f64 {
+    let l = hdp.l();
+    let ak = hdp.alpha + hdp.kappa;
+    let mut total = -(n_seq as f64) * (l as f64).ln();
+    for j in 0..l {
+        let nj: u64 = n[j * l..(j + 1) * l].iter().sum();
+        if nj == 0 {
+            continue;
+        }
+        total += ln_gamma(ak) - ln_gamma(ak + nj as f64);
+        for k in 0..l {
+            let njk = n[j * l + k];
+            if njk > 0 {
+                let a = hdp.alpha * hdp.log_beta[k].exp() + if j == k { hdp.kappa } else { 0.0 };
+                total += ln_gamma(a + njk as f64) - ln_gamma(a);
+            }
+        }
+    }
+    total
+}
+
+fn init_states(rng: &mut StdRng, designs: &[Design], l: usize) -> Vec<Vec<usize>> {
+    // Random contiguous blocks (about L per sequence) with random states: a
+    // starting point with some temporal persistence, as the sticky prior expects.
+    designs
+        .iter()
+        .map(|s| {
+            let mut z = Vec::with_capacity(s.n);
+            let mean_len = (s.n / l).max(1);
+            while z.len() < s.n {
+                let len = rng.random_range(mean_len / 2 + 1..=2 * mean_len + 1);
+                let k = rng.random_range(0..l);
+                for _ in 0..len.min(s.n - z.len()) {
+                    z.push(k);
+                }
+            }
+            z
+        })
+        .collect()
+}
+
+fn run_chain<F: Fn() + Sync>(
+    designs: &[Design],
+    params: &HdpVarHmmParams,
+    prior: &MniwPrior,
+    chain: usize,
+    on_iteration: &F,
+) -> Result<ChainResult, HmmError> {
+    let l = params.truncation;
+    let seed = chain_seed(params.seed, chain);
+    let mut rng = StdRng::seed_from_u64(seed);
+    let num = |e: String| HmmError::Numerics(format!("chain {chain}: {e}"));
+    let mut hdp = HdpState {
+        log_beta: vec![-(l as f64).ln(); l],
+        alpha: params.alpha_init,
+        kappa: params.kappa_init,
+        gamma: params.gamma_init,
+    };
+    let mut z = init_states(&mut rng, designs, l);
+    let mut theta = sample_theta(&mut rng, prior, designs, &z, l)?;
+    let mut log_pi = hdp
+        .sample_pi(&mut rng, &transition_counts(&z, l))
+        .map_err(num)?;
+    let log_pi0 = vec![-(l as f64).ln(); l];
+
+    let mut trace = ChainTrace {
+        chain,
+        seed,
+        ..Default::default()
+    };
+    let mut best: Option<ChainResult> = None;
+    let (mut ll, mut msg) = (Vec::new(), Vec::new());
+    for it in 0..params.iterations {
+        // 1. z | θ, π  (and the log joint of the state (z_new, θ, π) for selection).
+        let tr = Transitions::from_log(l, log_pi.clone(), log_pi0.clone());
+        let mut loglik = 0.0;
+        let mut log_y_given_z = 0.0;
+        for (s, zs) in designs.iter().zip(z.iter_mut()) {
+            emission_logliks(s, &theta.emissions, &mut ll);
+            loglik += backward(&tr, &ll, s.n, &mut msg);
+            sample_states(&mut rng, &tr, &ll, &msg, s.n, zs).map_err(num)?;
+            log_y_given_z += zs
+                .iter()
+                .enumerate()
+                .map(|(t, &k)| ll[t * l + k])
+                .sum::<f64>();
+        }
+        let log_joint = log_y_given_z
+            + theta.log_prior
+            + log_z_prior(&hdp, &transition_counts(&z, l), designs.len());
+        let mut used = vec![false; l];
+        z.iter().flatten().for_each(|&k| used[k] = true);
+        trace.log_likelihood.push(loglik);
+        trace.log_joint.push(log_joint);
+        trace.states_used.push(used.iter().filter(|u| **u).count());
+        trace.kappa.push(hdp.kappa);
+        trace.alpha.push(hdp.alpha);
+        trace.gamma.push(hdp.gamma);
+        if it >= params.burn_in && best.as_ref().is_none_or(|b| log_joint > b.best_log_joint) {
+            best = Some(ChainResult {
+                trace: ChainTrace::default(),
+                best_log_joint: log_joint,
+                best_iteration: it,
+                z: z.clone(),
+                a: theta.a.clone(),
+                sigma: theta.sigma.clone(),
+                log_pi: log_pi.clone(),
+                hdp: hdp.clone(),
+            });
+        }
+        // 2. θ | z.
+        theta = sample_theta(&mut rng, prior, designs, &z, l)?;
+        // 3–4. Auxiliary counts, β, π, concentrations.
+        let n = transition_counts(&z, l);
+        let tables = hdp.sample_tables(&mut rng, &n).map_err(num)?;
+        if params.resample_concentrations {
+            hdp.sample_concentrations(
+                &mut rng,
+                &n,
+                &tables,
+                params.alpha_kappa_prior,
+                params.gamma_prior,
+                params.rho_prior,
+            )
+            .map_err(num)?;
+        }
+        hdp.sample_beta(&mut rng, &tables).map_err(num)?;
+        log_pi = hdp.sample_pi(&mut rng, &n).map_err(num)?;
+        on_iteration();
+    }
+    let mut best = best.ok_or_else(|| num("no sample after burn-in".into()))?;
+    best.trace = trace;
+    Ok(best)
+}
