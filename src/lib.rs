@@ -10,7 +10,12 @@
 //!
 //! Robots (`robot`) and simulators sit beside the pipeline.
 
+// Numeric kernels index several arrays with the same subscript, as the equations do.
+#![allow(clippy::needless_range_loop)]
+
 pub mod cli;
 pub mod hmm;
 pub mod model_file;
+pub mod plot;
+pub mod segment;
 pub mod signal;

@@ -190,3 +190,82 @@ fn mniw_posterior_matches_closed_form() {
     assert!(rel < 0.02, "E[Σ] off by {rel}");
     assert!((&mean_a - &m_n).abs().max() < 0.02);
 }
+
+/// log p(z) under the minimum-dwell model, −∞ if z violates it.
+fn dwell_log_prior(tr: &Transitions, z: &[usize], dwell: usize) -> f64 {
+    let l = tr.l;
+    let mut lp = tr.log_pi0[z[0]];
+    let mut run = 1;
+    for t in 1..z.len() {
+        if run < dwell {
+            if z[t] != z[t - 1] {
+                return f64::NEG_INFINITY;
+            }
+            run += 1;
+        } else {
+            lp += tr.log_pi[z[t - 1] * l + z[t]];
+            if z[t] != z[t - 1] {
+                run = 1;
+            }
+        }
+    }
+    lp
+}
+
+#[test]
+fn dwell_messages_match_enumeration() {
+    use spair::hmm::dwell::{backward_dwell, sample_states_dwell, viterbi_dwell};
+    let mut rng = StdRng::seed_from_u64(11);
+    for (l, d, n, dwell) in [(2, 1, 7, 1), (2, 1, 7, 3), (3, 2, 6, 2), (3, 1, 7, 4)] {
+        let (em, tr) = tiny_model(&mut rng, l, d, false);
+        let data: Vec<f64> = (0..(n + 1) * d)
+            .map(|_| rng.random_range(-2.0..2.0))
+            .collect();
+        let design = Design::from_rows(&data, d, 1, true).unwrap();
+        let (mut ll, mut msg) = (Vec::new(), Vec::new());
+        emission_logliks(&design, &em, &mut ll);
+        let mut logs = Vec::new();
+        let mut best = (f64::NEG_INFINITY, vec![]);
+        let mut marg0 = vec![f64::NEG_INFINITY; l];
+        for code in 0..l.pow(n as u32) {
+            let z: Vec<usize> = (0..n).map(|t| (code / l.pow(t as u32)) % l).collect();
+            let lp =
+                dwell_log_prior(&tr, &z, dwell) + (0..n).map(|t| ll[t * l + z[t]]).sum::<f64>();
+            if lp > best.0 {
+                best = (lp, z.clone());
+            }
+            marg0[z[n - 1]] = log_sum_exp(&[marg0[z[n - 1]], lp]);
+            logs.push(lp);
+        }
+        let lse = log_sum_exp(&logs);
+        let logp = backward_dwell(&tr, &ll, n, dwell, &mut msg);
+        assert!((logp - lse).abs() < 1e-9, "dwell {dwell}: {logp} vs {lse}");
+        let (vz, vs) = viterbi_dwell(&tr, &ll, n, dwell);
+        assert!(
+            (vs - best.0).abs() < 1e-9,
+            "dwell {dwell}: viterbi {vs} vs {}",
+            best.0
+        );
+        assert_eq!(vz, best.1);
+        let draws = 20000;
+        let mut counts = vec![0usize; l];
+        let mut z = Vec::new();
+        let mut nc = vec![0u64; l * l];
+        for _ in 0..draws {
+            sample_states_dwell(&mut rng, &tr, &ll, &msg, n, dwell, &mut z, &mut nc).unwrap();
+            assert!(
+                dwell_log_prior(&tr, &z, dwell).is_finite(),
+                "sampled a sequence violating the dwell"
+            );
+            counts[z[n - 1]] += 1;
+        }
+        for k in 0..l {
+            let exact = (marg0[k] - lse).exp();
+            let freq = counts[k] as f64 / draws as f64;
+            assert!(
+                (freq - exact).abs() < 0.015,
+                "dwell {dwell} state {k}: {freq} vs {exact}"
+            );
+        }
+    }
+}

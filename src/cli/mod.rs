@@ -2,6 +2,9 @@
 
 use clap::{Parser, Subcommand};
 
+mod demo;
+mod segment;
+
 /// spair: robots that notice when a skill goes wrong, say what went wrong, and recover.
 #[derive(Debug, Parser)]
 #[command(name = "spair", version, about)]
@@ -14,8 +17,12 @@ pub struct Cli {
 /// Every subcommand of `spair`.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Print the spair version and the model-file schema versions it reads.
+    /// Print the spair version.
     Version,
+    /// Segment demonstrations with the sticky HDP-VAR-HMM.
+    Segment(segment::SegmentArgs),
+    /// Generate demonstration data.
+    Demo(demo::DemoArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -26,5 +33,7 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
             println!("spair {}", env!("CARGO_PKG_VERSION"));
             Ok(std::process::ExitCode::SUCCESS)
         }
+        Command::Segment(args) => segment::run(args),
+        Command::Demo(args) => demo::run(args),
     }
 }

@@ -152,10 +152,25 @@ pub fn backward(tr: &Transitions, ll: &[f64], n: usize, msg: &mut Vec<f64>) -> f
             cur[j] = if s > 0.0 {
                 mx + s.ln()
             } else {
-                // Underflow or truly impossible: exact log-sum-exp for this row.
+                // Underflow or truly impossible: exact log-sum-exp for this row, with
+                // its own maximum (terms more than ~745 below it contribute exactly 0).
                 let lrow = &tr.log_pi[j * l..(j + 1) * l];
-                let terms: Vec<f64> = lrow.iter().zip(&b).map(|(a, b)| a + b).collect();
-                super::random::log_sum_exp(&terms)
+                let mut row_max = f64::NEG_INFINITY;
+                for k in 0..l {
+                    row_max = row_max.max(lrow[k] + b[k]);
+                }
+                if row_max == f64::NEG_INFINITY {
+                    f64::NEG_INFINITY
+                } else {
+                    let mut acc = 0.0;
+                    for k in 0..l {
+                        let v = lrow[k] + b[k] - row_max;
+                        if v > -746.0 {
+                            acc += v.exp();
+                        }
+                    }
+                    row_max + acc.ln()
+                }
             };
         }
     }

@@ -8,6 +8,7 @@
 //! - [`mniw`]: the matrix-normal inverse-Wishart prior of a state's dynamics;
 //! - [`hdp`]: the sticky HDP prior of the transitions and its auxiliary variables;
 //! - [`messages`]: log-space backward messages, forward sampling, Viterbi;
+//! - [`dwell`]: the same on a minimum-dwell expanded state space;
 //! - [`sampler`]: the Gibbs sweep and parallel chains;
 //! - [`model`]: the fitted model and its file format;
 //! - [`metrics`]: Hungarian-matched accuracy, NMI, boundary F1;
@@ -17,6 +18,7 @@
 //! faer is used where matrices are large (the GP module).
 
 pub mod design;
+pub mod dwell;
 pub mod hdp;
 pub mod messages;
 pub mod metrics;

@@ -2,6 +2,7 @@
 //! score, decode and filter new data, and its versioned model file.
 
 use super::design::Design;
+use super::dwell::{backward_dwell, viterbi_dwell};
 use super::hdp::HdpState;
 use super::messages::{backward, emission_logliks, viterbi, Emission, Transitions};
 use super::mniw::{cholesky_jittered, MniwPrior};
@@ -104,7 +105,12 @@ impl HdpVarHmm {
         let em = self.emissions()?;
         let (mut ll, mut msg) = (Vec::new(), Vec::new());
         emission_logliks(design, &em, &mut ll);
-        Ok(backward(&self.transitions(), &ll, design.n, &mut msg))
+        let d = self.params.min_dwell;
+        Ok(if d > 1 {
+            backward_dwell(&self.transitions(), &ll, design.n, d, &mut msg)
+        } else {
+            backward(&self.transitions(), &ll, design.n, &mut msg)
+        })
     }
 
     /// Most likely state sequence of one sequence (modelled samples only).
@@ -112,7 +118,12 @@ impl HdpVarHmm {
         let em = self.emissions()?;
         let mut ll = Vec::new();
         emission_logliks(design, &em, &mut ll);
-        Ok(viterbi(&self.transitions(), &ll, design.n).0)
+        let d = self.params.min_dwell;
+        Ok(if d > 1 {
+            viterbi_dwell(&self.transitions(), &ll, design.n, d).0
+        } else {
+            viterbi(&self.transitions(), &ll, design.n).0
+        })
     }
 }
 

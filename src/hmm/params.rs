@@ -29,6 +29,9 @@ pub struct HdpVarHmmParams {
     pub ar_order: usize,
     /// Append a constant regressor (affine term b in `y_t = A ȳ_t + b + e_t`).
     pub affine: bool,
+    /// Minimum number of (modelled) samples per visit to a state, D ≥ 1
+    /// (see [`super::dwell`]); 1 = the plain sticky HDP-VAR-HMM.
+    pub min_dwell: usize,
     /// Gibbs iterations per chain.
     pub iterations: usize,
     /// Iterations discarded before the best sample is looked for.
@@ -65,6 +68,7 @@ impl Default for HdpVarHmmParams {
             truncation: 10,
             ar_order: 1,
             affine: true,
+            min_dwell: 1,
             iterations: 200,
             burn_in: 50,
             chains: 2,
@@ -103,6 +107,7 @@ impl HdpVarHmmParams {
     setter!(truncation, usize, "Set the truncation L.");
     setter!(ar_order, usize, "Set the VAR order r.");
     setter!(affine, bool, "Use an affine term.");
+    setter!(min_dwell, usize, "Set the minimum dwell D (samples).");
     setter!(iterations, usize, "Set the Gibbs iterations per chain.");
     setter!(burn_in, usize, "Set the burn-in.");
     setter!(chains, usize, "Set the number of chains.");
@@ -128,6 +133,9 @@ impl HdpVarHmmParams {
         }
         if self.ar_order < 1 {
             return err("ar_order", "must be ≥ 1");
+        }
+        if self.min_dwell < 1 {
+            return err("min_dwell", "must be ≥ 1");
         }
         if self.iterations < 1 {
             return err("iterations", "must be ≥ 1");

@@ -4,7 +4,8 @@
 //!
 //! One sweep:
 //! 1. `z | θ, π`: per sequence, backward messages in log space and forward sampling
-//!    ([`super::messages`]); O(n·L² + n·L·d·p).
+//!    ([`super::messages`]; with a minimum dwell D > 1, on the expanded space of
+//!    [`super::dwell`]); O(n·L² + n·L·d·p).
 //! 2. `(A_k, Σ_k) | z, y` from the MNIW posterior of each state; an empty state
 //!    draws from the prior ([`super::mniw`]).
 //! 3. Tables m, overrides w, m̄ → `β`, then `π_j` ([`super::hdp`]).
@@ -22,6 +23,7 @@
 //! thread scheduling.
 
 use super::design::Design;
+use super::dwell::{backward_dwell, sample_states_dwell};
 use super::hdp::HdpState;
 use super::messages::{backward, emission_logliks, sample_states, Emission, Transitions};
 use super::mniw::{MniwPrior, SuffStats};
@@ -301,6 +303,164 @@ fn init_states(rng: &mut StdRng, designs: &[Design], l: usize) -> Vec<Vec<usize>
         .collect()
 }
 
+/// What one sweep reports.
+#[derive(Debug, Clone, Copy)]
+pub struct SweepStats {
+    /// log p(y | θ, π) under the parameters z was drawn with.
+    pub log_likelihood: f64,
+    /// Log joint of (z, θ, π) (see the module docs).
+    pub log_joint: f64,
+    /// States with at least one sample.
+    pub states_used: usize,
+}
+
+/// One Markov chain of the blocked Gibbs sampler.
+pub struct Chain<'a> {
+    designs: &'a [Design],
+    params: &'a HdpVarHmmParams,
+    prior: &'a MniwPrior,
+    chain: usize,
+    rng: StdRng,
+    hdp: HdpState,
+    z: Vec<Vec<usize>>,
+    theta: Theta,
+    log_pi: Vec<f64>,
+    log_pi0: Vec<f64>,
+    ll: Vec<f64>,
+    msg: Vec<f64>,
+}
+
+impl<'a> Chain<'a> {
+    /// Initialise chain `chain`: random block labels, then θ and π given them.
+    pub fn new(
+        designs: &'a [Design],
+        params: &'a HdpVarHmmParams,
+        prior: &'a MniwPrior,
+        chain: usize,
+    ) -> Result<Self, HmmError> {
+        let l = params.truncation;
+        let mut rng = StdRng::seed_from_u64(chain_seed(params.seed, chain));
+        let hdp = HdpState {
+            log_beta: vec![-(l as f64).ln(); l],
+            alpha: params.alpha_init,
+            kappa: params.kappa_init,
+            gamma: params.gamma_init,
+        };
+        let z = init_states(&mut rng, designs, l);
+        let theta = sample_theta(&mut rng, prior, designs, &z, l)?;
+        let log_pi = hdp
+            .sample_pi(&mut rng, &transition_counts(&z, l))
+            .map_err(|e| HmmError::Numerics(format!("chain {chain}: {e}")))?;
+        Ok(Self {
+            designs,
+            params,
+            prior,
+            chain,
+            rng,
+            hdp,
+            z,
+            theta,
+            log_pi,
+            log_pi0: vec![-(l as f64).ln(); l],
+            ll: Vec::new(),
+            msg: Vec::new(),
+        })
+    }
+
+    fn num(&self, e: String) -> HmmError {
+        HmmError::Numerics(format!("chain {}: {e}", self.chain))
+    }
+
+    /// One full sweep; the returned statistics describe the state (z, θ, π) right
+    /// after z was drawn (use [`Chain::sweep_with`] to capture that state).
+    pub fn sweep(&mut self) -> Result<SweepStats, HmmError> {
+        self.sweep_with(|_, _| {})
+    }
+
+    /// One sweep; `inspect` sees the stats and the chain right after z was drawn
+    /// (a coherent sample of (z, θ, π)), before θ, β and π are updated.
+    pub fn sweep_with<G: FnMut(&SweepStats, &Self)>(
+        &mut self,
+        mut inspect: G,
+    ) -> Result<SweepStats, HmmError> {
+        let l = self.params.truncation;
+        let dwell = self.params.min_dwell;
+        let tr = Transitions::from_log(l, self.log_pi.clone(), self.log_pi0.clone());
+        let mut loglik = 0.0;
+        let mut log_y_given_z = 0.0;
+        let mut n_counts = vec![0u64; l * l];
+        for (s, zs) in self.designs.iter().zip(self.z.iter_mut()) {
+            emission_logliks(s, &self.theta.emissions, &mut self.ll);
+            let drawn = if dwell > 1 {
+                loglik += backward_dwell(&tr, &self.ll, s.n, dwell, &mut self.msg);
+                sample_states_dwell(
+                    &mut self.rng,
+                    &tr,
+                    &self.ll,
+                    &self.msg,
+                    s.n,
+                    dwell,
+                    zs,
+                    &mut n_counts,
+                )
+            } else {
+                loglik += backward(&tr, &self.ll, s.n, &mut self.msg);
+                let r = sample_states(&mut self.rng, &tr, &self.ll, &self.msg, s.n, zs);
+                for w in zs.windows(2) {
+                    n_counts[w[0] * l + w[1]] += 1;
+                }
+                r
+            };
+            drawn.map_err(|e| HmmError::Numerics(format!("chain {}: {e}", self.chain)))?;
+            log_y_given_z += zs
+                .iter()
+                .enumerate()
+                .map(|(t, &k)| self.ll[t * l + k])
+                .sum::<f64>();
+        }
+        let log_joint = log_y_given_z
+            + self.theta.log_prior
+            + log_z_prior(&self.hdp, &n_counts, self.designs.len());
+        let mut used = vec![false; l];
+        self.z.iter().flatten().for_each(|&k| used[k] = true);
+        let stats = SweepStats {
+            log_likelihood: loglik,
+            log_joint,
+            states_used: used.iter().filter(|u| **u).count(),
+        };
+        inspect(&stats, self);
+        // θ | z.
+        self.theta = sample_theta(&mut self.rng, self.prior, self.designs, &self.z, l)?;
+        // Auxiliary counts, concentrations, β, π.
+        let n = n_counts;
+        let tables = self
+            .hdp
+            .sample_tables(&mut self.rng, &n)
+            .map_err(|e| self.num(e))?;
+        if self.params.resample_concentrations {
+            let p = self.params;
+            self.hdp
+                .sample_concentrations(
+                    &mut self.rng,
+                    &n,
+                    &tables,
+                    p.alpha_kappa_prior,
+                    p.gamma_prior,
+                    p.rho_prior,
+                )
+                .map_err(|e| HmmError::Numerics(format!("chain {}: {e}", self.chain)))?;
+        }
+        self.hdp
+            .sample_beta(&mut self.rng, &tables)
+            .map_err(|e| self.num(e))?;
+        self.log_pi = self
+            .hdp
+            .sample_pi(&mut self.rng, &n)
+            .map_err(|e| self.num(e))?;
+        Ok(stats)
+    }
+}
+
 fn run_chain<F: Fn() + Sync>(
     designs: &[Design],
     params: &HdpVarHmmParams,
@@ -308,89 +468,42 @@ fn run_chain<F: Fn() + Sync>(
     chain: usize,
     on_iteration: &F,
 ) -> Result<ChainResult, HmmError> {
-    let l = params.truncation;
-    let seed = chain_seed(params.seed, chain);
-    let mut rng = StdRng::seed_from_u64(seed);
-    let num = |e: String| HmmError::Numerics(format!("chain {chain}: {e}"));
-    let mut hdp = HdpState {
-        log_beta: vec![-(l as f64).ln(); l],
-        alpha: params.alpha_init,
-        kappa: params.kappa_init,
-        gamma: params.gamma_init,
-    };
-    let mut z = init_states(&mut rng, designs, l);
-    let mut theta = sample_theta(&mut rng, prior, designs, &z, l)?;
-    let mut log_pi = hdp
-        .sample_pi(&mut rng, &transition_counts(&z, l))
-        .map_err(num)?;
-    let log_pi0 = vec![-(l as f64).ln(); l];
-
+    let mut state = Chain::new(designs, params, prior, chain)?;
     let mut trace = ChainTrace {
         chain,
-        seed,
+        seed: chain_seed(params.seed, chain),
         ..Default::default()
     };
     let mut best: Option<ChainResult> = None;
-    let (mut ll, mut msg) = (Vec::new(), Vec::new());
     for it in 0..params.iterations {
-        // 1. z | θ, π  (and the log joint of the state (z_new, θ, π) for selection).
-        let tr = Transitions::from_log(l, log_pi.clone(), log_pi0.clone());
-        let mut loglik = 0.0;
-        let mut log_y_given_z = 0.0;
-        for (s, zs) in designs.iter().zip(z.iter_mut()) {
-            emission_logliks(s, &theta.emissions, &mut ll);
-            loglik += backward(&tr, &ll, s.n, &mut msg);
-            sample_states(&mut rng, &tr, &ll, &msg, s.n, zs).map_err(num)?;
-            log_y_given_z += zs
-                .iter()
-                .enumerate()
-                .map(|(t, &k)| ll[t * l + k])
-                .sum::<f64>();
-        }
-        let log_joint = log_y_given_z
-            + theta.log_prior
-            + log_z_prior(&hdp, &transition_counts(&z, l), designs.len());
-        let mut used = vec![false; l];
-        z.iter().flatten().for_each(|&k| used[k] = true);
-        trace.log_likelihood.push(loglik);
-        trace.log_joint.push(log_joint);
-        trace.states_used.push(used.iter().filter(|u| **u).count());
-        trace.kappa.push(hdp.kappa);
-        trace.alpha.push(hdp.alpha);
-        trace.gamma.push(hdp.gamma);
-        if it >= params.burn_in && best.as_ref().is_none_or(|b| log_joint > b.best_log_joint) {
-            best = Some(ChainResult {
-                trace: ChainTrace::default(),
-                best_log_joint: log_joint,
-                best_iteration: it,
-                z: z.clone(),
-                a: theta.a.clone(),
-                sigma: theta.sigma.clone(),
-                log_pi: log_pi.clone(),
-                hdp: hdp.clone(),
-            });
-        }
-        // 2. θ | z.
-        theta = sample_theta(&mut rng, prior, designs, &z, l)?;
-        // 3–4. Auxiliary counts, β, π, concentrations.
-        let n = transition_counts(&z, l);
-        let tables = hdp.sample_tables(&mut rng, &n).map_err(num)?;
-        if params.resample_concentrations {
-            hdp.sample_concentrations(
-                &mut rng,
-                &n,
-                &tables,
-                params.alpha_kappa_prior,
-                params.gamma_prior,
-                params.rho_prior,
-            )
-            .map_err(num)?;
-        }
-        hdp.sample_beta(&mut rng, &tables).map_err(num)?;
-        log_pi = hdp.sample_pi(&mut rng, &n).map_err(num)?;
+        let stats = state.sweep_with(|st, c| {
+            if it >= params.burn_in
+                && best
+                    .as_ref()
+                    .is_none_or(|b| st.log_joint > b.best_log_joint)
+            {
+                best = Some(ChainResult {
+                    trace: ChainTrace::default(),
+                    best_log_joint: st.log_joint,
+                    best_iteration: it,
+                    z: c.z.clone(),
+                    a: c.theta.a.clone(),
+                    sigma: c.theta.sigma.clone(),
+                    log_pi: c.log_pi.clone(),
+                    hdp: c.hdp.clone(),
+                });
+            }
+        })?;
+        trace.log_likelihood.push(stats.log_likelihood);
+        trace.log_joint.push(stats.log_joint);
+        trace.states_used.push(stats.states_used);
+        trace.kappa.push(state.hdp.kappa);
+        trace.alpha.push(state.hdp.alpha);
+        trace.gamma.push(state.hdp.gamma);
         on_iteration();
     }
-    let mut best = best.ok_or_else(|| num("no sample after burn-in".into()))?;
+    let mut best =
+        best.ok_or_else(|| HmmError::Numerics(format!("chain {chain}: no sample after burn-in")))?;
     best.trace = trace;
     Ok(best)
 }

@@ -1,0 +1,99 @@
+//! `spair segment` end to end on generated data, and its errors on bad input.
+
+use std::process::Command;
+
+fn spair() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_spair"))
+}
+
+#[test]
+fn segment_writes_all_outputs_and_scores() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let out = dir.path().join("out");
+    let st = spair()
+        .args([
+            "demo",
+            "synth",
+            "--sequences",
+            "2",
+            "--samples",
+            "800",
+            "--dim",
+            "3",
+            "--modes",
+            "3",
+            "--out",
+        ])
+        .arg(&data)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let files: Vec<_> = (0..2)
+        .map(|i| data.join(format!("synth-{i:02}.csv")))
+        .collect();
+    let o = spair()
+        .arg("segment")
+        .args(&files)
+        .args([
+            "--columns",
+            "y0,y1,y2",
+            "--truth-column",
+            "mode",
+            "--iterations",
+            "40",
+            "--burn-in",
+            "10",
+        ])
+        .args(["--truncation", "6", "--seed", "1", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "model.json",
+        "summary.json",
+        "segmentation.svg",
+        "synth-00.labels.csv",
+        "synth-01.labels.csv",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let labels = std::fs::read_to_string(out.join("synth-00.labels.csv")).unwrap();
+    assert!(labels.starts_with("time,state\n"));
+    assert_eq!(
+        labels.lines().count(),
+        801,
+        "one label row per input row plus the header"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let acc = summary["truth"]["overall"]["accuracy"].as_f64().unwrap();
+    assert!(acc > 0.85, "overall accuracy {acc}");
+    assert_eq!(summary["seed"], 1);
+    // The model file is versioned.
+    let model: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("model.json")).unwrap()).unwrap();
+    assert_eq!(model["format"], "spair.segmentation");
+    assert_eq!(model["version"], 1);
+}
+
+#[test]
+fn segment_reports_bad_input_with_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("broken.csv");
+    std::fs::write(&bad, "time,a\n0,1\n0.1,oops\n").unwrap();
+    let o = spair()
+        .arg("segment")
+        .arg(&bad)
+        .args(["--columns", "a", "--quiet", "--out"])
+        .arg(dir.path().join("o"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("broken.csv") && err.contains("line 3"),
+        "{err}"
+    );
+}
