@@ -12,4 +12,5 @@
 
 pub mod cli;
 pub mod model_file;
+pub mod robot;
 pub mod signal;
