@@ -2,6 +2,8 @@
 
 use clap::{Parser, Subcommand};
 
+mod robot;
+
 /// spair: robots that notice when a skill goes wrong, say what went wrong, and recover.
 #[derive(Debug, Parser)]
 #[command(name = "spair", version, about)]
@@ -16,6 +18,8 @@ pub struct Cli {
 pub enum Command {
     /// Print the spair version and the model-file schema versions it reads.
     Version,
+    /// Robot models and kinematics: fk, ik, info, ik-eval.
+    Robot(robot::RobotArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -26,5 +30,6 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
             println!("spair {}", env!("CARGO_PKG_VERSION"));
             Ok(std::process::ExitCode::SUCCESS)
         }
+        Command::Robot(args) => robot::run(args),
     }
 }
