@@ -384,7 +384,7 @@ fn ik_eval(a: IkEvalArgs) -> anyhow::Result<ExitCode> {
     let params = IkParams {
         position_tolerance: a.tolerance,
         orientation_tolerance: a.tolerance,
-        max_attempts: usize::MAX,
+        max_attempts: 100_000,
         time_budget: budget(Some(a.budget_ms))?,
         seed: a.seed,
         ..IkParams::default()
