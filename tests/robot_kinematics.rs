@@ -37,7 +37,7 @@ fn random_named(model: &RobotModel, rng: &mut StdRng) -> HashMap<String, f64> {
             let (lo, hi) = if j.limits.lower.is_finite() && j.limits.upper.is_finite() {
                 (j.limits.lower, j.limits.upper)
             } else {
-                (-3.14, 3.14)
+                (-std::f64::consts::PI, std::f64::consts::PI)
             };
             (j.name.clone(), rng.random_range(lo..=hi))
         })
