@@ -66,20 +66,20 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum RobotError {
     /// The URDF file could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// File concerned.
         path: PathBuf,
-        /// Underlying error.
-        source: std::io::Error,
+        /// Underlying error (shown in the message, so not a `source()`).
+        error: std::io::Error,
     },
     /// `urdf-rs` could not parse the file (malformed XML, missing attribute, ...).
-    #[error("{path}: not a valid URDF: {source}")]
+    #[error("{path}: not a valid URDF: {error}")]
     Urdf {
         /// File concerned.
         path: PathBuf,
-        /// What urdf-rs said.
-        source: urdf_rs::UrdfError,
+        /// What urdf-rs said (shown in the message, so not a `source()`).
+        error: urdf_rs::UrdfError,
     },
     /// A numeric attribute does not parse, has the wrong number of values, or is
     /// NaN / infinite.

@@ -155,9 +155,9 @@ impl RobotModel {
     /// Read and validate the URDF file at `path`.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, RobotError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| RobotError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Self::from_urdf_str(&text, path)
     }
@@ -182,9 +182,9 @@ impl RobotModel {
                 },
             });
         }
-        let urdf = urdf_rs::read_from_string(text).map_err(|source| RobotError::Urdf {
+        let urdf = urdf_rs::read_from_string(text).map_err(|error| RobotError::Urdf {
             path: path.clone(),
-            source,
+            error,
         })?;
         Self::from_urdf(urdf, path)
     }

@@ -211,8 +211,7 @@ pub(crate) fn scan(text: &str) -> Option<ScanProblem> {
     let tags = tags(text)?;
     // Stack of open elements: (tag name, its `name` attribute).
     let mut stack: Vec<(&str, Option<&str>)> = Vec::new();
-    // The joint being read: (name, type, has <limit>, line).
-    let mut joint: Option<(String, String, bool, usize)> = None;
+    let mut joint: Option<OpenJoint> = None;
     for tag in &tags {
         if tag.closing {
             if let Some(pos) = stack.iter().rposition(|(n, _)| *n == tag.name) {
@@ -244,14 +243,26 @@ pub(crate) fn scan(text: &str) -> Option<ScanProblem> {
             if !JOINT_TYPES.contains(&kind.as_str()) {
                 return Some(ScanProblem::UnknownJointType { joint: jname, kind });
             }
-            joint = Some((jname, kind, false, tag.line));
+            joint = Some(OpenJoint {
+                name: jname,
+                kind,
+                line: tag.line,
+                ..OpenJoint::default()
+            });
+        }
+        if let (Some(j), true) = (joint.as_mut(), stack.len() == 2) {
+            match tag.name {
+                "parent" => j.parent = true,
+                "child" => j.child = true,
+                _ => {}
+            }
         }
         if tag.name == "limit" {
             if let Some(j) = joint.as_mut() {
-                j.2 = true;
+                j.limit = true;
                 if !tag.attrs.iter().any(|(a, _)| *a == "velocity") {
                     return Some(ScanProblem::Invalid {
-                        element: format!("joint `{}` <limit> (line {})", j.0, tag.line),
+                        element: format!("joint `{}` <limit> (line {})", j.name, tag.line),
                         problem: "the velocity attribute is required".into(),
                     });
                 }
@@ -295,9 +306,35 @@ pub(crate) fn scan(text: &str) -> Option<ScanProblem> {
     None
 }
 
-fn finish_joint(joint: Option<(String, String, bool, usize)>) -> Option<ScanProblem> {
-    let (name, kind, has_limit, line) = joint?;
-    if (kind == "revolute" || kind == "prismatic") && !has_limit {
+/// The top-level joint being read.
+#[derive(Default)]
+struct OpenJoint {
+    name: String,
+    kind: String,
+    line: usize,
+    limit: bool,
+    parent: bool,
+    child: bool,
+}
+
+fn finish_joint(joint: Option<OpenJoint>) -> Option<ScanProblem> {
+    let OpenJoint {
+        name,
+        kind,
+        line,
+        limit,
+        parent,
+        child,
+    } = joint?;
+    for (present, what) in [(parent, "parent"), (child, "child")] {
+        if !present {
+            return Some(ScanProblem::Invalid {
+                element: format!("joint `{name}` (line {line})"),
+                problem: format!("no <{what} link=\"…\"/> element"),
+            });
+        }
+    }
+    if (kind == "revolute" || kind == "prismatic") && !limit {
         return Some(ScanProblem::Invalid {
             element: format!("joint `{name}` (line {line})"),
             problem: format!("a {kind} joint needs a <limit lower upper effort velocity> element"),
@@ -330,7 +367,14 @@ mod tests {
         }
         let t = r#"<robot name="r"><joint name="j" type="fixed"><origin xyz="0 nan 0"/></joint></robot>"#;
         assert!(matches!(scan(t), Some(ScanProblem::BadNumber { .. })));
-        let t = r#"<robot name="r"><joint name="j" type="revolute"><origin xyz="0 0 0"/></joint></robot>"#;
+        let t =
+            r#"<robot name="r"><joint name="j" type="fixed"><parent link="a"/></joint></robot>"#;
+        assert!(matches!(scan(t), Some(ScanProblem::Invalid { .. })));
+        let t = r#"<robot name="r"><joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint></robot>"#;
+        assert_eq!(scan(t), None);
+        let t = r#"<robot name="r"><joint name="j" type="fixed"><origin xyz="0 nan 0"/></joint></robot>"#;
+        assert!(matches!(scan(t), Some(ScanProblem::BadNumber { .. })));
+        let t = r#"<robot name="r"><joint name="j" type="revolute"><parent link="a"/><child link="b"/></joint></robot>"#;
         assert!(matches!(scan(t), Some(ScanProblem::Invalid { .. })));
         let t =
             r#"<robot name="r"><transmission name="t"><joint name="j"/></transmission></robot>"#;
