@@ -26,7 +26,8 @@ pub struct RobotArgs {
 pub enum RobotCommand {
     /// Pose of one link in another's frame, as JSON (position m, quaternion [x,y,z,w]).
     Fk(FkArgs),
-    /// Joint values that put a link at a target pose (or position), as JSON.
+    /// Joint values that put a link at a target pose (or position), as JSON; exits
+    /// with status 1 when the solver did not converge.
     Ik(IkArgs),
     /// Links, joints, limits and chains of a URDF.
     Info(InfoArgs),
@@ -53,7 +54,8 @@ pub struct FkArgs {
     /// URDF and links.
     #[command(flatten)]
     pub chain: ChainArgs,
-    /// Joint values `name=value,...` (rad or m); joints not named are 0.
+    /// Joint values `name=value,...` (rad or m); chain joints not named are 0, moving
+    /// joints of the model off the chain are ignored, any other name is an error.
     #[arg(long, default_value = "")]
     pub joints: String,
 }
