@@ -18,4 +18,5 @@ pub mod hmm;
 pub mod model_file;
 pub mod plot;
 pub mod segment;
+pub mod robot;
 pub mod signal;

@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 mod demo;
 mod segment;
+mod robot;
 
 /// spair: robots that notice when a skill goes wrong, say what went wrong, and recover.
 #[derive(Debug, Parser)]
@@ -23,6 +24,8 @@ pub enum Command {
     Segment(segment::SegmentArgs),
     /// Generate demonstration data.
     Demo(demo::DemoArgs),
+    /// Robot models and kinematics: fk, ik, info, ik-eval.
+    Robot(robot::RobotArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -35,5 +38,6 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
         }
         Command::Segment(args) => segment::run(args),
         Command::Demo(args) => demo::run(args),
+        Command::Robot(args) => robot::run(args),
     }
 }
