@@ -13,3 +13,5 @@
 pub mod cli;
 pub mod model_file;
 pub mod signal;
+pub mod primitive;
+pub mod task;
