@@ -90,3 +90,263 @@ fn dmp_reproduces_its_demonstration() {
         }
     }
 }
+
+#[test]
+fn shifted_goal_does_not_overshoot() {
+    let d = demo(201, 2.0, 1.0);
+    let dmp = fit_dmp(std::slice::from_ref(&d), &DmpParams::default()).expect("fit");
+    let mut goal = dmp.goal.clone();
+    goal[0] = 1.5;
+    let r = dmp
+        .rollout(&dmp.start, &goal, dmp.tau, 0.01)
+        .expect("rollout");
+    let y: Vec<f64> = (0..r.time.len()).map(|t| r.row(t)[0]).collect();
+    let tol = 1e-3 * 1.5;
+    // The demo is monotone from 0 to 1 (no overshoot of its own).
+    assert!(
+        y.iter().all(|v| *v >= -tol && *v <= 1.5 + tol),
+        "left [0, 1.5]"
+    );
+    assert!(y.windows(2).all(|w| w[1] >= w[0] - tol), "not monotone");
+    assert!((y[y.len() - 1] - 1.5).abs() < tol);
+    // The trajectory is the demonstration scaled by 1.5 (linearity of the DMP).
+    for (t, v) in y.iter().enumerate() {
+        assert!((v - 1.5 * d.positions[t * 3]).abs() < 0.02 * 1.5);
+    }
+}
+
+#[test]
+fn temporal_scaling_changes_duration_not_path() {
+    let d = demo(201, 2.0, 1.0);
+    let dmp = fit_dmp(std::slice::from_ref(&d), &DmpParams::default()).expect("fit");
+    let fast = dmp
+        .rollout(&dmp.start, &dmp.goal, 2.0, 0.01)
+        .expect("rollout");
+    let slow = dmp
+        .rollout(&dmp.start, &dmp.goal, 5.0, 0.025)
+        .expect("rollout");
+    assert_eq!(fast.time.len(), slow.time.len());
+    assert!((slow.time[slow.time.len() - 1] - 5.0).abs() < 1e-12);
+    assert!((fast.time[fast.time.len() - 1] - 2.0).abs() < 1e-12);
+    for (a, b) in fast.position.iter().zip(&slow.position) {
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
+    // Velocities scale with 1/τ.
+    let k = fast.time.len() / 2;
+    for dof in 0..3 {
+        let (vf, vs) = (fast.velocity[k * 3 + dof], slow.velocity[k * 3 + dof]);
+        assert!((vf * 2.0 - vs * 5.0).abs() < 1e-9 * (1.0 + vf.abs()));
+    }
+    // A rollout whose dt does not divide τ still ends exactly at τ.
+    let odd = dmp
+        .rollout(&dmp.start, &dmp.goal, 1.234, 0.01)
+        .expect("rollout");
+    assert!((odd.time[odd.time.len() - 1] - 1.234).abs() < 1e-12);
+    assert_eq!(odd.time.len(), 125);
+}
+
+#[test]
+fn several_demos_give_one_primitive_with_spread() {
+    let demos = vec![
+        demo(151, 1.5, 0.8),
+        demo(201, 2.0, 1.0),
+        demo(301, 2.5, 1.2),
+    ];
+    let dmp = fit_dmp(&demos, &DmpParams::default()).expect("fit");
+    assert!((dmp.tau - 2.0).abs() < 1e-12);
+    assert!((dmp.goal[0] - 1.0).abs() < 1e-12);
+    // All three are time- and amplitude-scaled copies of one movement: the primitive
+    // reproduces the middle one.
+    let r = dmp
+        .rollout(
+            &demos[1].positions[..3],
+            &demos[1].positions[600..],
+            2.0,
+            0.01,
+        )
+        .expect("rollout");
+    let e = rmse(&demos[1], &r.position);
+    let rg = ranges(&demos[1]);
+    for k in 0..3 {
+        assert!(e[k] < 0.02 * rg[k], "dof {k}: {} vs {}", e[k], rg[k]);
+    }
+    // Out-and-back DoF 2 is not goal-scaled, the reaches are.
+    assert_eq!(dmp.goal_scaled, vec![true, true, false]);
+}
+
+#[test]
+fn ridge_fits_better_than_lwr() {
+    let d = demo(201, 2.0, 1.0);
+    let err = |fit| {
+        let dmp = fit_dmp(
+            std::slice::from_ref(&d),
+            &DmpParams {
+                fit,
+                ..DmpParams::default()
+            },
+        )
+        .expect("fit");
+        let r = dmp.rollout_default(0.01).expect("rollout");
+        rmse(&d, &r.position).iter().sum::<f64>()
+    };
+    assert!(err(FitMethod::Ridge { lambda: 1e-6 }) < err(FitMethod::Lwr));
+}
+
+#[test]
+fn bad_parameters_and_rollouts_are_errors() {
+    let d = demo(51, 1.0, 1.0);
+    let bad = DmpParams {
+        n_basis: 1,
+        ..DmpParams::default()
+    };
+    assert!(fit_dmp(std::slice::from_ref(&d), &bad).is_err());
+    let bad = DmpParams {
+        alpha_z: f64::NAN,
+        ..DmpParams::default()
+    };
+    assert!(fit_dmp(std::slice::from_ref(&d), &bad).is_err());
+    assert!(fit_dmp(&[], &DmpParams::default()).is_err());
+    let dmp = fit_dmp(std::slice::from_ref(&d), &DmpParams::default()).expect("fit");
+    assert!(dmp.rollout(&[0.0], &dmp.goal, 1.0, 0.01).is_err());
+    assert!(dmp.rollout(&dmp.start, &dmp.goal, -1.0, 0.01).is_err());
+    assert!(dmp.rollout(&dmp.start, &dmp.goal, 1.0, 0.0).is_err());
+    assert!(dmp
+        .rollout(&dmp.start, &[f64::NAN, 0.0, 0.0], 1.0, 0.01)
+        .is_err());
+    assert!(Demo::new(vec![0.0, 1.0], 1, vec![0.0, 1.0]).is_err());
+    assert!(Demo::new(vec![0.0, 1.0, 1.0], 1, vec![0.0, 1.0, 2.0]).is_err());
+}
+
+/// A pose demo: a straight min-jerk reach and a min-jerk rotation of `angle` about
+/// `axis`, both on the same time profile.
+fn pose_demo(n: usize, tt: f64, angle: f64) -> PoseDemo {
+    let axis = nalgebra::Unit::new_normalize(nalgebra::Vector3::new(0.3, -0.5, 0.8));
+    let q0 = nalgebra::UnitQuaternion::from_euler_angles(0.2, -0.1, 0.4);
+    let time: Vec<f64> = (0..n).map(|k| tt * k as f64 / (n - 1) as f64).collect();
+    let mut pos = Vec::new();
+    let mut ori = Vec::new();
+    for &t in &time {
+        let s = minjerk(t / tt);
+        pos.push([0.5 + 0.2 * s, -0.3 + 0.4 * s, 0.1 + 0.1 * s]);
+        let q = nalgebra::UnitQuaternion::from_axis_angle(&axis, angle * s) * q0;
+        let c = q.coords;
+        // Flip every other sample's sign: the demo must make them continuous.
+        let sg = if ori.len() % 2 == 0 { 1.0 } else { -1.0 };
+        ori.push([sg * c[0], sg * c[1], sg * c[2], sg * c[3]]);
+    }
+    PoseDemo::new(time, pos, ori).expect("valid pose demo")
+}
+
+/// First index at which `progress` reaches 0.5.
+fn half_way(progress: &[f64]) -> usize {
+    progress
+        .iter()
+        .position(|p| *p >= 0.5)
+        .unwrap_or(progress.len())
+}
+
+#[test]
+fn cartesian_dmp_keeps_unit_quaternions_and_sync() {
+    let d = pose_demo(201, 2.0, 1.5);
+    let c = CartesianDmp::fit(std::slice::from_ref(&d), &DmpParams::default()).expect("fit");
+    let p0 = d.position[0];
+    let p1 = d.position[200];
+    let q0 = d.orientation[0];
+    let q1 = d.orientation[200];
+    for tau in [2.0, 4.0] {
+        let r = c.rollout(&p0, &q0, &p1, &q1, tau, 0.01).expect("rollout");
+        for q in &r.orientation {
+            let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+            assert!((n - 1.0).abs() < 1e-12, "norm {n}");
+        }
+        let qs = quat_from_xyzw(&q0).expect("q");
+        let qg = quat_from_xyzw(&q1).expect("q");
+        let total = rotation_error(&qg, &qs).norm();
+        let rot: Vec<f64> = r
+            .orientation
+            .iter()
+            .map(|q| rotation_error(&quat_from_xyzw(q).expect("q"), &qs).norm() / total)
+            .collect();
+        let dist = |a: &[f64; 3], b: &[f64; 3]| {
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+        };
+        let lin: Vec<f64> = r
+            .position
+            .iter()
+            .map(|p| dist(p, &p0) / dist(&p1, &p0))
+            .collect();
+        let (hr, hl) = (half_way(&rot), half_way(&lin));
+        println!(
+            "tau {tau}: orientation half-way at phase {:.4}, position at {:.4}",
+            r.phase[hr], r.phase[hl]
+        );
+        assert!(
+            hr.abs_diff(hl) <= 1,
+            "orientation half-way at {hr}, position at {hl}"
+        );
+        // Reproduction: the orientation follows the demo's own profile.
+        if tau == 2.0 {
+            for (k, q) in r.orientation.iter().enumerate() {
+                let e = rotation_error(
+                    &quat_from_xyzw(q).expect("q"),
+                    &quat_from_xyzw(&d.orientation[k]).expect("q"),
+                );
+                assert!(e.norm() < 0.02 * total, "sample {k}: {} rad off", e.norm());
+            }
+        }
+        let end = quat_from_xyzw(&r.orientation[r.orientation.len() - 1]).expect("q");
+        assert!(rotation_error(&qg, &end).norm() < 1e-3 * total);
+    }
+}
+
+/// A time series with joint columns `a`, `b` and a pose `x,y,z,qx,qy,qz,qw`.
+fn series(n: usize, tt: f64) -> TimeSeries {
+    let j = demo(n, tt, 1.0);
+    let p = pose_demo(n, tt, 0.8);
+    let cols: Vec<String> = ["a", "b", "x", "y", "z", "qx", "qy", "qz", "qw"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let mut data = Vec::new();
+    for t in 0..n {
+        data.extend_from_slice(&j.positions[t * 3..t * 3 + 2]);
+        data.extend_from_slice(&p.position[t]);
+        data.extend_from_slice(&p.orientation[t]);
+    }
+    TimeSeries::new(j.time.clone(), cols, data).expect("series")
+}
+
+#[test]
+fn movement_primitive_rolls_out_joint_and_pose_together() {
+    let segs = vec![series(101, 1.0), series(151, 1.5)];
+    let joint = vec!["a".to_string(), "b".to_string()];
+    let cart: Vec<String> = ["x", "y", "z", "qx", "qy", "qz", "qw"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let m =
+        MovementPrimitive::learn(&segs, &joint, Some(&cart), &DmpParams::default()).expect("learn");
+    assert_eq!(m.columns.len(), 9);
+    assert_eq!(m.stats.count, 2);
+    assert!((m.stats.duration_mean - 1.25).abs() < 1e-12);
+    assert!((m.stats.duration_std - (0.125f64).sqrt()).abs() < 1e-12);
+    let r = m.rollout(&RolloutSpec::default()).expect("rollout");
+    assert!((r.time[r.time.len() - 1] - 1.25).abs() < 1e-12);
+    let last = r.row(r.time.len() - 1);
+    for (k, (v, g)) in last.iter().zip(&m.stats.goal_mean).enumerate() {
+        assert!((v - g).abs() < 1e-3, "column {k}: {v} vs goal {g}");
+    }
+    let wrong = RolloutSpec {
+        start: Some(vec![0.0; 3]),
+        ..RolloutSpec::default()
+    };
+    assert!(m.rollout(&wrong).is_err());
+    let zero_q = RolloutSpec {
+        goal: Some(vec![0.0; 9]),
+        ..RolloutSpec::default()
+    };
+    assert!(m.rollout(&zero_q).is_err());
+    // Missing column.
+    let bad = vec!["nope".to_string()];
+    assert!(MovementPrimitive::learn(&segs, &bad, None, &DmpParams::default()).is_err());
+}
