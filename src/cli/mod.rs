@@ -1,5 +1,7 @@
 //! The `spair` command line: one file per subcommand; `main.rs` only calls [`run`].
 
+pub mod primitives;
+
 use clap::{Parser, Subcommand};
 
 /// spair: robots that notice when a skill goes wrong, say what went wrong, and recover.
@@ -16,6 +18,8 @@ pub struct Cli {
 pub enum Command {
     /// Print the spair version and the model-file schema versions it reads.
     Version,
+    /// Learn movement primitives and the task graph; roll out; draw the graph.
+    Primitives(primitives::PrimitivesArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -26,5 +30,6 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
             println!("spair {}", env!("CARGO_PKG_VERSION"));
             Ok(std::process::ExitCode::SUCCESS)
         }
+        Command::Primitives(args) => primitives::run(args),
     }
 }
