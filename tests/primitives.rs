@@ -350,3 +350,163 @@ fn movement_primitive_rolls_out_joint_and_pose_together() {
     let bad = vec!["nope".to_string()];
     assert!(MovementPrimitive::learn(&segs, &bad, None, &DmpParams::default()).is_err());
 }
+
+/// Write a demo with joint columns `a,b` and a pose, states 0 / 1 for 50 / 40 rows.
+fn write_cli_demo(dir: &std::path::Path, labels: &std::path::Path, name: &str, scale: f64) {
+    let mut demo = String::from("time,a,b,x,y,z,qx,qy,qz,qw,extra\n");
+    let mut lab = String::from("time,state\n");
+    for k in 0..90usize {
+        let t = k as f64 * 0.02;
+        let (st, s) = if k < 50 {
+            (0, minjerk(k as f64 / 50.0))
+        } else {
+            (1, minjerk((k - 50) as f64 / 40.0))
+        };
+        let (a, b) = if st == 0 {
+            (scale * s, 0.0)
+        } else {
+            (scale, -0.3 * s)
+        };
+        let ang = if st == 0 { 0.6 * s } else { 0.6 - 0.3 * s };
+        let (qz, qw) = ((ang / 2.0).sin(), (ang / 2.0).cos());
+        demo.push_str(&format!(
+            "{t},{a},{b},{},{},0.2,0,0,{qz},{qw},7\n",
+            0.4 + 0.1 * a,
+            0.1 * b
+        ));
+        lab.push_str(&format!("{t},{st}\n"));
+    }
+    std::fs::write(dir.join(format!("{name}.csv")), demo).expect("write demo");
+    std::fs::write(labels.join(format!("{name}.labels.csv")), lab).expect("write labels");
+}
+
+fn spair(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_spair"))
+        .args(args)
+        .output()
+        .expect("run spair")
+}
+
+#[test]
+fn cli_learn_rollout_graph_end_to_end() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let labels = dir.path().join("labels");
+    std::fs::create_dir(&labels).expect("mkdir");
+    write_cli_demo(dir.path(), &labels, "d1", 1.0);
+    write_cli_demo(dir.path(), &labels, "d2", 1.2);
+    let p = |s: &str| dir.path().join(s).display().to_string();
+    let (d1, d2, lab, imp) = (
+        p("d1.csv"),
+        p("d2.csv"),
+        labels.display().to_string(),
+        p("imp.json"),
+    );
+    let out = spair(&[
+        "primitives",
+        "learn",
+        &d1,
+        &d2,
+        "--labels",
+        &lab,
+        "--columns",
+        "a,b",
+        "--cartesian",
+        "x,y,z,qx,qy,qz,qw",
+        "--basis",
+        "30",
+        "--out",
+        &imp,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&imp).expect("imp.json");
+    assert!(text.contains("spair.imp_library") && text.contains("\"n_basis\": 30"));
+
+    let traj = p("traj.csv");
+    let out = spair(&[
+        "primitives",
+        "rollout",
+        &imp,
+        "--primitive",
+        "1",
+        "--goal",
+        "1.1,-0.4,0.51,-0.04,0.2,0,0,0.1,0.995",
+        "--duration",
+        "1.5",
+        "--dt",
+        "0.01",
+        "--out",
+        &traj,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(&traj).expect("traj");
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("time,a,b,x,y,z,qx,qy,qz,qw"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+        .collect();
+    assert_eq!(rows.len(), 151);
+    let last = &rows[150];
+    assert!((last[0] - 1.5).abs() < 1e-12);
+    assert!((last[2] + 0.4).abs() < 1e-3, "b ends at {}", last[2]);
+    for r in &rows {
+        let n = (r[6] * r[6] + r[7] * r[7] + r[8] * r[8] + r[9] * r[9]).sqrt();
+        assert!((n - 1.0).abs() < 1e-9);
+    }
+
+    for ext in ["svg", "dot"] {
+        let g = p(&format!("graph.{ext}"));
+        let out = spair(&["primitives", "graph", &imp, "--out", &g]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let s = std::fs::read_to_string(&g).expect("graph");
+        assert!(
+            s.contains("B0") && s.contains("B1") && s.contains("2 (100%)"),
+            "{s}"
+        );
+    }
+
+    // Errors: unknown primitive, unknown graph format, missing label file.
+    let out = spair(&[
+        "primitives",
+        "rollout",
+        &imp,
+        "--primitive",
+        "5",
+        "--out",
+        &traj,
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no primitive 5"));
+    let out = spair(&["primitives", "graph", &imp, "--out", &p("g.png")]);
+    assert!(!out.status.success());
+    std::fs::remove_file(labels.join("d2.labels.csv")).expect("rm");
+    let out = spair(&[
+        "primitives",
+        "learn",
+        &d1,
+        &d2,
+        "--labels",
+        &lab,
+        "--columns",
+        "a",
+        "--out",
+        &imp,
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("d2.labels.csv") && err.contains("not found"),
+        "{err}"
+    );
+}

@@ -96,9 +96,10 @@ fn dot_and_svg_exports_show_nodes_and_frequencies() {
     assert_eq!(lay.layer[g.start()], 0);
     assert_eq!(lay.layer[b(0)], 1);
     assert_eq!(lay.layer[b(1)], 2);
-    assert_eq!(lay.layer[b(2)], 2);
-    assert_eq!(lay.layer[g.goal()], 3);
-    assert_ne!(lay.position[b(1)], lay.position[b(2)]);
+    // Longest-path layering: B0 -> B1 -> B2 is a chain even though B0 -> B2 exists.
+    assert_eq!(lay.layer[b(2)], 3);
+    assert_eq!(lay.layer[g.goal()], 4);
+    assert!(lay.position[b(1)].0 < lay.position[b(2)].0);
     let s = svg::to_svg(&g).expect("svg");
     assert!(s.starts_with("<svg"));
     for text in [
@@ -303,4 +304,30 @@ fn learning_reports_mismatched_labels() {
         m.contains("d1.labels.csv") && m.contains("149 label rows"),
         "{m}"
     );
+}
+
+#[test]
+fn layout_breaks_cycles_and_keeps_nodes_apart() {
+    // B1 <-> B2 retry loop and an exploring branch.
+    let mut g = TaskGraph::from_label_sequences(&[vec![0, 1, 2, 1, 2, 3], vec![0, 1, 2, 3]]);
+    let (b1, b2) = (g.behaviour(1).expect("b1"), g.behaviour(2).expect("b2"));
+    let e = g.add_exploring_node(b1, 0, b2).expect("exploring");
+    let lay = svg::layout(&g);
+    assert_eq!(lay.layer[g.start()], 0);
+    assert!(lay.layer[b1] < lay.layer[e] && lay.layer[e] < lay.layer[b2]);
+    assert!(lay
+        .layer
+        .iter()
+        .enumerate()
+        .all(|(i, &l)| i == g.goal() || l < lay.layer[g.goal()]));
+    for i in 0..lay.position.len() {
+        for j in 0..i {
+            assert_ne!(
+                lay.position[i], lay.position[j],
+                "nodes {i} and {j} overlap"
+            );
+        }
+    }
+    let s = svg::to_svg(&g).expect("svg");
+    assert!(s.contains("1 (33%)") && s.contains("0 (0%)"));
 }

@@ -2,12 +2,14 @@
 //! layout, milestones as circles, behaviours as boxes, exploring nodes as orange
 //! boxes, arrows labelled `count (frequency)` as in the IMP book's Fig. 6.8.
 //!
-//! **Layout.** The layer of a node is its breadth-first distance from the start;
-//! the goal sits alone in the last layer; unreachable nodes go to layer 1. Within a
-//! layer, nodes are ordered by four sweeps of the barycentre heuristic (mean
-//! position of their neighbours in the previous / next layer). Edges that go
-//! forward to a later layer are straight; backward, same-layer and two-way edges
-//! are drawn as quadratic curves bent to their left so both directions stay apart.
+//! **Layout** (the first two steps of Sugiyama's method). Cycles are broken by
+//! ignoring the back edges of a depth-first search from the start; the layer of a
+//! node is then its longest-path distance from the start in the remaining acyclic
+//! graph, and the goal sits alone in the last layer. Within a layer, nodes are ordered by four sweeps of the barycentre heuristic (mean
+//! position of their neighbours in the previous / next layer), with a virtual node
+//! per crossed layer for long edges, which are drawn through those way points.
+//! Forward edges are straight; backward and two-way edges are drawn as quadratic
+//! curves bent to their left so both directions stay apart.
 
 use super::dot::edge_label;
 use super::graph::{Milestone, NodeKind, TaskGraph};
@@ -34,6 +36,9 @@ pub struct Layout {
     pub layer: Vec<usize>,
     /// Centre of each node in pixels.
     pub position: Vec<(f64, f64)>,
+    /// Per edge (in [`TaskGraph::edges`] order): the way points of an edge that
+    /// crosses layers (empty for neighbouring layers and for back edges).
+    pub routes: Vec<Vec<(f64, f64)>>,
     /// Canvas size in pixels.
     pub size: (u32, u32),
 }
@@ -41,41 +46,100 @@ pub struct Layout {
 /// Compute the layered layout of `graph` (see the module documentation).
 pub fn layout(graph: &TaskGraph) -> Layout {
     let n = graph.nodes().len();
-    let mut dist = vec![usize::MAX; n];
-    let mut queue = VecDeque::new();
-    dist[graph.start()] = 0;
-    queue.push_back(graph.start());
-    while let Some(a) = queue.pop_front() {
-        for e in graph.out_edges(a) {
-            if dist[e.to] == usize::MAX {
-                dist[e.to] = dist[a] + 1;
-                queue.push_back(e.to);
+    let goal = graph.goal();
+    // 1. Break cycles: depth-first search from the start (then from any node not yet
+    //    visited); an edge to a node on the DFS stack is a back edge and is ignored.
+    let mut state = vec![0u8; n]; // 0 new, 1 on stack, 2 done
+    let mut back = vec![false; graph.edges().len()];
+    let roots = std::iter::once(graph.start()).chain(0..n);
+    for root in roots {
+        if state[root] != 0 {
+            continue;
+        }
+        let mut stack: Vec<(usize, usize)> = vec![(root, 0)];
+        state[root] = 1;
+        while let Some(&mut (v, ref mut next)) = stack.last_mut() {
+            let edges = graph.edges();
+            if let Some(k) = (*next..edges.len()).find(|&k| edges[k].from == v) {
+                *next = k + 1;
+                let w = edges[k].to;
+                match state[w] {
+                    0 => {
+                        state[w] = 1;
+                        stack.push((w, 0));
+                    }
+                    1 => back[k] = true,
+                    _ => {}
+                }
+            } else {
+                state[v] = 2;
+                stack.pop();
             }
         }
     }
-    let goal = graph.goal();
-    let max_inner = (0..n)
-        .filter(|&i| i != goal && dist[i] != usize::MAX)
-        .map(|i| dist[i])
-        .max()
-        .unwrap_or(0);
-    let mut layer: Vec<usize> = dist
+    // 2. Longest-path layering of the remaining DAG (Kahn's order); the goal alone
+    //    in the last layer, nodes without predecessor (other than start) in layer 1.
+    let dag: Vec<(usize, usize)> = graph
+        .edges()
         .iter()
-        .map(|&d| if d == usize::MAX { 1 } else { d })
+        .zip(&back)
+        .filter(|(e, b)| !**b && e.from != e.to)
+        .map(|(e, _)| (e.from, e.to))
         .collect();
-    let last = (max_inner.max(1)) + 1;
-    layer[goal] = last;
+    let mut indeg = vec![0usize; n];
+    for &(_, b) in &dag {
+        indeg[b] += 1;
+    }
+    let mut layer = vec![0usize; n];
     for (i, l) in layer.iter_mut().enumerate() {
-        if i != goal && *l >= last {
-            *l = last - 1;
+        if i != graph.start() && indeg[i] == 0 {
+            *l = 1;
         }
     }
-    // Order within layers: start by id, then barycentre sweeps.
-    let mut layers: Vec<Vec<usize>> = vec![Vec::new(); last + 1];
-    for i in 0..n {
-        layers[layer[i]].push(i);
+    let mut queue: VecDeque<usize> = (0..n).filter(|&i| indeg[i] == 0).collect();
+    while let Some(a) = queue.pop_front() {
+        for &(_, b) in dag.iter().filter(|(f, _)| *f == a) {
+            layer[b] = layer[b].max(layer[a] + 1);
+            indeg[b] -= 1;
+            if indeg[b] == 0 {
+                queue.push_back(b);
+            }
+        }
     }
-    let mut rank = vec![0.0; n];
+    let last = (0..n)
+        .filter(|&i| i != goal)
+        .map(|i| layer[i])
+        .max()
+        .unwrap_or(0)
+        .max(1)
+        + 1;
+    layer[goal] = last;
+    // 3. Long edges get one virtual node per layer they cross, so that ordering
+    //    keeps them clear of the nodes they pass and they are drawn around them.
+    let mut vlayer = layer.clone();
+    let mut vedges: Vec<(usize, usize)> = Vec::new();
+    let mut routes = vec![Vec::new(); graph.edges().len()];
+    for (k, e) in graph.edges().iter().enumerate() {
+        if back[k] || e.from == e.to || layer[e.to] <= layer[e.from] {
+            continue;
+        }
+        let mut prev = e.from;
+        for l in layer[e.from] + 1..layer[e.to] {
+            let v = vlayer.len();
+            vlayer.push(l);
+            vedges.push((prev, v));
+            routes[k].push(v);
+            prev = v;
+        }
+        vedges.push((prev, e.to));
+    }
+    let m = vlayer.len();
+    // 4. Order within layers: by id, then four barycentre sweeps.
+    let mut layers: Vec<Vec<usize>> = vec![Vec::new(); last + 1];
+    for (i, &l) in vlayer.iter().enumerate() {
+        layers[l].push(i);
+    }
+    let mut rank = vec![0.0; m];
     let set_rank = |layers: &Vec<Vec<usize>>, rank: &mut Vec<f64>| {
         for l in layers {
             for (k, &i) in l.iter().enumerate() {
@@ -95,21 +159,11 @@ pub fn layout(graph: &TaskGraph) -> Layout {
             let mut keyed: Vec<(f64, usize)> = layers[l]
                 .iter()
                 .map(|&i| {
-                    let nb: Vec<f64> = graph
-                        .edges()
+                    let nb: Vec<f64> = vedges
                         .iter()
-                        .filter_map(|e| {
-                            let (me, other) = if forward {
-                                (e.to, e.from)
-                            } else {
-                                (e.from, e.to)
-                            };
-                            let want = if forward {
-                                l.checked_sub(1)
-                            } else {
-                                Some(l + 1)
-                            };
-                            (me == i && Some(layer[other]) == want).then_some(rank[other])
+                        .filter_map(|&(a, b)| {
+                            let (me, other) = if forward { (b, a) } else { (a, b) };
+                            (me == i).then_some(rank[other])
                         })
                         .collect();
                     let key = if nb.is_empty() {
@@ -128,13 +182,16 @@ pub fn layout(graph: &TaskGraph) -> Layout {
     let widest = layers.iter().map(Vec::len).max().unwrap_or(1).max(1);
     let width = 2.0 * MARGIN + last as f64 * DX;
     let height = (2.0 * MARGIN + (widest as f64 - 1.0) * DY + 40.0).max(260.0);
-    let mut position = vec![(0.0, 0.0); n];
-    for i in 0..n {
-        position[i] = (MARGIN + layer[i] as f64 * DX, height / 2.0 + rank[i] * DY);
-    }
+    let at = |i: usize| (MARGIN + vlayer[i] as f64 * DX, height / 2.0 + rank[i] * DY);
+    let position = (0..n).map(at).collect();
+    let routes = routes
+        .iter()
+        .map(|r| r.iter().map(|&v| at(v)).collect())
+        .collect();
     Layout {
         layer,
         position,
+        routes,
         size: (width.ceil() as u32, height.ceil() as u32),
     }
 }
@@ -168,7 +225,7 @@ pub fn to_svg(graph: &TaskGraph) -> Result<String, TaskError> {
         };
         let edge_colour = RGBColor(80, 80, 80);
         // Edges first, nodes on top.
-        for e in graph.edges() {
+        for (k, e) in graph.edges().iter().enumerate() {
             let (a, b) = (lay.position[e.from], lay.position[e.to]);
             let label = edge_label(graph, e.from, e.to);
             let stroke = if e.count == 0 {
@@ -179,33 +236,59 @@ pub fn to_svg(graph: &TaskGraph) -> Result<String, TaskError> {
             if e.from == e.to {
                 let top = (a.0, a.1 - HALF_BOX.1 - 14.0);
                 root.draw(&Circle::new(px(top), 14, stroke)).map_err(err)?;
-                root.draw(&Text::new(label, px((top.0, top.1 - 24.0)), font(13.0)))
+                root.draw(&Text::new(label, px((top.0, top.1 - 24.0)), font(16.0)))
                     .map_err(err)?;
                 continue;
             }
-            let reverse = graph.count(e.to, e.from) > 0
-                || graph
-                    .edges()
-                    .iter()
-                    .any(|o| o.from == e.to && o.to == e.from);
-            let curved = reverse || lay.layer[e.to] <= lay.layer[e.from];
-            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-            let len = (dx * dx + dy * dy).sqrt().max(1.0);
-            let bend = if curved { 0.25 * len.max(120.0) } else { 0.0 };
-            // Left normal of the direction of travel (screen y points down).
-            let ctrl = (
-                (a.0 + b.0) / 2.0 + dy / len * bend,
-                (a.1 + b.1) / 2.0 - dx / len * bend,
-            );
-            let bez = |t: f64| {
-                let u = 1.0 - t;
-                (
-                    u * u * a.0 + 2.0 * u * t * ctrl.0 + t * t * b.0,
-                    u * u * a.1 + 2.0 * u * t * ctrl.1 + t * t * b.1,
-                )
+            let route = &lay.routes[k];
+            let reverse = graph
+                .edges()
+                .iter()
+                .any(|o| o.from == e.to && o.to == e.from);
+            let curved = route.is_empty() && (reverse || lay.layer[e.to] <= lay.layer[e.from]);
+            // The path: a Bézier bent to the left for back / two-way edges, else the
+            // straight segments through the route's way points.
+            let path: Vec<(f64, f64)> = if curved {
+                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                let len = (dx * dx + dy * dy).sqrt().max(1.0);
+                let bend = 0.25 * len.max(120.0);
+                // Left normal of the direction of travel (screen y points down).
+                let c = (
+                    (a.0 + b.0) / 2.0 + dy / len * bend,
+                    (a.1 + b.1) / 2.0 - dx / len * bend,
+                );
+                (0..=64)
+                    .map(|i| {
+                        let t = i as f64 / 64.0;
+                        let u = 1.0 - t;
+                        (
+                            u * u * a.0 + 2.0 * u * t * c.0 + t * t * b.0,
+                            u * u * a.1 + 2.0 * u * t * c.1 + t * t * b.1,
+                        )
+                    })
+                    .collect()
+            } else {
+                let corners: Vec<(f64, f64)> = std::iter::once(a)
+                    .chain(route.iter().copied())
+                    .chain(std::iter::once(b))
+                    .collect();
+                let mut p = Vec::new();
+                for w in corners.windows(2) {
+                    for i in 0..32 {
+                        let t = i as f64 / 32.0;
+                        p.push((
+                            w[0].0 + t * (w[1].0 - w[0].0),
+                            w[0].1 + t * (w[1].1 - w[0].1),
+                        ));
+                    }
+                }
+                p.push(b);
+                p
             };
-            let pts: Vec<(f64, f64)> = (0..=64)
-                .map(|k| bez(k as f64 / 64.0))
+            let mid = path[path.len() / 2];
+            let pts: Vec<(f64, f64)> = path
+                .iter()
+                .copied()
                 .filter(|&p| !inside(graph, e.from, a, p) && !inside(graph, e.to, b, p))
                 .collect();
             if pts.len() >= 2 {
@@ -235,14 +318,13 @@ pub fn to_svg(graph: &TaskGraph) -> Result<String, TaskError> {
                 ))
                 .map_err(err)?;
             }
-            let mid = bez(0.5);
             let w = 7.0 * label.len() as f64 / 2.0 + 4.0;
             root.draw(&Rectangle::new(
                 [px((mid.0 - w, mid.1 - 9.0)), px((mid.0 + w, mid.1 + 9.0))],
                 WHITE.mix(0.85).filled(),
             ))
             .map_err(err)?;
-            root.draw(&Text::new(label, px(mid), font(13.0)))
+            root.draw(&Text::new(label, px(mid), font(16.0)))
                 .map_err(err)?;
         }
         for (i, n) in graph.nodes().iter().enumerate() {
@@ -280,7 +362,7 @@ pub fn to_svg(graph: &TaskGraph) -> Result<String, TaskError> {
                         .map_err(err)?;
                 }
             }
-            root.draw(&Text::new(n.label.clone(), px(c), font(14.0)))
+            root.draw(&Text::new(n.label.clone(), px(c), font(17.0)))
                 .map_err(err)?;
         }
         root.present().map_err(err)?;
