@@ -93,7 +93,7 @@ pub(crate) fn check_time(time: &[f64]) -> Result<(), String> {
     if time.iter().any(|t| !t.is_finite()) {
         return Err("non-finite time stamp".into());
     }
-    if let Some(w) = time.windows(2).find(|w| !(w[1] > w[0])) {
+    if let Some(w) = time.windows(2).find(|w| w[1] <= w[0]) {
         return Err(format!(
             "time stamps not strictly increasing: {} then {}",
             w[0], w[1]
