@@ -331,3 +331,24 @@ fn layout_breaks_cycles_and_keeps_nodes_apart() {
     let s = svg::to_svg(&g).expect("svg");
     assert!(s.contains("1 (33%)") && s.contains("0 (0%)"));
 }
+
+#[test]
+fn graphs_read_from_files_are_validated() {
+    let g = TaskGraph::from_label_sequences(&[vec![0, 1]]);
+    let json = serde_json::to_string(&g).expect("json");
+    let back: TaskGraph = serde_json::from_str(&json).expect("parse");
+    assert_eq!(back, g);
+    back.validate().expect("valid");
+    let into_start = json.replacen("\"to\":2", "\"to\":0", 1);
+    assert_ne!(into_start, json);
+    let bad: TaskGraph = serde_json::from_str(&into_start).expect("parse");
+    assert!(bad.validate().is_err());
+    let dup = json.replacen(
+        "{\"behaviour\":{\"primitive\":1}}",
+        "{\"behaviour\":{\"primitive\":0}}",
+        1,
+    );
+    assert_ne!(dup, json);
+    let bad: TaskGraph = serde_json::from_str(&dup).expect("parse");
+    assert!(matches!(bad.validate(), Err(TaskError::Inconsistent(_))));
+}

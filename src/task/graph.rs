@@ -304,31 +304,32 @@ impl TaskGraph {
     }
 
     /// Check the invariants a graph read from a file must satisfy: node 0 is the
-    /// start and node 1 the goal milestone, no other milestone, every edge between
+    /// start and node 1 the goal milestone, no other milestone, one behaviour node
+    /// per primitive, every edge between
     /// existing nodes, none into the start or out of the goal, no duplicate edge, and
     /// exploring nodes that reference existing nodes.
     pub fn validate(&self) -> Result<(), TaskError> {
-        let bad = |from, to, problem: String| Err(TaskError::InvalidEdge { from, to, problem });
+        let bad = |problem: String| Err(TaskError::Inconsistent(format!("task graph: {problem}")));
         if self.nodes.len() < 2
             || self.nodes[0].kind != NodeKind::Milestone(Milestone::Start)
             || self.nodes[1].kind != NodeKind::Milestone(Milestone::Goal)
         {
-            return bad(
-                0,
-                1,
-                "nodes 0 and 1 must be the start and goal milestones".into(),
-            );
+            return bad("nodes 0 and 1 must be the start and goal milestones".into());
         }
         for (i, n) in self.nodes.iter().enumerate().skip(2) {
             match n.kind {
                 NodeKind::Milestone(_) => {
-                    return bad(i, i, format!("node {i} is a second milestone"));
+                    return bad(format!("node {i} is a second milestone"));
                 }
                 NodeKind::Exploring { from, to, .. } => {
                     self.check(from)?;
                     self.check(to)?;
                 }
-                NodeKind::Behaviour { .. } => {}
+                NodeKind::Behaviour { primitive } => {
+                    if self.behaviour(primitive) != Some(i) {
+                        return bad(format!("primitive {primitive} has two behaviour nodes"));
+                    }
+                }
             }
         }
         for (k, e) in self.edges.iter().enumerate() {
@@ -337,7 +338,7 @@ impl TaskGraph {
                 .iter()
                 .any(|o| o.from == e.from && o.to == e.to)
             {
-                return bad(e.from, e.to, "duplicate edge".into());
+                return bad(format!("duplicate edge {} -> {}", e.from, e.to));
             }
         }
         Ok(())
