@@ -510,3 +510,34 @@ fn cli_learn_rollout_graph_end_to_end() {
         "{err}"
     );
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+
+    /// The transformation system is linear and the forcing term scales with
+    /// `g − y_0`: a goal-scaled DoF rolled out to any start/goal is the default
+    /// rollout mapped affinely, and every rollout ends at its goal.
+    #[test]
+    fn rollouts_scale_affinely_with_start_and_goal(
+        y0 in -2.0f64..2.0, amp in 0.2f64..3.0, sign in proptest::bool::ANY, tau in 0.5f64..4.0
+    ) {
+        let d = demo(101, 1.0, 1.0);
+        let dmp = fit_dmp(std::slice::from_ref(&d), &DmpParams::default()).expect("fit");
+        let g = y0 + if sign { amp } else { -amp };
+        let mut start = dmp.start.clone();
+        let mut goal = dmp.goal.clone();
+        start[0] = y0;
+        goal[0] = g;
+        let dt = tau / 100.0;
+        let r = dmp.rollout(&start, &goal, tau, dt).expect("rollout");
+        let base = dmp.rollout_default(0.01).expect("rollout");
+        proptest::prop_assert_eq!(r.time.len(), base.time.len());
+        let k = (g - y0) / (dmp.goal[0] - dmp.start[0]);
+        for t in 0..r.time.len() {
+            let expect = y0 + k * (base.row(t)[0] - dmp.start[0]);
+            proptest::prop_assert!((r.row(t)[0] - expect).abs() < 1e-9 * (1.0 + k.abs()));
+        }
+        let last = r.row(r.time.len() - 1)[0];
+        proptest::prop_assert!((last - g).abs() < 1e-3 * amp);
+    }
+}
