@@ -126,10 +126,13 @@ impl LabelFile {
             return Err(TaskError::Mismatch {
                 path: self.path.clone(),
                 problem: format!(
-                    "{} label rows, but {} has {} data rows",
+                    "{} label rows (last at line {}), but {} has {} data rows (last at line {}); \
+                     a label file needs one row per demonstration row",
                     self.time.len(),
+                    self.time.len() + 1,
                     demo_path.display(),
-                    demo.len()
+                    demo.len(),
+                    demo.len() + 1
                 ),
             });
         }
