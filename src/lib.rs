@@ -12,6 +12,6 @@
 
 pub mod cli;
 pub mod model_file;
-pub mod signal;
 pub mod primitive;
+pub mod signal;
 pub mod task;
