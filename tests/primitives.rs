@@ -541,3 +541,69 @@ proptest::proptest! {
         proptest::prop_assert!((last - g).abs() < 1e-3 * amp);
     }
 }
+
+#[test]
+fn building_blocks_are_exact_where_they_should_be() {
+    use spair::primitive::learn::derivatives;
+    use spair::primitive::{CanonicalSystem, GaussianBasis};
+    // Three-point differences are exact for a parabola, even on a non-uniform grid.
+    let t = vec![0.0, 0.1, 0.25, 0.3, 0.5, 0.9];
+    let y: Vec<f64> = t.iter().map(|t| 3.0 * t * t - 2.0 * t + 1.0).collect();
+    let (dy, ddy) = derivatives(&t, &y);
+    for (k, t) in t.iter().enumerate() {
+        assert!((dy[k] - (6.0 * t - 2.0)).abs() < 1e-12, "dy at {t}");
+        assert!((ddy[k] - 6.0).abs() < 1e-9, "ddy at {t}");
+    }
+    // Normalised features sum to the phase; centres evenly spaced in time.
+    let b = GaussianBasis::new(20, 100f64.ln());
+    let canon = CanonicalSystem::new(100f64.ln());
+    let mut f = vec![0.0; 20];
+    for x in [1.0, 0.5, 0.1, 0.01, 1e-4] {
+        b.features(x, &mut f);
+        assert!((f.iter().sum::<f64>() - x).abs() < 1e-12 * x.max(1e-300));
+    }
+    for (i, c) in b.centres.iter().enumerate() {
+        let t = canon.time_of_phase(*c, 2.0);
+        assert!((t - 2.0 * i as f64 / 19.0).abs() < 1e-12);
+    }
+    assert!((canon.phase(2.0, 2.0) - 0.01).abs() < 1e-15);
+    // Rotation error: 2 log(a * b̄) is the rotation vector b -> a, shortest path.
+    let axis = nalgebra::Vector3::z_axis();
+    let a = nalgebra::UnitQuaternion::from_axis_angle(&axis, 0.7);
+    let b0 = nalgebra::UnitQuaternion::identity();
+    let e = rotation_error(&a, &b0);
+    assert!((e - nalgebra::Vector3::new(0.0, 0.0, 0.7)).norm() < 1e-12);
+    let flipped = nalgebra::UnitQuaternion::new_unchecked(-a.into_inner());
+    assert!((rotation_error(&flipped, &b0) - e).norm() < 1e-12);
+    assert!(quat_from_xyzw(&[0.0, 0.0, 0.0, 0.0]).is_err());
+    assert!(quat_from_xyzw(&[0.0, 0.0, 0.0, f64::NAN]).is_err());
+}
+
+#[test]
+fn cartesian_dmp_generalises_to_a_new_orientation_goal() {
+    let d = pose_demo(201, 2.0, 1.0);
+    let c = CartesianDmp::fit(std::slice::from_ref(&d), &DmpParams::default()).expect("fit");
+    let g = nalgebra::UnitQuaternion::from_euler_angles(0.9, 0.3, -0.5);
+    let gq = spair::primitive::cartesian::quat_to_xyzw(&g);
+    let r = c
+        .rollout(
+            &d.position[0],
+            &d.orientation[0],
+            &[0.0, 0.0, 0.5],
+            &gq,
+            3.0,
+            0.02,
+        )
+        .expect("rollout");
+    let end = quat_from_xyzw(&r.orientation[r.orientation.len() - 1]).expect("q");
+    assert!(
+        rotation_error(&g, &end).norm() < 1e-3,
+        "{}",
+        rotation_error(&g, &end).norm()
+    );
+    for q in &r.orientation {
+        assert!((q.iter().map(|v| v * v).sum::<f64>().sqrt() - 1.0).abs() < 1e-12);
+    }
+    let p = r.position[r.position.len() - 1];
+    assert!((p[2] - 0.5).abs() < 1e-3 && p[0].abs() < 1e-3);
+}
