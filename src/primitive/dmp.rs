@@ -19,7 +19,9 @@
 //! is fitted and rolled out *without* the `(g − y_0)` factor; scaling by a near-zero
 //! amplitude would blow the weights up and mirror or explode the motion for a new
 //! goal (the known ill-conditioning of the 2013 formulation). [`Dmp::goal_scaled`]
-//! records the choice per degree of freedom.
+//! records the choice per degree of freedom. For a goal-scaled degree of freedom a
+//! new goal on the other side of the start mirrors the movement, as in the 2013
+//! formulation.
 
 use super::basis::GaussianBasis;
 use super::canonical::{for_each_step, CanonicalSystem, Step};
