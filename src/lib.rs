@@ -19,4 +19,6 @@ pub mod model_file;
 pub mod plot;
 pub mod segment;
 pub mod robot;
+pub mod primitive;
 pub mod signal;
+pub mod task;

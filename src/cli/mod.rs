@@ -1,5 +1,7 @@
 //! The `spair` command line: one file per subcommand; `main.rs` only calls [`run`].
 
+pub mod primitives;
+
 use clap::{Parser, Subcommand};
 
 mod demo;
@@ -26,6 +28,8 @@ pub enum Command {
     Demo(demo::DemoArgs),
     /// Robot models and kinematics: fk, ik, info, ik-eval.
     Robot(robot::RobotArgs),
+    /// Learn movement primitives and the task graph; roll out; draw the graph.
+    Primitives(primitives::PrimitivesArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -39,5 +43,6 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
         Command::Segment(args) => segment::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Robot(args) => robot::run(args),
+        Command::Primitives(args) => primitives::run(args),
     }
 }
