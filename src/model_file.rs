@@ -20,12 +20,12 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum ModelFileError {
     /// The file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// File concerned.
         path: PathBuf,
-        /// Underlying error.
-        source: std::io::Error,
+        /// Underlying error (displayed in the message, so not chained as a source).
+        error: std::io::Error,
     },
     /// The file is not valid JSON or does not match the schema.
     #[error("{path}: corrupted or not a spair model file: {reason}")]
@@ -88,9 +88,9 @@ pub trait ModelFormat: Serialize + DeserializeOwned {
 
 /// Write `bytes` to `path` atomically (temp file in the same directory, fsync, rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ModelFileError> {
-    let io_err = |source| ModelFileError::Io {
+    let io_err = |error| ModelFileError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -138,9 +138,9 @@ pub fn save<T: ModelFormat>(path: &Path, model: &T) -> Result<(), ModelFileError
 
 /// Read a model of type `T` from `path`, checking its format tag and version.
 pub fn load<T: ModelFormat>(path: &Path) -> Result<T, ModelFileError> {
-    let bytes = std::fs::read(path).map_err(|source| ModelFileError::Io {
+    let bytes = std::fs::read(path).map_err(|error| ModelFileError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     from_slice(path, &bytes)
 }

@@ -5,8 +5,8 @@ pub mod primitives;
 use clap::{Parser, Subcommand};
 
 mod demo;
-mod segment;
 mod robot;
+mod segment;
 
 /// spair: robots that notice when a skill goes wrong, say what went wrong, and recover.
 #[derive(Debug, Parser)]

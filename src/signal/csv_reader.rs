@@ -68,9 +68,9 @@ pub(crate) fn parse_finite(field: &str) -> Result<f64, String> {
 
 /// Read a CSV file according to `spec`.
 pub fn read_csv(path: &Path, spec: &CsvSpec) -> Result<Recording, SignalError> {
-    let file = std::fs::File::open(path).map_err(|source| SignalError::Io {
+    let file = std::fs::File::open(path).map_err(|error| SignalError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     read_csv_from(path, file, spec)
 }

@@ -19,12 +19,12 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum SignalError {
     /// The file could not be opened or read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// File concerned.
         path: PathBuf,
-        /// Underlying error.
-        source: std::io::Error,
+        /// Underlying error (displayed in the message, so not chained as a source).
+        error: std::io::Error,
     },
     /// The file has no header or no data row.
     #[error("{path}: empty file ({what})")]
