@@ -13,8 +13,10 @@
 // Numeric kernels index several arrays with the same subscript, as the equations do.
 #![allow(clippy::needless_range_loop)]
 
+pub mod anomaly;
 pub mod cli;
 pub mod hmm;
+pub mod introspect;
 pub mod model_file;
 pub mod plot;
 pub mod primitive;

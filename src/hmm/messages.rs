@@ -31,6 +31,8 @@ pub struct Emission {
     pub a: Vec<f64>,
     /// Lower Cholesky factor of Σ, row-major d×d.
     pub l: Vec<f64>,
+    /// 1 / diag(L), so the substitution multiplies instead of dividing.
+    pub inv_diag: Vec<f64>,
     /// Normalising constant c.
     pub log_norm: f64,
 }
@@ -57,6 +59,7 @@ impl Emission {
             p,
             a: av,
             l: lv,
+            inv_diag: (0..d).map(|i| 1.0 / sigma_l[(i, i)]).collect(),
             log_norm: -0.5 * (d as f64 * (2.0 * std::f64::consts::PI).ln() + log_det),
         }
     }
@@ -77,7 +80,7 @@ impl Emission {
             for j in 0..i {
                 r -= lrow[j] * scratch[j];
             }
-            let v = r / lrow[i];
+            let v = r * self.inv_diag[i];
             scratch[i] = v;
             quad += v * v;
         }
