@@ -13,12 +13,23 @@ fn filter_matches_batch_likelihood() {
     for dwell in [1, 3] {
         let s = switching_var(4, 600, 3, 3, 40, 90);
         let design = Design::from_rows(&s.data, 3, 2, true).unwrap();
-        let params = HdpVarHmmParams::default().truncation(4).ar_order(2).min_dwell(dwell).iterations(10).burn_in(2).chains(1);
-        let m = fit(std::slice::from_ref(&design), &params, || {}).unwrap().model;
+        let params = HdpVarHmmParams::default()
+            .truncation(4)
+            .ar_order(2)
+            .min_dwell(dwell)
+            .iterations(10)
+            .burn_in(2)
+            .chains(1);
+        let m = fit(std::slice::from_ref(&design), &params, || {})
+            .unwrap()
+            .model;
         let batch = m.log_likelihood(&design).unwrap();
         let curve = loglik_curve(&m, &design, 3).unwrap();
         let online = *curve.last().unwrap();
-        assert!((batch - online).abs() < 1e-6 * batch.abs().max(1.0), "dwell {dwell}: batch {batch} vs online {online}");
+        assert!(
+            (batch - online).abs() < 1e-6 * batch.abs().max(1.0),
+            "dwell {dwell}: batch {batch} vs online {online}"
+        );
         // Pushing raw rows one by one gives the same.
         let mut f = ForwardFilter::new(&m).unwrap();
         for t in 0..600 {
@@ -47,7 +58,11 @@ fn run(seed: u64, n: usize, anomaly_at: Option<usize>) -> Run {
 fn first_alarm(model: &spair::introspect::MonitorModel, r: &Run) -> Option<f64> {
     let mut m = MonitorRunner::new(model).unwrap();
     for t in 0..r.series.len() {
-        if let Some(a) = m.observe(Observation { time: r.series.time[t], skill: &r.skills[t], values: r.series.row(t) }) {
+        if let Some(a) = m.observe(Observation {
+            time: r.series.time[t],
+            skill: &r.skills[t],
+            values: r.series.row(t),
+        }) {
             return Some(a.time);
         }
     }
@@ -58,7 +73,11 @@ fn first_alarm(model: &spair::introspect::MonitorModel, r: &Run) -> Option<f64> 
 fn monitor_quiet_on_nominal_fires_on_anomaly() {
     // Same dynamics (same generator parameters), different noise draws.
     let train_runs: Vec<Run> = (0..9).map(|i| run(100 + i, 500, None)).collect();
-    let params = MonitorParams { iterations: 30, burn_in: 10, ..Default::default() };
+    let params = MonitorParams {
+        iterations: 30,
+        burn_in: 10,
+        ..Default::default()
+    };
     let model = train(&train_runs, &params).unwrap();
     let mut false_alarms = 0;
     for i in 0..6 {
@@ -66,9 +85,15 @@ fn monitor_quiet_on_nominal_fires_on_anomaly() {
             false_alarms += 1;
         }
     }
-    assert!(false_alarms <= 1, "{false_alarms} false alarms on 6 nominal runs");
+    assert!(
+        false_alarms <= 1,
+        "{false_alarms} false alarms on 6 nominal runs"
+    );
     for i in 0..4 {
         let t = first_alarm(&model, &run(300 + i, 500, Some(250))).expect("anomaly not detected");
-        assert!((2.5..4.0).contains(&t), "detected at {t} s, anomaly at 2.5 s");
+        assert!(
+            (2.5..4.0).contains(&t),
+            "detected at {t} s, anomaly at 2.5 s"
+        );
     }
 }

@@ -17,6 +17,7 @@ fn spec(cols: &[&str]) -> CsvSpec {
         columns: Some(cols.iter().map(|s| s.to_string()).collect()),
         time_column: "time".into(),
         label_columns: vec![],
+        text_columns: vec![],
     }
 }
 

@@ -5,6 +5,7 @@ pub mod primitives;
 use clap::{Parser, Subcommand};
 
 mod demo;
+mod monitor;
 mod robot;
 mod segment;
 
@@ -26,6 +27,8 @@ pub enum Command {
     Segment(segment::SegmentArgs),
     /// Generate demonstration data.
     Demo(demo::DemoArgs),
+    /// Log-likelihood anomaly monitor: train, run on a stream, evaluate.
+    Monitor(monitor::MonitorArgs),
     /// Robot models and kinematics: fk, ik, info, ik-eval.
     Robot(robot::RobotArgs),
     /// Learn movement primitives and the task graph; roll out; draw the graph.
@@ -42,6 +45,7 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
         }
         Command::Segment(args) => segment::run(args),
         Command::Demo(args) => demo::run(args),
+        Command::Monitor(args) => monitor::run(args),
         Command::Robot(args) => robot::run(args),
         Command::Primitives(args) => primitives::run(args),
     }

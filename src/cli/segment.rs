@@ -100,6 +100,7 @@ pub fn run(args: SegmentArgs) -> anyhow::Result<std::process::ExitCode> {
         columns: Some(args.columns.clone()),
         time_column: args.time_column.clone(),
         label_columns: args.truth_column.iter().cloned().collect(),
+        text_columns: vec![],
     };
     let recordings = args
         .files

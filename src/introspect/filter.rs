@@ -133,7 +133,8 @@ impl ForwardFilter {
                     self.pred[k * dd + c] = self.alpha[k * dd + c - 1];
                 }
                 let free = self.alpha[k * dd + dd - 1];
-                self.pred[k * dd + dd - 1] = self.alpha[k * dd + dd - 2] + free * self.tr.pi[k * l + k];
+                self.pred[k * dd + dd - 1] =
+                    self.alpha[k * dd + dd - 2] + free * self.tr.pi[k * l + k];
                 let mut enter = 0.0;
                 for j in 0..l {
                     if j != k {
@@ -153,7 +154,11 @@ impl ForwardFilter {
                 c += v;
             }
         }
-        let log_c = if c > 0.0 { mx + c.ln() } else { f64::NEG_INFINITY };
+        let log_c = if c > 0.0 {
+            mx + c.ln()
+        } else {
+            f64::NEG_INFINITY
+        };
         if c > 0.0 {
             self.alpha.iter_mut().for_each(|v| *v /= c);
         }

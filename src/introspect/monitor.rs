@@ -84,7 +84,9 @@ impl MonitorParams {
         if self.downsample < 1 || self.window < 1 {
             return bad("downsample and window must be ≥ 1");
         }
-        self.hmm_params(0).check().map_err(|e| IntrospectError::Params(e.to_string()))?;
+        self.hmm_params(0)
+            .check()
+            .map_err(|e| IntrospectError::Params(e.to_string()))?;
         Ok(())
     }
 
@@ -164,7 +166,11 @@ fn design_of(std: &Standardizer, s: &TimeSeries, p: &MonitorParams) -> Result<De
 }
 
 /// Cumulative log-likelihood curve `L_0, L_1, …` of a design under `model`.
-pub fn loglik_curve(model: &HdpVarHmm, design: &Design, d: usize) -> Result<Vec<f64>, IntrospectError> {
+pub fn loglik_curve(
+    model: &HdpVarHmm,
+    design: &Design,
+    d: usize,
+) -> Result<Vec<f64>, IntrospectError> {
     let mut f = ForwardFilter::new(model)?;
     let mut out = Vec::with_capacity(design.n);
     // Feed the r conditioning samples, then the targets.
@@ -183,7 +189,9 @@ pub fn loglik_curve(model: &HdpVarHmm, design: &Design, d: usize) -> Result<Vec<
 /// Train a monitor on nominal runs.
 pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, IntrospectError> {
     params.check()?;
-    let first = runs.first().ok_or_else(|| IntrospectError::Data("no training run".into()))?;
+    let first = runs
+        .first()
+        .ok_or_else(|| IntrospectError::Data("no training run".into()))?;
     let series: Vec<TimeSeries> = runs.iter().map(|r| r.series.clone()).collect();
     let standardizer = Standardizer::fit(&series).map_err(IntrospectError::Data)?;
     let d = first.series.dim();
@@ -227,7 +235,12 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
         order.shuffle(&mut StdRng::seed_from_u64(params.seed ^ si as u64));
         let mut curves = Vec::new();
         for fold in 0..params.folds {
-            let held: Vec<usize> = order.iter().copied().skip(fold).step_by(params.folds).collect();
+            let held: Vec<usize> = order
+                .iter()
+                .copied()
+                .skip(fold)
+                .step_by(params.folds)
+                .collect();
             let train_set: Vec<Design> = (0..designs.len())
                 .filter(|i| !held.contains(i))
                 .map(|i| designs[i].clone())
@@ -238,7 +251,8 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
                 curves.push(loglik_curve(&fitted.model, &designs[i], d)?);
             }
         }
-        let curve = ThresholdCurve::fit(&curves).map_err(|e| IntrospectError::Data(format!("skill `{skill}`: {e}")))?;
+        let curve = ThresholdCurve::fit(&curves)
+            .map_err(|e| IntrospectError::Data(format!("skill `{skill}`: {e}")))?;
         let fitted = fit(&designs, &params.hmm_params((si * 100) as u64), || {})?;
         out.push(SkillMonitor {
             skill,
@@ -380,7 +394,9 @@ impl Detector for MonitorRunner<'_> {
         filter.push(&self.block)?;
         let step = filter.steps() - 1;
         let loglik = filter.cumulative();
-        let threshold = self.model.skills[si].curve.threshold(step, self.model.params.c);
+        let threshold = self.model.skills[si]
+            .curve
+            .threshold(step, self.model.params.c);
         self.status = Some(MonitorStatus {
             skill: si,
             step,

@@ -19,6 +19,8 @@ pub struct CsvSpec {
     /// Optional integer label columns to read beside the signals (ground truth,
     /// skill). A label may be any integer, including -1 for "undefined".
     pub label_columns: Vec<String>,
+    /// Optional free-text columns (e.g. a skill name), read verbatim.
+    pub text_columns: Vec<String>,
 }
 
 impl Default for CsvSpec {
@@ -27,6 +29,7 @@ impl Default for CsvSpec {
             columns: None,
             time_column: "time".into(),
             label_columns: Vec::new(),
+            text_columns: Vec::new(),
         }
     }
 }
@@ -40,6 +43,8 @@ pub struct Recording {
     pub series: TimeSeries,
     /// One vector per requested label column, in [`CsvSpec::label_columns`] order.
     pub labels: Vec<Vec<i64>>,
+    /// One vector per requested text column, in [`CsvSpec::text_columns`] order.
+    pub texts: Vec<Vec<String>>,
 }
 
 fn index_of(path: &Path, header: &[String], name: &str) -> Result<usize, SignalError> {
@@ -111,6 +116,11 @@ pub fn read_csv_from<R: std::io::Read>(
         .iter()
         .map(|c| index_of(path, &header, c))
         .collect::<Result<_, _>>()?;
+    let text_idx: Vec<usize> = spec
+        .text_columns
+        .iter()
+        .map(|c| index_of(path, &header, c))
+        .collect::<Result<_, _>>()?;
     let columns: Vec<String> = match &spec.columns {
         Some(c) if c.is_empty() => {
             return Err(SignalError::Mismatch {
@@ -122,7 +132,7 @@ pub fn read_csv_from<R: std::io::Read>(
         None => header
             .iter()
             .enumerate()
-            .filter(|(i, _)| *i != time_idx && !label_idx.contains(i))
+            .filter(|(i, _)| *i != time_idx && !label_idx.contains(i) && !text_idx.contains(i))
             .map(|(_, h)| h.clone())
             .collect(),
     };
@@ -134,6 +144,7 @@ pub fn read_csv_from<R: std::io::Read>(
     let mut time = Vec::new();
     let mut data = Vec::new();
     let mut labels: Vec<Vec<i64>> = vec![Vec::new(); label_idx.len()];
+    let mut texts: Vec<Vec<String>> = vec![Vec::new(); text_idx.len()];
     let mut record = csv::StringRecord::new();
     loop {
         match rdr.read_record(&mut record) {
@@ -178,6 +189,9 @@ pub fn read_csv_from<R: std::io::Read>(
             })?;
             labels[k].push(v);
         }
+        for (k, &ti) in text_idx.iter().enumerate() {
+            texts[k].push(record[ti].trim().to_string());
+        }
     }
     if time.is_empty() {
         return Err(SignalError::Empty {
@@ -193,5 +207,6 @@ pub fn read_csv_from<R: std::io::Read>(
         path: path.to_path_buf(),
         series,
         labels,
+        texts,
     })
 }

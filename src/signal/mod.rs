@@ -7,10 +7,12 @@
 mod csv_reader;
 mod features;
 mod standardize;
+mod stream;
 
 pub use csv_reader::{read_csv, CsvSpec, Recording};
 pub use features::{imp_features, imp_features_row, ImpFeatureInput, IMP_FEATURE_NAMES};
 pub use standardize::Standardizer;
+pub use stream::{StreamParser, StreamRow};
 
 use std::path::PathBuf;
 
