@@ -1,0 +1,72 @@
+//! `spair monitor` end to end: training, a stream with bad rows, a mismatched stream.
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn spair() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_spair"))
+}
+
+#[test]
+fn train_then_stream_with_bad_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("d");
+    assert!(spair()
+        .args(["demo", "synth", "--sequences", "6", "--samples", "400", "--dim", "2", "--modes", "2", "--out"])
+        .arg(&data)
+        .status()
+        .unwrap()
+        .success());
+    let files: Vec<_> = (0..6).map(|i| data.join(format!("synth-{i:02}.csv"))).collect();
+    let model = dir.path().join("monitor.json");
+    let o = spair()
+        .args(["monitor", "train"])
+        .args(&files[..5])
+        .args(["--columns", "y0,y1", "--iterations", "30", "--out"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    // Stream the held-out file through stdin with two corrupt rows inserted.
+    let text = std::fs::read_to_string(&files[5]).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines.insert(10, "0.0999,abc,1,0");
+    lines.insert(20, "1,2");
+    let mut child = spair()
+        .args(["monitor", "run", "--model"])
+        .arg(&model)
+        .args(["-", "--trace"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all((lines.join("\n") + "\n").as_bytes()).unwrap();
+    let o = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(stderr.matches("\"type\":\"error\"").count(), 2, "{stderr}");
+    assert!(stderr.contains("\"line\":11"), "{stderr}");
+    let summary: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    assert_eq!(summary["type"], "summary");
+    assert_eq!(summary["processed"], 400, "every valid row is processed");
+    assert_eq!(summary["errors"], 2);
+    let samples = stdout.matches("\"type\":\"sample\"").count();
+    assert!(samples >= 390, "{samples} trace lines");
+
+    // A stream whose columns differ from the model's is refused clearly.
+    let mut child = spair()
+        .args(["monitor", "run", "--model"])
+        .arg(&model)
+        .arg("-")
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(b"time,q,y1\n0,1,2\n").unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no column `y0`"));
+}
