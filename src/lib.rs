@@ -15,6 +15,7 @@
 
 pub mod cli;
 pub mod hmm;
+pub mod introspect;
 pub mod model_file;
 pub mod plot;
 pub mod segment;

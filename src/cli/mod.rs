@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 
 mod demo;
+mod diagnose;
 mod segment;
 
 /// spair: robots that notice when a skill goes wrong, say what went wrong, and recover.
@@ -23,6 +24,8 @@ pub enum Command {
     Segment(segment::SegmentArgs),
     /// Generate demonstration data.
     Demo(demo::DemoArgs),
+    /// Anomaly diagnosis: one sticky HDP-VAR-HMM per anomaly type.
+    Diagnose(diagnose::DiagnoseArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -35,5 +38,6 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
         }
         Command::Segment(args) => segment::run(args),
         Command::Demo(args) => demo::run(args),
+        Command::Diagnose(args) => diagnose::run(args),
     }
 }

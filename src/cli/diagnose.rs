@@ -1,0 +1,483 @@
+//! `spair diagnose`: train, run and evaluate the anomaly diagnoser
+//! ([`crate::introspect::diagnoser`]).
+//!
+//! Every window is one CSV file. Its anomaly type comes from exactly one of
+//! `--label-column` (an integer column, constant over the window), `--labels`
+//! (a CSV file with columns `file,label`), `--label-match SUBSTRING=LABEL`
+//! (the first substring found in the file name wins) or `--label-from-dir`
+//! (the name of the file's directory).
+
+use crate::hmm::HdpVarHmmParams;
+use crate::introspect::cv::ConfusionReport;
+use crate::introspect::diagnoser::{evaluate, Diagnoser, DiagnoserOptions, LabelledWindow};
+use crate::model_file;
+use crate::signal::{read_csv, CsvSpec};
+use anyhow::{bail, Context};
+use clap::{Args, Subcommand};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `spair diagnose`.
+#[derive(Debug, Args)]
+pub struct DiagnoseArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub action: DiagnoseAction,
+}
+
+/// `spair diagnose` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum DiagnoseAction {
+    /// Fit one sticky HDP-VAR-HMM per anomaly type on labelled windows.
+    Train(TrainArgs),
+    /// Diagnose windows with a trained diagnoser (JSON lines).
+    Run(RunArgs),
+    /// Stratified k-fold evaluation of the diagnoser beside linfa baselines.
+    Eval(EvalArgs),
+}
+
+/// Where the label of each window comes from (exactly one).
+#[derive(Debug, Args)]
+#[group(required = true, multiple = false)]
+pub struct LabelSource {
+    /// Integer label column in each file (must be constant over the window).
+    #[arg(long)]
+    pub label_column: Option<String>,
+    /// CSV file with columns `file,label`; `file` is the path as given on the
+    /// command line or just the file name.
+    #[arg(long)]
+    pub labels: Option<PathBuf>,
+    /// `SUBSTRING=LABEL` rules on the file name, comma separated or repeated; the
+    /// first rule whose substring occurs wins.
+    #[arg(long, value_delimiter = ',')]
+    pub label_match: Vec<String>,
+    /// Use the name of each file's directory as its label.
+    #[arg(long)]
+    pub label_from_dir: bool,
+}
+
+/// Data and model options shared by `train` and `eval`.
+#[derive(Debug, Args)]
+pub struct FitArgs {
+    /// Window CSV files (one window each).
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// How each window is labelled.
+    #[command(flatten)]
+    pub labels: LabelSource,
+    /// Signal columns, comma separated.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub columns: Vec<String>,
+    /// Time column.
+    #[arg(long, default_value = "time")]
+    pub time_column: String,
+    /// Average blocks of this many samples before fitting and scoring.
+    #[arg(long, default_value_t = 1)]
+    pub downsample: usize,
+    /// Weak-limit truncation L of every class model (10 as in the IMP papers).
+    #[arg(long, default_value_t = 10)]
+    pub truncation: usize,
+    /// VAR order r.
+    #[arg(long, default_value_t = 1)]
+    pub ar_order: usize,
+    /// Gibbs iterations per chain.
+    #[arg(long, default_value_t = 100)]
+    pub iterations: usize,
+    /// Burn-in iterations.
+    #[arg(long, default_value_t = 30)]
+    pub burn_in: usize,
+    /// Chains per class model.
+    #[arg(long, default_value_t = 2)]
+    pub chains: usize,
+    /// Random seed (sampler, calibration folds, CV folds).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Do not standardise the columns.
+    #[arg(long)]
+    pub no_standardize: bool,
+    /// Unknown rule: margin below a class's lowest calibration score, in units of
+    /// max(sd, --unknown-sd-floor) of those scores.
+    #[arg(long, default_value_t = 3.0)]
+    pub unknown_margin: f64,
+    /// Unknown rule: floor of the score spread (nats per sample).
+    #[arg(long, default_value_t = 0.5)]
+    pub unknown_sd_floor: f64,
+    /// Folds for the out-of-fold calibration scores.
+    #[arg(long, default_value_t = 3)]
+    pub calibration_folds: usize,
+}
+
+/// Arguments of `spair diagnose train`.
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// Data and model options.
+    #[command(flatten)]
+    pub fit: FitArgs,
+    /// Output model file.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Arguments of `spair diagnose run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The diagnoser model file.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Window CSV files.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Write the JSON lines here instead of standard output.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Arguments of `spair diagnose eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// Data and model options.
+    #[command(flatten)]
+    pub fit: FitArgs,
+    /// Number of stratified folds.
+    #[arg(long)]
+    pub cv: usize,
+    /// Write the full report (JSON) here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Run `spair diagnose`.
+pub fn run(args: DiagnoseArgs) -> anyhow::Result<std::process::ExitCode> {
+    match args.action {
+        DiagnoseAction::Train(a) => train(a),
+        DiagnoseAction::Run(a) => run_model(a),
+        DiagnoseAction::Eval(a) => eval(a),
+    }
+}
+
+fn params_and_options(a: &FitArgs) -> anyhow::Result<(HdpVarHmmParams, DiagnoserOptions)> {
+    let params = HdpVarHmmParams::default()
+        .truncation(a.truncation)
+        .ar_order(a.ar_order)
+        .iterations(a.iterations)
+        .burn_in(a.burn_in)
+        .chains(a.chains)
+        .seed(a.seed)
+        .check()?;
+    let options = DiagnoserOptions {
+        standardize: !a.no_standardize,
+        downsample: a.downsample,
+        calibration_folds: a.calibration_folds,
+        unknown_margin: a.unknown_margin,
+        unknown_sd_floor: a.unknown_sd_floor,
+    };
+    options.check()?;
+    Ok((params, options))
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| p.display().to_string())
+}
+
+/// Read the `file,label` table.
+fn read_label_table(path: &Path) -> anyhow::Result<Vec<(String, String)>> {
+    let mut rdr = csv::Reader::from_path(path)
+        .with_context(|| format!("reading labels {}", path.display()))?;
+    let header = rdr.headers()?.clone();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h.trim() == name)
+            .with_context(|| {
+                format!(
+                    "{}: line 1: needs columns `file` and `label`, has {:?}",
+                    path.display(),
+                    header.iter().collect::<Vec<_>>()
+                )
+            })
+    };
+    let (fi, li) = (col("file")?, col("label")?);
+    let mut out = Vec::new();
+    for (i, rec) in rdr.records().enumerate() {
+        let rec = rec.with_context(|| format!("{}: line {}", path.display(), i + 2))?;
+        let (Some(f), Some(l)) = (rec.get(fi), rec.get(li)) else {
+            bail!("{}: line {}: missing field", path.display(), i + 2);
+        };
+        out.push((f.trim().to_string(), l.trim().to_string()));
+    }
+    Ok(out)
+}
+
+/// Read every file and label it.
+fn read_windows(a: &FitArgs) -> anyhow::Result<Vec<LabelledWindow>> {
+    let src = &a.labels;
+    let spec = CsvSpec {
+        columns: Some(a.columns.clone()),
+        time_column: a.time_column.clone(),
+        label_columns: src.label_column.iter().cloned().collect(),
+    };
+    let table = match &src.labels {
+        Some(p) => Some(read_label_table(p)?),
+        None => None,
+    };
+    let rules: Vec<(String, String)> = src
+        .label_match
+        .iter()
+        .map(|r| {
+            r.split_once('=')
+                .map(|(s, l)| (s.to_string(), l.trim().to_string()))
+                .filter(|(s, l)| !s.is_empty() && !l.is_empty())
+                .with_context(|| format!("--label-match `{r}`: expected SUBSTRING=LABEL"))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut windows = Vec::with_capacity(a.files.len());
+    for f in &a.files {
+        let rec = read_csv(f, &spec)?;
+        let name = f.display().to_string();
+        let label = if let Some(col) = &src.label_column {
+            let v = &rec.labels[0];
+            let first = v[0];
+            if let Some(other) = v.iter().find(|&&x| x != first) {
+                bail!(
+                    "{name}: label column `{col}` holds {first} and {other}; a window has one label"
+                );
+            }
+            first.to_string()
+        } else if let Some(t) = &table {
+            let by_path: Vec<&(String, String)> = t.iter().filter(|(p, _)| *p == name).collect();
+            let hits = if by_path.is_empty() {
+                t.iter().filter(|(p, _)| *p == file_name(f)).collect()
+            } else {
+                by_path
+            };
+            match hits.as_slice() {
+                [one] => one.1.clone(),
+                [] => bail!(
+                    "{name}: no row for this file in {} (match by path or file name)",
+                    src.labels.as_deref().unwrap_or(Path::new("")).display()
+                ),
+                _ => bail!("{name}: several rows match this file in the labels table"),
+            }
+        } else if !rules.is_empty() {
+            let n = file_name(f);
+            match rules.iter().find(|(s, _)| n.contains(s.as_str())) {
+                Some((_, l)) => l.clone(),
+                None => bail!("{name}: no --label-match rule matches the file name"),
+            }
+        } else {
+            f.parent()
+                .and_then(|p| p.file_name())
+                .map(|s| s.to_string_lossy().into_owned())
+                .with_context(|| format!("{name}: no directory name to use as label"))?
+        };
+        windows.push(LabelledWindow {
+            name,
+            series: rec.series,
+            label,
+        });
+    }
+    Ok(windows)
+}
+
+fn class_counts(windows: &[LabelledWindow]) -> String {
+    let mut names: Vec<&str> = windows.iter().map(|w| w.label.as_str()).collect();
+    names.sort();
+    names.dedup();
+    names
+        .iter()
+        .map(|n| format!("{n} ({})", windows.iter().filter(|w| w.label == *n).count()))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn train(a: TrainArgs) -> anyhow::Result<std::process::ExitCode> {
+    let (params, options) = params_and_options(&a.fit)?;
+    let windows = read_windows(&a.fit)?;
+    let start = Instant::now();
+    let model = Diagnoser::train(&windows, &a.fit.time_column, &params, &options)?;
+    model_file::save(&a.out, &model)?;
+    println!(
+        "trained {} classes on {} windows in {:.1} s: {}",
+        model.classes.len(),
+        windows.len(),
+        start.elapsed().as_secs_f64(),
+        class_counts(&windows)
+    );
+    println!(
+        "calibration: {} ({} folds), λ = {:.3}, log loss {:.3}, accuracy {:.3}",
+        model.calibration.method,
+        model.calibration.folds,
+        model.calibration.inverse_temperature,
+        model.calibration.log_loss,
+        model.calibration.accuracy
+    );
+    for c in &model.classes {
+        println!(
+            "  {:<24} {:>3} windows, scores min {:.3} mean {:.3} sd {:.3}, unknown below {:.3}",
+            c.label, c.windows, c.score_min, c.score_mean, c.score_sd, c.unknown_threshold
+        );
+    }
+    println!("wrote {}", a.out.display());
+    Ok(std::process::ExitCode::SUCCESS)
+}
+
+fn run_model(a: RunArgs) -> anyhow::Result<std::process::ExitCode> {
+    let model: Diagnoser = model_file::load(&a.model)?;
+    model.validate()?;
+    let spec = CsvSpec {
+        columns: Some(model.columns.clone()),
+        time_column: model.time_column.clone(),
+        label_columns: Vec::new(),
+    };
+    let names = model.class_names();
+    let mut out = String::new();
+    for f in &a.files {
+        let rec = read_csv(f, &spec)?;
+        let name = f.display().to_string();
+        let d = model.diagnose(&name, &rec.series)?;
+        let ll: serde_json::Map<String, serde_json::Value> = names
+            .iter()
+            .zip(&d.scores)
+            .map(|(n, s)| (n.clone(), json!(s)))
+            .collect();
+        let pr: serde_json::Map<String, serde_json::Value> = names
+            .iter()
+            .zip(&d.probabilities)
+            .map(|(n, p)| (n.clone(), json!(p)))
+            .collect();
+        let line = json!({
+            "file": name,
+            "label": d.label.as_deref().unwrap_or("unknown"),
+            "best_class": d.best_class,
+            "confidence": d.confidence,
+            "samples": d.samples,
+            "log_likelihood_per_sample": ll,
+            "probabilities": pr,
+        });
+        out.push_str(&serde_json::to_string(&line)?);
+        out.push('\n');
+    }
+    match &a.out {
+        Some(p) => model_file::write_atomic(p, out.as_bytes())?,
+        None => print!("{out}"),
+    }
+    Ok(std::process::ExitCode::SUCCESS)
+}
+
+fn summary_row(name: &str, r: &ConfusionReport) -> String {
+    format!(
+        "{:<32} {:>8.3} {:>9.3} {:>8}",
+        name, r.accuracy, r.macro_f1, r.abstained
+    )
+}
+
+fn eval(a: EvalArgs) -> anyhow::Result<std::process::ExitCode> {
+    let (params, options) = params_and_options(&a.fit)?;
+    let windows = read_windows(&a.fit)?;
+    let start = Instant::now();
+    let report = evaluate(
+        &windows,
+        &a.fit.time_column,
+        &params,
+        &options,
+        a.cv,
+        a.fit.seed,
+    )?;
+    let wall = start.elapsed().as_secs_f64();
+    println!(
+        "{}-fold stratified CV (seed {}) on {} windows: {}  [{:.1} s]",
+        a.cv,
+        a.fit.seed,
+        windows.len(),
+        class_counts(&windows),
+        wall
+    );
+    let methods: [(&str, &ConfusionReport); 4] = [
+        ("HMM diagnoser (unknown rule)", &report.hmm),
+        ("HMM diagnoser (forced choice)", &report.hmm_forced),
+        ("logistic regression (linfa)", &report.logistic),
+        ("RBF SVM one-vs-rest (linfa)", &report.svm),
+    ];
+    println!(
+        "{:<32} {:>8} {:>9} {:>8}",
+        "method", "accuracy", "macro F1", "unknown"
+    );
+    for (n, r) in methods {
+        println!("{}", summary_row(n, r));
+    }
+    println!(
+        "HMM calibrated log loss (held out): {:.3} nats",
+        report.hmm_log_loss
+    );
+    println!();
+    let w = report
+        .classes
+        .iter()
+        .map(|c| c.len())
+        .max()
+        .unwrap_or(5)
+        .max(5);
+    print!("{:<w$} {:>4}", "class", "n");
+    for h in ["HMM", "HMM forced", "logistic", "SVM"] {
+        print!(" | {h:^16}");
+    }
+    println!();
+    print!("{:<w$} {:>4}", "", "");
+    for _ in 0..4 {
+        print!(" | {:>4} {:>5} {:>5}", "P", "R", "F1");
+    }
+    println!();
+    for (i, c) in report.classes.iter().enumerate() {
+        print!("{c:<w$} {:>4}", report.hmm.per_class[i].support);
+        for (_, r) in methods {
+            let s = &r.per_class[i];
+            print!(" | {:>4.2} {:>5.2} {:>5.2}", s.precision, s.recall, s.f1);
+        }
+        println!();
+    }
+    for (n, r) in methods {
+        println!("\nconfusion matrix, {n}:");
+        print!("{}", r.matrix_table());
+    }
+    println!("\nper window (held out):");
+    let nw = report
+        .windows
+        .iter()
+        .map(|o| file_name(Path::new(&o.window)).len())
+        .max()
+        .unwrap_or(6);
+    println!(
+        "{:<nw$} {:<w$} {:<w$} {:>6} {:<w$} {:<w$}",
+        "window", "truth", "HMM", "conf", "logistic", "SVM"
+    );
+    for o in &report.windows {
+        println!(
+            "{:<nw$} {:<w$} {:<w$} {:>6.3} {:<w$} {:<w$}",
+            file_name(Path::new(&o.window)),
+            o.truth,
+            o.diagnosis.label.as_deref().unwrap_or("unknown"),
+            o.diagnosis.confidence,
+            o.logistic,
+            o.svm
+        );
+    }
+    if let Some(p) = &a.out {
+        let doc = json!({
+            "spair_version": env!("CARGO_PKG_VERSION"),
+            "command": "diagnose eval",
+            "files": a.fit.files,
+            "columns": a.fit.columns,
+            "seed": a.fit.seed,
+            "params": params,
+            "options": options,
+            "wall_seconds": wall,
+            "report": report,
+        });
+        model_file::write_atomic(p, &serde_json::to_vec_pretty(&doc)?)?;
+        println!("wrote {}", p.display());
+    }
+    Ok(std::process::ExitCode::SUCCESS)
+}
