@@ -102,6 +102,7 @@ fn held_out_synthetic_windows_are_classified() {
         }
     }
     let acc = correct as f64 / total as f64;
+    eprintln!("held-out synthetic accuracy {acc} ({correct}/{total})");
     assert!(acc >= 0.9, "held-out accuracy {acc} ({correct}/{total})");
 }
 
@@ -315,4 +316,14 @@ fn cli_train_run_eval() {
     let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     assert_eq!(doc["report"]["k"], 3);
     assert_eq!(doc["report"]["windows"].as_array().unwrap().len(), 9);
+}
+
+#[test]
+fn tare_removes_the_initial_offset() {
+    use spair::introspect::diagnoser::tare;
+    let s = series(vec![3.0, 1.0, 5.0, 1.0, 7.0, 2.0, 9.0, 4.0], &["a", "b"]);
+    // Samples at 0, 0.01, 0.02, 0.03 s: the first 0.015 s hold two samples.
+    let t = tare(&s, 0.015);
+    assert_eq!(t.data, vec![-1.0, 0.0, 1.0, 0.0, 3.0, 1.0, 5.0, 3.0]);
+    assert_eq!(tare(&s, 0.0), s);
 }

@@ -103,6 +103,11 @@ pub struct FitArgs {
     /// Unknown rule: floor of the score spread (nats per sample).
     #[arg(long, default_value_t = 0.5)]
     pub unknown_sd_floor: f64,
+    /// Subtract each column's mean over the first SECONDS of every window (sensor
+    /// tare; 0 = off). Removes constant biases such as the simulated HIRO trials'
+    /// free-space force offset.
+    #[arg(long, default_value_t = 0.0, value_name = "SECONDS")]
+    pub tare: f64,
     /// Folds for the out-of-fold calibration scores.
     #[arg(long, default_value_t = 3)]
     pub calibration_folds: usize,
@@ -171,6 +176,7 @@ fn params_and_options(a: &FitArgs) -> anyhow::Result<(HdpVarHmmParams, Diagnoser
         calibration_folds: a.calibration_folds,
         unknown_margin: a.unknown_margin,
         unknown_sd_floor: a.unknown_sd_floor,
+        tare_s: a.tare,
     };
     options.check()?;
     Ok((params, options))
@@ -310,7 +316,7 @@ fn train(a: TrainArgs) -> anyhow::Result<std::process::ExitCode> {
         "calibration: {} ({} folds), λ = {:.3}, log loss {:.3}, accuracy {:.3}",
         model.calibration.method,
         model.calibration.folds,
-        model.calibration.inverse_temperature,
+        model.calibration.exponent,
         model.calibration.log_loss,
         model.calibration.accuracy
     );

@@ -14,17 +14,24 @@
 //! share one standardiser (fitted on all training windows), so the Jacobian of the
 //! transform is the same constant for every class and cancels in every comparison.
 //!
-//! **Calibrated confidence.** `p(c | x) = softmax_c(λ · s_c(x))`. The exact Bayes
-//! posterior would use `λ = n`, which is absurdly over-confident for misspecified
-//! models; instead the inverse temperature λ is fitted by maximum likelihood on
-//! **out-of-fold** scores of the training windows: with `k_cal` = min(3, smallest
-//! class size) stratified folds, the class models are refitted without each fold
-//! and score its windows. λ maximises `Σ_i Σ_c t_ic log p(c | x_i)` with targets
-//! smoothed as `t_ic = 1 − ε` for the true class and `ε / (C − 1)` otherwise,
-//! `ε = 1 / (N + C)` (a Laplace-style pseudo-count) — without it the maximum
-//! likelihood λ is infinite as soon as the training windows are perfectly separated,
-//! which small data sets often are. The objective is concave in λ; it is maximised by
-//! golden-section search over log λ ∈ [log 1e−4, log 1e4]. If some class has a single
+//! **Calibrated confidence.** The exact Bayes posterior, `softmax_c(n · s_c)`, is
+//! absurdly over-confident for misspecified models, and a plain temperature,
+//! `softmax_c(λ · s_c)`, fits badly too: the per-sample gaps `Δ_c = max_j s_j − s_c`
+//! are heavy-tailed (on the HIRO data from a few nats per sample between the two
+//! simulated failure types to 10³ between simulated and real trials), so one λ
+//! is either far too flat for the small gaps or far too sharp for the large ones.
+//! spair therefore compresses the gaps logarithmically:
+//! `p(c | x) ∝ (1 + Δ_c(x))^(−λ)`, i.e. `softmax_c(−λ · ln(1 + Δ_c))` (a
+//! power-law odds ratio; Δ in nats per sample). The exponent λ is fitted by maximum
+//! likelihood on **out-of-fold** scores of the training windows: with `k_cal` =
+//! min(3, smallest class size) stratified folds, the class models are refitted
+//! without each fold and score its windows. λ maximises `Σ_i Σ_c t_ic log p(c | x_i)`
+//! with targets smoothed as `t_ic = 1 − ε` for the true class and `ε / (C − 1)`
+//! otherwise, `ε = 1 / (N + C)` (a Laplace-style pseudo-count) — without it the
+//! maximum likelihood λ is infinite as soon as the training windows are perfectly
+//! separated, which small data sets often are. The logits are linear in λ, so the
+//! objective is concave; it is maximised by golden-section search over
+//! log λ ∈ [log 1e−3, log 1e3]. If some class has a single
 //! window, out-of-fold scores are impossible and the in-sample scores of the final
 //! models are used instead (recorded as `in-sample` in the model file; expect
 //! over-confidence).
@@ -114,6 +121,12 @@ pub struct DiagnoserOptions {
     pub unknown_margin: f64,
     /// Unknown rule: floor of the score spread, nats per sample.
     pub unknown_sd_floor: f64,
+    /// Tare: subtract from every column its mean over the first `tare_s` seconds
+    /// of the window (0 = off), as a force/torque sensor is zeroed before a skill.
+    /// Removes constant sensor biases (e.g. the ≈2.5 N free-space reading of the
+    /// simulated HIRO trials) so that types are told apart by what happens, not by
+    /// the offset.
+    pub tare_s: f64,
 }
 
 impl Default for DiagnoserOptions {
@@ -124,6 +137,7 @@ impl Default for DiagnoserOptions {
             calibration_folds: 3,
             unknown_margin: 3.0,
             unknown_sd_floor: 0.5,
+            tare_s: 0.0,
         }
     }
 }
@@ -145,6 +159,9 @@ impl DiagnoserOptions {
         }
         if !(self.unknown_sd_floor.is_finite() && self.unknown_sd_floor >= 0.0) {
             return bad("unknown_sd_floor", "must be finite and ≥ 0");
+        }
+        if !(self.tare_s.is_finite() && self.tare_s >= 0.0) {
+            return bad("tare_s", "must be finite and ≥ 0");
         }
         Ok(())
     }
@@ -176,8 +193,8 @@ pub struct Calibration {
     pub method: String,
     /// Folds used for the out-of-fold scores (0 for in-sample).
     pub folds: usize,
-    /// Inverse temperature λ of `softmax(λ · s)`.
-    pub inverse_temperature: f64,
+    /// Exponent λ of `p_c ∝ (1 + Δ_c)^(−λ)` ([`calibrated_probabilities`]).
+    pub exponent: f64,
     /// Label smoothing ε of the calibration targets.
     pub smoothing: f64,
     /// Mean negative log-probability of the true class on the calibration scores.
@@ -245,16 +262,19 @@ pub struct LabelledWindow {
     pub label: String,
 }
 
-/// Softmax of `lambda * s` (entries that are −inf get probability 0).
-pub fn softmax_scaled(s: &[f64], lambda: f64) -> Vec<f64> {
-    let m = s
-        .iter()
-        .map(|v| lambda * v)
-        .fold(f64::NEG_INFINITY, f64::max);
+/// Calibrated class probabilities from per-sample scores:
+/// `p_c ∝ (1 + Δ_c)^(−λ)` with `Δ_c = max_j s_j − s_c` (see the module docs).
+/// A score of −inf gets probability 0; if every score is −inf the result is uniform.
+pub fn calibrated_probabilities(s: &[f64], lambda: f64) -> Vec<f64> {
+    let m = s.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     if !m.is_finite() {
         return vec![1.0 / s.len().max(1) as f64; s.len()];
     }
-    let e: Vec<f64> = s.iter().map(|v| (lambda * v - m).exp()).collect();
+    // Logits ≤ 0 with the best class at exactly 0, so the sum is ≥ 1.
+    let e: Vec<f64> = s
+        .iter()
+        .map(|v| (-lambda * (m - v).ln_1p()).exp())
+        .collect();
     let z: f64 = e.iter().sum();
     e.iter().map(|v| v / z).collect()
 }
@@ -267,7 +287,7 @@ fn calibration_objective(scores: &[Vec<f64>], truth: &[usize], eps: f64, lambda:
         .iter()
         .zip(truth)
         .map(|(s, &t)| {
-            let p = softmax_scaled(s, lambda);
+            let p = calibrated_probabilities(s, lambda);
             (0..c)
                 .map(|j| {
                     let w = if j == t { 1.0 - eps } else { off };
@@ -282,15 +302,15 @@ fn calibration_objective(scores: &[Vec<f64>], truth: &[usize], eps: f64, lambda:
         .sum()
 }
 
-/// Fit the inverse temperature λ (see the module docs): returns (λ, ε).
-pub fn fit_inverse_temperature(scores: &[Vec<f64>], truth: &[usize]) -> (f64, f64) {
+/// Fit the calibration exponent λ (see the module docs): returns (λ, ε).
+pub fn fit_calibration(scores: &[Vec<f64>], truth: &[usize]) -> (f64, f64) {
     let c = scores.first().map_or(0, |s| s.len());
     if c < 2 || scores.is_empty() {
         return (1.0, 0.0);
     }
     let eps = 1.0 / (scores.len() + c) as f64;
     let f = |u: f64| calibration_objective(scores, truth, eps, u.exp());
-    let (mut a, mut b) = (1e-4f64.ln(), 1e4f64.ln());
+    let (mut a, mut b) = (1e-3f64.ln(), 1e3f64.ln());
     let g = (5f64.sqrt() - 1.0) / 2.0;
     let mut x1 = b - g * (b - a);
     let mut x2 = a + g * (b - a);
@@ -317,6 +337,31 @@ fn argmax(v: &[f64]) -> usize {
     (0..v.len())
         .max_by(|&a, &b| v[a].total_cmp(&v[b]))
         .unwrap_or(0)
+}
+
+/// Subtract from every column its mean over the samples in the first `seconds`
+/// of the window (at least the first sample); `seconds = 0` returns the window
+/// unchanged. See [`DiagnoserOptions::tare_s`].
+pub fn tare(series: &TimeSeries, seconds: f64) -> TimeSeries {
+    if seconds <= 0.0 || series.is_empty() {
+        return series.clone();
+    }
+    let d = series.dim();
+    let end = series.time[0] + seconds;
+    let m = series.time.iter().take_while(|&&t| t <= end).count().max(1);
+    let mut mean = vec![0.0; d];
+    for t in 0..m {
+        for (a, v) in mean.iter_mut().zip(series.row(t)) {
+            *a += v / m as f64;
+        }
+    }
+    let mut out = series.clone();
+    for row in out.data.chunks_mut(d) {
+        for (v, a) in row.iter_mut().zip(&mean) {
+            *v -= a;
+        }
+    }
+    out
 }
 
 /// Standardise, block-average and build the VAR design of one window.
@@ -396,6 +441,14 @@ impl Diagnoser {
         options: &DiagnoserOptions,
     ) -> Result<Self, DiagnoserError> {
         options.check()?;
+        let tared: Vec<LabelledWindow> = windows
+            .iter()
+            .map(|w| LabelledWindow {
+                series: tare(&w.series, options.tare_s),
+                ..w.clone()
+            })
+            .collect();
+        let windows = tared.as_slice();
         let params = params.clone().check().map_err(|e| DiagnoserError::Hmm {
             context: "HMM parameters".into(),
             source: HmmError::Param(e),
@@ -496,11 +549,11 @@ impl Diagnoser {
                 }
             }
         }
-        let (lambda, eps) = fit_inverse_temperature(&scores, &labels);
+        let (lambda, eps) = fit_calibration(&scores, &labels);
         let log_loss = scores
             .iter()
             .zip(&labels)
-            .map(|(s, &t)| -softmax_scaled(s, lambda)[t].max(1e-300).ln())
+            .map(|(s, &t)| -calibrated_probabilities(s, lambda)[t].max(1e-300).ln())
             .sum::<f64>()
             / windows.len() as f64;
         let cal_acc = scores
@@ -548,7 +601,7 @@ impl Diagnoser {
             calibration: Calibration {
                 method: method.into(),
                 folds: if k_cal >= 2 { k_cal } else { 0 },
-                inverse_temperature: lambda,
+                exponent: lambda,
                 smoothing: eps,
                 log_loss,
                 accuracy: cal_acc,
@@ -621,7 +674,7 @@ impl Diagnoser {
         }
         let design = prepare(
             name,
-            series,
+            &tare(series, self.options.tare_s),
             &self.standardizer,
             self.downsample,
             &self.params,
@@ -636,7 +689,7 @@ impl Diagnoser {
 
     /// Decide from per-class scores (see the module docs for the unknown rule).
     pub fn decide(&self, scores: Vec<f64>, samples: usize) -> Diagnosis {
-        let probabilities = softmax_scaled(&scores, self.calibration.inverse_temperature);
+        let probabilities = calibrated_probabilities(&scores, self.calibration.exponent);
         let best = argmax(&scores);
         let class = &self.classes[best];
         let accepted = scores[best] >= class.unknown_threshold;
@@ -719,7 +772,7 @@ pub fn evaluate(
     let folds = stratified_folds(&labels, &classes, k, seed)?;
     let feats: Vec<Vec<f64>> = windows
         .iter()
-        .map(|w| baselines::summary_features(&w.series))
+        .map(|w| baselines::summary_features(&tare(&w.series, options.tare_s)))
         .collect();
     let mut diagnoses: Vec<Option<Diagnosis>> = vec![None; windows.len()];
     for f in 0..k {
