@@ -303,7 +303,7 @@ fn cli_train_run_eval() {
         .arg("--labels")
         .arg(&table)
         .args(common)
-        .args(["--cv", "3", "--out"])
+        .args(["--cv", "3", "--repeats", "2", "--out"])
         .arg(&report)
         .output()
         .unwrap();
@@ -316,6 +316,8 @@ fn cli_train_run_eval() {
     let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     assert_eq!(doc["report"]["k"], 3);
     assert_eq!(doc["report"]["windows"].as_array().unwrap().len(), 9);
+    assert_eq!(doc["repeat_reports"].as_array().unwrap().len(), 1);
+    assert!(text.contains("2 repeats"), "{text}");
 }
 
 #[test]

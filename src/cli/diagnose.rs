@@ -147,6 +147,11 @@ pub struct EvalArgs {
     /// Number of stratified folds.
     #[arg(long)]
     pub cv: usize,
+    /// Repeat the whole cross-validation with seeds SEED, SEED+1, … and report
+    /// mean, sd, min and max of the scores (small data sets swing by whole windows
+    /// from one fold split to the next). The tables show the first repeat.
+    #[arg(long, default_value_t = 1)]
+    pub repeats: usize,
     /// Write the full report (JSON) here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -383,16 +388,25 @@ fn summary_row(name: &str, r: &ConfusionReport) -> String {
 fn eval(a: EvalArgs) -> anyhow::Result<std::process::ExitCode> {
     let (params, options) = params_and_options(&a.fit)?;
     let windows = read_windows(&a.fit)?;
+    if a.repeats < 1 {
+        bail!("--repeats must be ≥ 1");
+    }
     let start = Instant::now();
-    let report = evaluate(
-        &windows,
-        &a.fit.time_column,
-        &params,
-        &options,
-        a.cv,
-        a.fit.seed,
-    )?;
+    let mut reports = Vec::with_capacity(a.repeats);
+    for r in 0..a.repeats as u64 {
+        let seed = a.fit.seed.wrapping_add(r);
+        let p = params.clone().seed(seed);
+        reports.push(evaluate(
+            &windows,
+            &a.fit.time_column,
+            &p,
+            &options,
+            a.cv,
+            seed,
+        )?);
+    }
     let wall = start.elapsed().as_secs_f64();
+    let report = &reports[0];
     println!(
         "{}-fold stratified CV (seed {}) on {} windows: {}  [{:.1} s]",
         a.cv,
@@ -470,6 +484,37 @@ fn eval(a: EvalArgs) -> anyhow::Result<std::process::ExitCode> {
             o.svm
         );
     }
+    let mut repeat_summary = serde_json::Map::new();
+    if a.repeats > 1 {
+        println!(
+            "\n{} repeats (seeds {}..={}): accuracy and macro F1 as mean ± sd [min, max]",
+            a.repeats,
+            a.fit.seed,
+            a.fit.seed.wrapping_add(a.repeats as u64 - 1)
+        );
+        let pick: [(&str, Pick); 4] = [
+            ("HMM diagnoser (unknown rule)", |r| &r.hmm),
+            ("HMM diagnoser (forced choice)", |r| &r.hmm_forced),
+            ("logistic regression (linfa)", |r| &r.logistic),
+            ("RBF SVM one-vs-rest (linfa)", |r| &r.svm),
+        ];
+        for (name, f) in pick {
+            let acc: Vec<f64> = reports.iter().map(|r| f(r).accuracy).collect();
+            let f1: Vec<f64> = reports.iter().map(|r| f(r).macro_f1).collect();
+            let (am, asd, amin, amax) = stats(&acc);
+            let (fm, fsd, fmin, fmax) = stats(&f1);
+            println!(
+                "{name:<32} acc {am:.3} ± {asd:.3} [{amin:.3}, {amax:.3}]   macro F1 {fm:.3} ± {fsd:.3} [{fmin:.3}, {fmax:.3}]"
+            );
+            repeat_summary.insert(
+                name.to_string(),
+                json!({"accuracy": acc, "macro_f1": f1, "accuracy_mean": am, "accuracy_sd": asd, "macro_f1_mean": fm, "macro_f1_sd": fsd}),
+            );
+        }
+        let ll: Vec<f64> = reports.iter().map(|r| r.hmm_log_loss).collect();
+        let (lm, lsd, lmin, lmax) = stats(&ll);
+        println!("HMM calibrated log loss          {lm:.3} ± {lsd:.3} [{lmin:.3}, {lmax:.3}] nats");
+    }
     if let Some(p) = &a.out {
         let doc = json!({
             "spair_version": env!("CARGO_PKG_VERSION"),
@@ -480,10 +525,30 @@ fn eval(a: EvalArgs) -> anyhow::Result<std::process::ExitCode> {
             "params": params,
             "options": options,
             "wall_seconds": wall,
+            "repeats": a.repeats,
             "report": report,
+            "repeat_summary": repeat_summary,
+            "repeat_reports": &reports[1..],
         });
         model_file::write_atomic(p, &serde_json::to_vec_pretty(&doc)?)?;
         println!("wrote {}", p.display());
     }
     Ok(std::process::ExitCode::SUCCESS)
+}
+
+/// Selects one method's report from an evaluation.
+type Pick = fn(&crate::introspect::diagnoser::EvalReport) -> &ConfusionReport;
+
+/// Mean, sample standard deviation, minimum and maximum.
+fn stats(v: &[f64]) -> (f64, f64, f64, f64) {
+    let n = v.len().max(1) as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let sd = if v.len() > 1 {
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    let min = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (m, sd, min, max)
 }
