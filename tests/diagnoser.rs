@@ -329,3 +329,98 @@ fn tare_removes_the_initial_offset() {
     assert_eq!(t.data, vec![-1.0, 0.0, 1.0, 0.0, 3.0, 1.0, 5.0, 3.0]);
     assert_eq!(tare(&s, 0.0), s);
 }
+
+#[test]
+fn calibration_is_finite_on_separable_scores_and_orders_classes() {
+    use spair::introspect::diagnoser::{calibrated_probabilities, fit_calibration};
+    // Perfectly separated windows: plain maximum likelihood would send λ to ∞.
+    let scores = vec![
+        vec![5.0, 1.0, -100.0],
+        vec![0.0, 4.0, -50.0],
+        vec![-30.0, -2.0, 3.0],
+    ];
+    let (lambda, eps) = fit_calibration(&scores, &[0, 1, 2]);
+    assert!(lambda.is_finite() && lambda > 0.0, "λ = {lambda}");
+    assert!((eps - 1.0 / 6.0).abs() < 1e-12);
+    let p = calibrated_probabilities(&[2.0, 1.0, -10.0], lambda);
+    assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    assert!(p[0] > p[1] && p[1] > p[2], "{p:?}");
+    // One window on the wrong side lowers the confidence the fit allows.
+    let mut noisy = scores.clone();
+    noisy.push(vec![3.0, 0.0, -20.0]);
+    let (lambda_noisy, _) = fit_calibration(&noisy, &[0, 1, 2, 1]);
+    assert!(lambda_noisy < lambda, "{lambda_noisy} vs {lambda}");
+    assert_eq!(
+        calibrated_probabilities(&[f64::NEG_INFINITY; 2], 1.0),
+        vec![0.5, 0.5]
+    );
+}
+
+#[test]
+fn cli_label_sources() {
+    let dir = tempfile::tempdir().unwrap();
+    let spair = || Command::new(env!("CARGO_BIN_EXE_spair"));
+    // A label column that changes inside a window is refused.
+    let mixed = dir.path().join("mixed.csv");
+    std::fs::write(&mixed, "time,y0,y1,type\n0,1,2,1\n0.01,2,3,1\n0.02,2,1,2\n").unwrap();
+    let o = spair()
+        .args(["diagnose", "train"])
+        .arg(&mixed)
+        .args(["--label-column", "type", "--columns", "y0,y1", "--out"])
+        .arg(dir.path().join("m.json"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("mixed.csv") && err.contains("one label"),
+        "{err}"
+    );
+    // Two label sources at once are refused by the argument parser.
+    let o = spair()
+        .args(["diagnose", "train"])
+        .arg(&mixed)
+        .args(["--label-column", "type", "--label-from-dir"])
+        .args(["--columns", "y0,y1", "--out", "x.json"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    // --label-from-dir uses the directory name; a file no rule matches is refused.
+    let mut files = Vec::new();
+    for class in ["busy", "slow"] {
+        std::fs::create_dir_all(dir.path().join(class)).unwrap();
+        for i in 0..2u64 {
+            let p = dir.path().join(class).join(format!("w{i}.csv"));
+            write_csv(&p, &window(class, 40 + i));
+            files.push(p);
+        }
+    }
+    let model = dir.path().join("dir.json");
+    let o = spair()
+        .args(["diagnose", "train"])
+        .args(&files)
+        .args([
+            "--label-from-dir",
+            "--columns",
+            "y0,y1",
+            "--iterations",
+            "15",
+        ])
+        .args(["--burn-in", "5", "--chains", "1", "--out"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: Diagnoser = model_file::load(&model).unwrap();
+    assert_eq!(m.class_names(), ["busy", "slow"]);
+    let o = spair()
+        .args(["diagnose", "train"])
+        .args(&files)
+        .args(["--label-match", "busy=b", "--columns", "y0,y1", "--out"])
+        .arg(dir.path().join("n.json"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("no --label-match rule"), "{err}");
+}

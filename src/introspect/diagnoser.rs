@@ -44,6 +44,16 @@
 //! forced class: a type the diagnoser never saw scores far below every model's
 //! training range. Out-of-fold scores are lower than in-sample ones, so the
 //! threshold is set for new data, not for the windows the model memorised.
+//!
+//! **Limits (measured on the HIRO snap-assembly data, see `spair diagnose eval`).**
+//! The unknown rule rejects windows that none of the models can explain, not
+//! windows that are merely *other*: trained on the three HIRO failure kinds, all 25
+//! real *successful* trials are accepted as `real_failure` (confidence ≈ 0.995),
+//! because a flexible L = 10 VAR-HMM of real-robot wrench data explains real
+//! successes as well as real failures (per-sample scores 3–7 against a training
+//! range of −14…+7). The diagnoser is meant to run on windows a detector has
+//! already flagged; it is not a detector. The confidence is conditional on the
+//! window being one of the known types.
 
 use super::baselines::{self, BaselineKind};
 use super::cv::{stratified_folds, ConfusionReport, CvError};
