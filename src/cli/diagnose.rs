@@ -31,7 +31,11 @@ pub struct DiagnoseArgs {
 pub enum DiagnoseAction {
     /// Fit one sticky HDP-VAR-HMM per anomaly type on labelled windows.
     Train(TrainArgs),
-    /// Diagnose windows with a trained diagnoser (JSON lines).
+    /// Diagnose windows with a trained diagnoser: one JSON object per window with
+    /// `file`, `label` (`unknown` when the best model rejects the window),
+    /// `best_class`, `confidence` (calibrated probability of `best_class` among the
+    /// known types), `samples`, and per class `log_likelihood_per_sample` and
+    /// `probabilities`.
     Run(RunArgs),
     /// Stratified k-fold evaluation of the diagnoser beside linfa baselines.
     Eval(EvalArgs),
