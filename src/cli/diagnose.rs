@@ -412,12 +412,13 @@ fn eval(a: EvalArgs) -> anyhow::Result<std::process::ExitCode> {
     let wall = start.elapsed().as_secs_f64();
     let report = &reports[0];
     println!(
-        "{}-fold stratified CV (seed {}) on {} windows: {}  [{:.1} s]",
+        "{}-fold stratified CV (seed {}) on {} windows: {}  [{:.1} s for {} repeat(s)]",
         a.cv,
         a.fit.seed,
         windows.len(),
         class_counts(&windows),
-        wall
+        wall,
+        a.repeats
     );
     let methods: [(&str, &ConfusionReport); 4] = [
         ("HMM diagnoser (unknown rule)", &report.hmm),
