@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 mod demo;
 mod monitor;
 mod robot;
+mod diagnose;
 mod segment;
 
 /// spair: robots that notice when a skill goes wrong, say what went wrong, and recover.
@@ -33,6 +34,8 @@ pub enum Command {
     Robot(robot::RobotArgs),
     /// Learn movement primitives and the task graph; roll out; draw the graph.
     Primitives(primitives::PrimitivesArgs),
+    /// Anomaly diagnosis: one sticky HDP-VAR-HMM per anomaly type.
+    Diagnose(diagnose::DiagnoseArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -48,5 +51,6 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
         Command::Monitor(args) => monitor::run(args),
         Command::Robot(args) => robot::run(args),
         Command::Primitives(args) => primitives::run(args),
+        Command::Diagnose(args) => diagnose::run(args),
     }
 }

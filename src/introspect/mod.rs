@@ -1,10 +1,18 @@
-//! Introspection: knowing, sample by sample, whether a skill runs nominally
-//! ([`monitor`]), and naming an anomaly when it does not.
+//! Introspection: noticing, sample by sample, that a skill went wrong
+//! ([`monitor`]) and saying what went wrong ([`diagnoser`]) — the IMP/SPAIR
+//! monitor and diagnoser of Wu, Rojas et al.
 //!
 //! - [`filter`]: the online forward filter (cumulative log-likelihood);
 //! - [`threshold`]: the `μ − c·σ` threshold curve over skill time;
-//! - [`monitor`]: training (cross-validated calibration) and the online runner.
+//! - [`monitor`]: training (cross-validated calibration) and the online runner;
+//! - [`diagnoser`]: one sticky HDP-VAR-HMM per anomaly type, calibrated
+//!   confidence and an `unknown` answer for types never seen;
+//! - [`baselines`]: linfa classifiers on per-window summary features;
+//! - [`cv`]: stratified k-fold splits and the confusion-matrix report.
 
+pub mod baselines;
+pub mod cv;
+pub mod diagnoser;
 pub mod filter;
 pub mod monitor;
 pub mod threshold;
@@ -12,7 +20,7 @@ pub mod threshold;
 pub use filter::ForwardFilter;
 pub use monitor::{train, MonitorModel, MonitorParams, MonitorRunner, Run, SkillMonitor};
 
-/// Errors of the introspection module.
+/// Errors of the introspection monitor.
 #[derive(Debug, thiserror::Error)]
 pub enum IntrospectError {
     /// Invalid parameters.
