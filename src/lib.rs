@@ -11,5 +11,6 @@
 //! Robots (`robot`) and simulators sit beside the pipeline.
 
 pub mod cli;
+pub mod gp;
 pub mod model_file;
 pub mod signal;

@@ -42,11 +42,7 @@ pub struct Recording {
     pub labels: Vec<Vec<i64>>,
 }
 
-fn index_of(
-    path: &Path,
-    header: &[String],
-    name: &str,
-) -> Result<usize, SignalError> {
+fn index_of(path: &Path, header: &[String], name: &str) -> Result<usize, SignalError> {
     header
         .iter()
         .position(|h| h == name)

@@ -8,7 +8,14 @@
 //! touched.
 
 /// Names of the six IMP feature channels, in order.
-pub const IMP_FEATURE_NAMES: [&str; 6] = ["f_norm", "m_norm", "v_lin", "v_ang", "tactile_l_std", "tactile_r_std"];
+pub const IMP_FEATURE_NAMES: [&str; 6] = [
+    "f_norm",
+    "m_norm",
+    "v_lin",
+    "v_ang",
+    "tactile_l_std",
+    "tactile_r_std",
+];
 
 /// Raw sensor readings at one instant, as the feature map needs them.
 #[derive(Debug, Clone, Copy)]

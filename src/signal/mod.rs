@@ -98,11 +98,18 @@ impl TimeSeries {
             ));
         }
         for w in time.windows(2) {
-            if !(w[1] > w[0]) {
-                return Err(format!("time stamps not strictly increasing: {} then {}", w[0], w[1]));
+            if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
+                return Err(format!(
+                    "time stamps not strictly increasing: {} then {}",
+                    w[0], w[1]
+                ));
             }
         }
-        Ok(Self { time, columns, data })
+        Ok(Self {
+            time,
+            columns,
+            data,
+        })
     }
 
     /// Number of samples.
