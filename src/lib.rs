@@ -13,4 +13,5 @@
 pub mod cli;
 pub mod gp;
 pub mod model_file;
+pub mod nav;
 pub mod signal;
