@@ -78,10 +78,13 @@ fn parses_binary_8_and_16_bit_pgm_negate_and_scale() {
     let g = load(YAML, &p16).unwrap();
     assert_eq!(g.cell(0, 0), Cell::Occupied);
     assert_eq!(g.cell(1, 0), Cell::Free);
-    // scale mode: 128 -> p = 0.498 -> 99 (0.498 - 0.196) / (0.65 - 0.196) = 66.
+    // scale mode: 128 -> p = 0.498 -> 99 (0.498 - 0.196) / (0.65 - 0.196) = 65.9 -> 65.
     let sc = format!("{YAML}mode: scale\n");
     let g = load(&sc, &p5).unwrap();
-    assert_eq!(g.get(0, 0), Some(66));
+    assert_eq!(g.get(0, 0), Some(65));
+    // raw mode: the value itself (60 at grid (1, 0)).
+    let g = load(&format!("{YAML}mode: raw\n"), &p5).unwrap();
+    assert_eq!(g.get(1, 0), Some(60));
     let meta = MapMeta::parse(Path::new("x.yaml"), &sc).unwrap();
     assert_eq!(meta.mode, MapMode::Scale);
     // Boolean negate is accepted too.

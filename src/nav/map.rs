@@ -9,8 +9,9 @@
 //!   `(255 − v)/255` of `map_server`);
 //! * `trinary` mode (default): occupied if `p > occupied_thresh`, free if
 //!   `p < free_thresh`, unknown otherwise; `scale` mode: the same, but values in
-//!   between become `99 (p − free)/(occupied − free)`; `raw` mode: the pixel value
-//!   itself (clamped to 100), as `map_server`;
+//!   between become `⌊99 (p − free)/(occupied − free)⌋` (truncated, as
+//!   `map_server`'s integer assignment); `raw` mode: the pixel value itself, clamped
+//!   to 100 here (`map_server` stores it unclamped in an `int8`);
 //! * image row 0 is the **top** of the map: grid row `r` (y increasing upwards) is
 //!   image row `height − 1 − r`.
 //!
@@ -243,7 +244,8 @@ impl OccupancyGrid {
                         } else if meta.mode == MapMode::Scale {
                             let r =
                                 (p - meta.free_thresh) / (meta.occupied_thresh - meta.free_thresh);
-                            (99.0 * r).round().clamp(1.0, 99.0) as Occupancy
+                            // map_server assigns `99 * ratio` to an integer: truncation.
+                            (99.0 * r) as Occupancy
                         } else {
                             -1
                         }
