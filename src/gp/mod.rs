@@ -6,7 +6,7 @@
 //! * [`cholesky`] — faer Cholesky factorisation with a documented jitter policy.
 //! * [`regression`] — multi-output GP regression (GPML Alg. 2.1), log marginal
 //!   likelihood (Eq. 2.30) and its gradient (Eq. 5.9), hyper-parameters by
-//!   maximising the marginal likelihood (L-BFGS from `argmin`).
+//!   maximising the marginal likelihood ([`lbfgs`], a small L-BFGS of our own).
 //! * [`classification`] — binary GP classification with the Laplace approximation
 //!   (GPML Alg. 3.1 and 3.2).
 //!
@@ -22,6 +22,7 @@
 pub mod cholesky;
 pub mod classification;
 pub mod kernel;
+pub mod lbfgs;
 pub mod regression;
 
 pub use cholesky::{Cholesky, CholeskyError, JitterPolicy};

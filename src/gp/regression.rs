@@ -9,13 +9,15 @@
 //! * Its gradient, GPML Eq. 5.9, summed over the outputs:
 //!   `∂/∂θ_j = ½ tr((α αᵀ − p K⁻¹) ∂K/∂θ_j)`, with `K = K_f + σ_n² I`.
 //! * Hyper-parameters `θ = (kernel log params…, log σ_n)` by maximising the log
-//!   marginal likelihood with L-BFGS (`argmin` 0.11, memory 7, More–Thuente line
-//!   search), starting from the kernel given to the builder (so the initial
+//!   marginal likelihood with L-BFGS ([`super::lbfgs`]: memory 10, step-limited,
+//!   backtracking Armijo line search; see there why not `argmin`), starting from
+//!   the kernel given to the builder (so the initial
 //!   length-scale is configurable, [`GpRegressionParams::length_scale`]). The
 //!   search is unconstrained in log space, with a quadratic penalty outside the box
 //!   `[log 1e-5, log 1e5]` on every log hyper-parameter (scikit-learn's default
-//!   bounds) so that it cannot run away on degenerate data. Any evaluation whose
-//!   gram matrix cannot be factorised ends the search at the best point seen.
+//!   bounds) so that it cannot run away on degenerate data. An evaluation whose
+//!   gram matrix cannot be factorised counts as a failed trial step (the line
+//!   search shortens the step); the best point seen inside the box is returned.
 //!
 //! Outputs are normalised per column (mean, std; stored in the model) before
 //! fitting, as scikit-learn's `normalize_y=True`. Predictive variances are returned
@@ -25,14 +27,11 @@
 
 use super::cholesky::{Cholesky, JitterPolicy};
 use super::kernel::{InnerProducts, Kernel, SquaredExponential};
+use super::lbfgs::{minimize, LbfgsSettings};
 use super::{mat_to_rows, rows_to_mat, GpError};
 use crate::model_file::ModelFormat;
-use argmin::core::{CostFunction, Executor, Gradient, State};
-use argmin::solver::linesearch::MoreThuenteLineSearch;
-use argmin::solver::quasinewton::LBFGS;
 use faer::{Accum, Mat, MatRef};
 use serde::{Deserialize, Serialize};
-use std::sync::Mutex;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
@@ -435,8 +434,8 @@ fn evidence<K: Kernel>(
     })
 }
 
-/// The optimisation problem handed to argmin: minimise `−log p(Y|X,θ)` (+ box
-/// penalty) over the free log hyper-parameters.
+/// The optimisation problem: minimise `−log p(Y|X,θ)` (+ box penalty) over the
+/// free log hyper-parameters.
 struct NegLml<'a, K: Kernel> {
     kernel: K,
     log_noise: f64,
@@ -445,16 +444,9 @@ struct NegLml<'a, K: Kernel> {
     y: &'a Mat<f64>,
     jitter: JitterPolicy,
     bounds: (f64, f64),
-    /// Last point evaluated: (θ, cost, gradient), so that cost and gradient at the
-    /// same point share one factorisation.
-    last: Mutex<Option<Evaluated>>,
-    /// Best point seen: (θ, log marginal likelihood).
-    best: Mutex<Option<(Vec<f64>, f64)>>,
-    evaluations: Mutex<u64>,
+    /// Best point seen inside the box: (θ, log marginal likelihood).
+    best: Option<(Vec<f64>, f64)>,
 }
-
-/// One evaluated point: (θ, cost, gradient).
-type Evaluated = (Vec<f64>, f64, Vec<f64>);
 
 /// Penalty weight outside the log box.
 const PENALTY: f64 = 10.0;
@@ -472,22 +464,9 @@ impl<K: Kernel> NegLml<'_, K> {
         Ok((k, ln))
     }
 
-    fn eval(&self, theta: &[f64]) -> Result<(f64, Vec<f64>), argmin::core::Error> {
-        if let Ok(guard) = self.last.lock() {
-            if let Some((t, c, g)) = guard.as_ref() {
-                if t.as_slice() == theta {
-                    return Ok((*c, g.clone()));
-                }
-            }
-        }
-        if theta.iter().any(|v| !v.is_finite()) {
-            return Err(argmin::core::Error::msg("non-finite hyper-parameter"));
-        }
+    fn eval(&mut self, theta: &[f64]) -> Result<(f64, Vec<f64>), GpError> {
         let (k, ln) = self.split(theta)?;
         let ev = evidence(&k, ln.exp(), self.ip, self.y, &self.jitter, true)?;
-        if let Ok(mut e) = self.evaluations.lock() {
-            *e += 1;
-        }
         let full = ev.grad.unwrap_or_default();
         let nk = self.kernel.log_params().len();
         let mut grad: Vec<f64> = full[..nk].iter().map(|g| -g).collect();
@@ -508,44 +487,19 @@ impl<K: Kernel> NegLml<'_, K> {
             *g += PENALTY * over;
         }
         if !cost.is_finite() || grad.iter().any(|g| !g.is_finite()) {
-            return Err(argmin::core::Error::msg(
-                "non-finite log marginal likelihood",
+            return Err(GpError::Optimizer(
+                "non-finite log marginal likelihood".into(),
             ));
         }
-        if let Ok(mut b) = self.best.lock() {
-            let better = match b.as_ref() {
-                Some((_, l)) => ev.lml > *l,
-                None => true,
-            };
-            let inside = theta.iter().all(|t| *t >= lo && *t <= hi);
-            if better && (inside || b.is_none()) {
-                *b = Some((theta.to_vec(), ev.lml));
-            }
-        }
-        if let Ok(mut l) = self.last.lock() {
-            *l = Some((theta.to_vec(), cost, grad.clone()));
+        let inside = theta.iter().all(|t| *t >= lo && *t <= hi);
+        let better = match &self.best {
+            Some((_, l)) => ev.lml > *l,
+            None => true,
+        };
+        if better && (inside || self.best.is_none()) {
+            self.best = Some((theta.to_vec(), ev.lml));
         }
         Ok((cost, grad))
-    }
-}
-
-/// Borrowing handle given to argmin, so that the problem (and its record of the
-/// best point) survives an optimiser error.
-struct ByRef<'p, 'a, K: Kernel>(&'p NegLml<'a, K>);
-
-impl<K: Kernel> CostFunction for ByRef<'_, '_, K> {
-    type Param = Vec<f64>;
-    type Output = f64;
-    fn cost(&self, p: &Vec<f64>) -> Result<f64, argmin::core::Error> {
-        Ok(self.0.eval(p)?.0)
-    }
-}
-
-impl<K: Kernel> Gradient for ByRef<'_, '_, K> {
-    type Param = Vec<f64>;
-    type Gradient = Vec<f64>;
-    fn gradient(&self, p: &Vec<f64>) -> Result<Vec<f64>, argmin::core::Error> {
-        Ok(self.0.eval(p)?.1)
     }
 }
 
@@ -739,7 +693,7 @@ fn optimise<K: Kernel>(
     if params.optimize_noise {
         theta0.push(params.noise_std.ln());
     }
-    let problem = NegLml {
+    let mut problem = NegLml {
         kernel: params.kernel.clone(),
         log_noise: params.noise_std.ln(),
         optimize_noise: params.optimize_noise,
@@ -747,51 +701,39 @@ fn optimise<K: Kernel>(
         y,
         jitter: params.jitter,
         bounds: params.log_bounds,
-        last: Mutex::new(None),
-        best: Mutex::new(None),
-        evaluations: Mutex::new(0),
+        best: None,
     };
-    let (c0, _) = problem
-        .eval(&theta0)
-        .map_err(|e| GpError::Optimizer(format!("at the initial hyper-parameters: {e}")))?;
-    let initial_lml = match problem.best.lock() {
-        Ok(b) => b.as_ref().map(|(_, l)| *l).unwrap_or(-c0),
-        Err(_) => -c0,
+    let settings = LbfgsSettings {
+        max_iters: params.max_iters as usize,
+        grad_tol: params.grad_tol,
+        ..LbfgsSettings::default()
     };
-    let solver = LBFGS::new(MoreThuenteLineSearch::new(), 7)
-        .with_tolerance_grad(params.grad_tol)
-        .and_then(|s| s.with_tolerance_cost(1e-10))
-        .map_err(|e| GpError::Optimizer(e.to_string()))?;
-    let run = Executor::new(ByRef(&problem), solver)
-        .configure(|s| s.param(theta0.clone()).max_iters(params.max_iters))
-        .ctrlc(false)
-        .timer(false)
-        .run();
-    let (iterations, termination) = match &run {
-        Ok(r) => (
-            r.state().get_iter(),
-            format!("{}", r.state().get_termination_status()),
-        ),
-        Err(e) => (0, format!("stopped early: {e}")),
-    };
-    let (theta, lml) = problem
-        .best
-        .lock()
-        .ok()
-        .and_then(|b| b.clone())
-        .unwrap_or((theta0, initial_lml));
+    let mut initial_lml = None;
+    let result = minimize(
+        |t: &[f64]| {
+            let r = problem.eval(t);
+            if initial_lml.is_none() {
+                initial_lml = problem.best.as_ref().map(|b| b.1);
+            }
+            r
+        },
+        &theta0,
+        &settings,
+    )
+    .map_err(|e| GpError::Optimizer(format!("at the initial hyper-parameters: {e}")))?;
+    let initial_lml = initial_lml.unwrap_or(f64::NAN);
+    let (theta, lml) = problem.best.clone().unwrap_or((theta0, initial_lml));
     let (kernel, ln) = problem.split(&theta)?;
-    let evaluations = problem.evaluations.lock().map(|e| *e).unwrap_or(0);
     Ok((
         kernel,
         ln.exp(),
         OptimizerReport {
-            method: "L-BFGS (argmin 0.11, m = 7, More-Thuente line search)".into(),
-            iterations,
-            evaluations,
+            method: "L-BFGS (spair gp::lbfgs, m = 10, backtracking Armijo line search)".into(),
+            iterations: result.iterations as u64,
+            evaluations: result.evaluations as u64,
             initial_lml,
             final_lml: lml,
-            termination,
+            termination: result.termination.to_string(),
         },
     ))
 }
