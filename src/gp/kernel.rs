@@ -11,6 +11,7 @@
 
 use super::GpError;
 use faer::{Accum, Mat, MatRef};
+use rayon::prelude::*;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 /// Inner products `G = X Yᵀ` and squared row norms of `X` and `Y`, the sufficient
@@ -130,11 +131,21 @@ pub trait Kernel: Clone + std::fmt::Debug + Send + Sync + Serialize + Deserializ
         g
     }
 
-    /// Matrix `K[i, j] = k(x_i, y_j)` from precomputed statistics.
+    /// Matrix `K[i, j] = k(x_i, y_j)` from precomputed statistics (columns filled
+    /// in parallel).
     fn matrix_from(&self, ip: &InnerProducts) -> Mat<f64> {
-        Mat::from_fn(ip.dot.nrows(), ip.dot.ncols(), |i, j| {
-            self.eval_products(ip.dot[(i, j)], ip.sq_norm_x[i], ip.sq_norm_y[j])
-        })
+        let mut k = Mat::zeros(ip.dot.nrows(), ip.dot.ncols());
+        k.as_mut()
+            .par_col_iter_mut()
+            .enumerate()
+            .for_each(|(j, mut col)| {
+                let dj = ip.dot.col(j);
+                let sy = ip.sq_norm_y[j];
+                for i in 0..col.nrows() {
+                    col[i] = self.eval_products(dj[i], ip.sq_norm_x[i], sy);
+                }
+            });
+        k
     }
 
     /// Gram matrix `K(X, X)` of the rows of `x` (GPML Eq. 2.19 notation).
@@ -175,22 +186,46 @@ pub trait Kernel: Clone + std::fmt::Debug + Send + Sync + Serialize + Deserializ
 
     /// The contractions `Σ_ij W_ij ∂K_ij/∂ log θ_j = tr(W ∂K/∂ log θ_j)` for a
     /// symmetric `W`, without forming the gradient matrices (GPML Eq. 5.9 with
-    /// `W = ααᵀ − K⁻¹`).
+    /// `W = ααᵀ − K⁻¹`). Columns are processed in parallel.
     fn contract_gradient(&self, ip: &InnerProducts, w: &Mat<f64>) -> Vec<f64> {
-        let n = ip.dot.nrows();
         let p = self.log_params().len();
-        let mut acc = vec![0.0; p];
-        let mut g = vec![0.0; p];
-        for j in 0..n {
-            for i in 0..n {
-                self.gradient_products(ip.dot[(i, j)], ip.sq_norm_x[i], ip.sq_norm_y[j], &mut g);
-                let wij = w[(i, j)];
-                for (a, gv) in acc.iter_mut().zip(&g) {
-                    *a += wij * gv;
+        w.as_ref()
+            .par_col_iter()
+            .enumerate()
+            .map(|(j, wj)| {
+                let mut acc = vec![0.0; p];
+                let mut g = vec![0.0; p];
+                let dj = ip.dot.col(j);
+                for i in 0..wj.nrows() {
+                    self.gradient_products(dj[i], ip.sq_norm_x[i], ip.sq_norm_y[j], &mut g);
+                    for (a, gv) in acc.iter_mut().zip(&g) {
+                        *a += wj[i] * gv;
+                    }
                 }
-            }
-        }
-        acc
+                acc
+            })
+            .reduce(
+                || vec![0.0; p],
+                |mut a, b| {
+                    for (x, y) in a.iter_mut().zip(&b) {
+                        *x += y;
+                    }
+                    a
+                },
+            )
+    }
+
+    /// [`Kernel::contract_gradient`] when the noise-free gram `k` at the same
+    /// statistics is at hand; kernels override it to reuse `k` (no exponentials
+    /// recomputed). The default ignores `k`.
+    fn contract_gradient_with_gram(
+        &self,
+        ip: &InnerProducts,
+        k: &Mat<f64>,
+        w: &Mat<f64>,
+    ) -> Vec<f64> {
+        let _ = k;
+        self.contract_gradient(ip, w)
     }
 }
 
@@ -361,6 +396,33 @@ impl Kernel for SquaredExponential {
 
     fn diag(&self, x: MatRef<'_, f64>) -> Vec<f64> {
         vec![self.signal_std * self.signal_std; x.nrows()]
+    }
+
+    /// `Σ W K r²/ℓ²` and `2 Σ W K`, reusing `K`.
+    fn contract_gradient_with_gram(
+        &self,
+        ip: &InnerProducts,
+        k: &Mat<f64>,
+        w: &Mat<f64>,
+    ) -> Vec<f64> {
+        let l2 = self.length_scale * self.length_scale;
+        let (a, b) = w
+            .as_ref()
+            .par_col_iter()
+            .enumerate()
+            .map(|(j, wj)| {
+                let (kj, dj) = (k.col(j), ip.dot.col(j));
+                let sy = ip.sq_norm_y[j];
+                let (mut a, mut b) = (0.0, 0.0);
+                for i in 0..wj.nrows() {
+                    let wk = wj[i] * kj[i];
+                    a += wk * Self::sq_dist(dj[i], ip.sq_norm_x[i], sy);
+                    b += wk;
+                }
+                (a, b)
+            })
+            .reduce(|| (0.0, 0.0), |x, y| (x.0 + y.0, x.1 + y.1));
+        vec![a / l2, 2.0 * b]
     }
 }
 

@@ -388,9 +388,8 @@ fn evidence<K: Kernel>(
 ) -> Result<Evidence, GpError> {
     let n = y.nrows();
     let p = y.ncols() as f64;
-    let k = noisy_gram(kernel, noise_std, ip);
+    let mut k = noisy_gram(kernel, noise_std, ip);
     let chol = Cholesky::new(k.as_ref(), jitter)?;
-    drop(k);
     let alpha = chol.solve(y.as_ref());
     let mut fit = 0.0;
     for c in 0..y.ncols() {
@@ -415,8 +414,13 @@ fn evidence<K: Kernel>(
             1.0,
             faer::get_global_parallelism(),
         );
+        // Back to the noise-free gram for the kernel's own gradient.
+        let s2 = noise_std * noise_std;
+        for i in 0..n {
+            k[(i, i)] -= s2;
+        }
         let mut g: Vec<f64> = kernel
-            .contract_gradient(ip, &w)
+            .contract_gradient_with_gram(ip, &k, &w)
             .into_iter()
             .map(|v| 0.5 * v)
             .collect();
