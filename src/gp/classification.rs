@@ -20,7 +20,7 @@
 //! kernel is used as given.
 
 use super::cholesky::{Cholesky, JitterPolicy};
-use super::kernel::{InnerProducts, Kernel, Linear};
+use super::kernel::{row_sq_norms, InnerProducts, Kernel, Linear};
 use super::{mat_to_rows, rows_to_mat, sigmoid, GpError};
 use crate::model_file::ModelFormat;
 use faer::{Mat, MatRef};
@@ -144,6 +144,8 @@ impl<K: Kernel> GpClassifierParams<K> {
 pub struct GpClassifier<K: Kernel> {
     params: GpClassifierParams<K>,
     x: Mat<f64>,
+    /// Squared norms of the training rows (cached for predictions).
+    x_sq: Vec<f64>,
     y: Vec<bool>,
     /// Posterior mode f̂.
     f_hat: Vec<f64>,
@@ -222,6 +224,7 @@ impl<K: Kernel> TryFrom<GpClassifierFile<K>> for GpClassifier<K> {
         let chol_b = Cholesky::with_added(b.as_ref(), f.jitter_added, f.jitter)?;
         Ok(Self {
             params,
+            x_sq: row_sq_norms(x.as_ref()),
             x,
             y: f.y,
             f_hat: f.f_hat,
@@ -362,6 +365,7 @@ impl<K: Kernel> GpClassifier<K> {
         let log_marginal = obj - 0.5 * chol_b.log_det();
         Ok(Self {
             params,
+            x_sq: row_sq_norms(x.as_ref()),
             x,
             y,
             f_hat: f,
@@ -385,7 +389,14 @@ impl<K: Kernel> GpClassifier<K> {
     }
 
     fn latent(&self, xs: MatRef<'_, f64>) -> (Vec<f64>, Vec<f64>) {
-        let ks = self.params.kernel.cross(xs, self.x.as_ref()); // m × n
+        let ks = self
+            .params
+            .kernel
+            .matrix_from(&InnerProducts::cross_with_norms(
+                xs,
+                self.x.as_ref(),
+                self.x_sq.clone(),
+            )); // m × n
         let m = xs.nrows();
         let n = self.x.nrows();
         let mean: Vec<f64> = (0..m)

@@ -67,6 +67,12 @@ impl InnerProducts {
 
     /// Statistics between test rows `X*` and training rows `X` (`G = X* Xᵀ`).
     pub fn cross(xs: MatRef<'_, f64>, x: MatRef<'_, f64>) -> Self {
+        Self::cross_with_norms(xs, x, sq_norms(x))
+    }
+
+    /// [`InnerProducts::cross`] with the training rows' squared norms already
+    /// known (models keep them, so that a prediction costs `O(m n d)` only once).
+    pub fn cross_with_norms(xs: MatRef<'_, f64>, x: MatRef<'_, f64>, sq_norm_x: Vec<f64>) -> Self {
         let mut dot = Mat::zeros(xs.nrows(), x.nrows());
         faer::linalg::matmul::matmul(
             dot.as_mut(),
@@ -79,9 +85,14 @@ impl InnerProducts {
         Self {
             dot,
             sq_norm_x: sq_norms(xs),
-            sq_norm_y: sq_norms(x),
+            sq_norm_y: sq_norm_x,
         }
     }
+}
+
+/// Squared norms of the rows of `x`.
+pub fn row_sq_norms(x: MatRef<'_, f64>) -> Vec<f64> {
+    sq_norms(x)
 }
 
 /// A covariance function `k(x, x')` with hyper-parameters held on a log scale.

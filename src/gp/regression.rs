@@ -26,7 +26,7 @@
 //! and per output in the original units.
 
 use super::cholesky::{Cholesky, JitterPolicy};
-use super::kernel::{InnerProducts, Kernel, SquaredExponential};
+use super::kernel::{row_sq_norms, InnerProducts, Kernel, SquaredExponential};
 use super::lbfgs::{minimize, LbfgsSettings};
 use super::{mat_to_rows, rows_to_mat, GpError};
 use crate::model_file::ModelFormat;
@@ -262,6 +262,8 @@ pub struct Prediction {
 pub struct GpRegression<K: Kernel> {
     params: GpRegressionParams<K>,
     x: Mat<f64>,
+    /// Squared norms of the training rows (cached for predictions).
+    x_sq: Vec<f64>,
     y_norm: Mat<f64>,
     y_mean: Vec<f64>,
     y_std: Vec<f64>,
@@ -341,6 +343,7 @@ impl<K: Kernel> TryFrom<GpRegressionFile<K>> for GpRegression<K> {
         let alpha = chol.solve(y_norm.as_ref());
         Ok(Self {
             params,
+            x_sq: row_sq_norms(x.as_ref()),
             x,
             y_norm,
             y_mean: f.y_mean,
@@ -544,6 +547,7 @@ impl<K: Kernel> GpRegression<K> {
         )?;
         Ok(Self {
             params,
+            x_sq: row_sq_norms(x.as_ref()),
             x,
             y_norm,
             y_mean,
@@ -572,7 +576,14 @@ impl<K: Kernel> GpRegression<K> {
     fn predict_mat(&self, xs: MatRef<'_, f64>) -> Prediction {
         let m = xs.nrows();
         let p = self.y_mean.len();
-        let ks = self.params.kernel.cross(xs, self.x.as_ref()); // m × n
+        let ks = self
+            .params
+            .kernel
+            .matrix_from(&InnerProducts::cross_with_norms(
+                xs,
+                self.x.as_ref(),
+                self.x_sq.clone(),
+            )); // m × n
         let mut mu = Mat::zeros(m, p);
         faer::linalg::matmul::matmul(
             mu.as_mut(),
