@@ -64,6 +64,8 @@ fn bench_regression(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("fit_optimised", n), &n, |b, _| {
             b.iter(|| black_box(params.fit(&x, &y).map(|m| m.kernel().length_scale)))
         });
+        // Back to the default for the cheap benchmarks below.
+        g.measurement_time(Duration::from_secs(5));
         let model = match params.fit(&x, &y) {
             Ok(m) => m,
             Err(e) => panic!("fit failed at n = {n}: {e}"),
