@@ -5,6 +5,9 @@
 //!
 //! Reference: scikit-learn's `GaussianProcessRegressor` with its L-BFGS-B optimiser
 //! takes about 1.1–1.6 s, 4–5 s and 21–27 s for these fits.
+//!
+//! On a shared machine run it with `RAYON_NUM_THREADS=1` as well (see the `gp`
+//! module docs on threads).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rand::rngs::StdRng;

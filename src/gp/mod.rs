@@ -16,6 +16,14 @@
 //! may act on its own (`τ = 0.03` on normalised outputs); a classifier decides
 //! whether a recovery is needed at all (probability threshold 0.78).
 //!
+//! # Threads
+//! Gram matrices, gradient contractions and faer's factorisations run on the
+//! global rayon pool. On an oversubscribed machine (more runnable threads than
+//! cores) that costs more than it gains: on the shared 2-core development machine,
+//! a 500 × 600-D fit with hyper-parameter optimisation took 1.7 s with 2 rayon
+//! threads and 0.39 s with `RAYON_NUM_THREADS=1`. Set it, or call
+//! `faer::set_global_parallelism(faer::Par::Seq)`, when cores are shared.
+//!
 //! Inputs are given as rows (`&[R]` with `R: AsRef<[f64]>`, one sample per row);
 //! internally they are held in column-major [`faer::Mat`]s.
 
