@@ -15,9 +15,11 @@
 
 pub mod anomaly;
 pub mod cli;
+pub mod gp;
 pub mod hmm;
 pub mod introspect;
 pub mod model_file;
+pub mod nav;
 pub mod plot;
 pub mod primitive;
 pub mod robot;
