@@ -5,9 +5,9 @@ pub mod primitives;
 use clap::{Parser, Subcommand};
 
 mod demo;
+mod diagnose;
 mod monitor;
 mod robot;
-mod diagnose;
 mod segment;
 
 /// spair: robots that notice when a skill goes wrong, say what went wrong, and recover.

@@ -94,6 +94,23 @@ pub enum MonitorCommand {
         #[arg(long)]
         trace: bool,
     },
+    /// Plot L_t of nominal and anomalous runs against the threshold band (SVG).
+    Plot {
+        /// Trained monitor.
+        #[arg(long)]
+        model: PathBuf,
+        /// Nominal runs.
+        #[arg(long, num_args = 1..)]
+        nominal: Vec<PathBuf>,
+        /// Anomalous runs.
+        #[arg(long, num_args = 1..)]
+        anomalous: Vec<PathBuf>,
+        #[command(flatten)]
+        data: DataArgs,
+        /// Output SVG.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Evaluate a trained monitor on recorded runs.
     Eval {
         /// Trained monitor.
@@ -316,6 +333,80 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             if let Some(o) = out {
                 model_file::write_atomic(&o, &serde_json::to_vec_pretty(&summary)?)?;
             }
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+        MonitorCommand::Plot {
+            model,
+            nominal,
+            anomalous,
+            data,
+            out,
+        } => {
+            let m: MonitorModel = model_file::load(&model)?;
+            let nom: Vec<Run> = read_runs(&nominal, &data, &m.columns, None)?
+                .into_iter()
+                .map(|r| r.0)
+                .collect();
+            let anom: Vec<Run> = read_runs(&anomalous, &data, &m.columns, None)?
+                .into_iter()
+                .map(|r| r.0)
+                .collect();
+            let d = m.columns.len();
+            let mut panels = Vec::new();
+            for sm in &m.skills {
+                let curves = |runs: &[Run]| -> anyhow::Result<Vec<Vec<f64>>> {
+                    let mut out = Vec::new();
+                    for r in runs {
+                        for (skill, a, b) in r.executions() {
+                            if skill != sm.skill
+                                || b - a < (m.params.ar_order + 2) * m.params.downsample
+                            {
+                                continue;
+                            }
+                            let s = crate::signal::TimeSeries {
+                                time: r.series.time[a..b].to_vec(),
+                                columns: r.series.columns.clone(),
+                                data: r.series.data[a * d..b * d].to_vec(),
+                            };
+                            let design = crate::introspect::monitor::design_of(
+                                &m.standardizer,
+                                &s,
+                                &m.params,
+                            )
+                            .map_err(|e| anyhow::anyhow!("{}: {e}", r.name))?;
+                            out.push(crate::introspect::monitor::loglik_curve(
+                                &sm.hmm, &design, d,
+                            )?);
+                        }
+                    }
+                    Ok(out)
+                };
+                let (nc, ac) = (curves(&nom)?, curves(&anom)?);
+                let steps = nc
+                    .iter()
+                    .chain(&ac)
+                    .map(Vec::len)
+                    .max()
+                    .unwrap_or(0)
+                    .max(sm.curve.mean.len());
+                let period = nom
+                    .first()
+                    .or(anom.first())
+                    .map(|r| r.series.sample_period())
+                    .unwrap_or(0.01);
+                panels.push(crate::plot::MonitorPanel {
+                    skill: sm.skill.clone(),
+                    dt: period * m.params.downsample as f64,
+                    mean: (0..steps).map(|t| sm.curve.at(t).0).collect(),
+                    threshold: (0..steps)
+                        .map(|t| sm.curve.threshold(t, m.params.c))
+                        .collect(),
+                    nominal: nc,
+                    anomalous: ac,
+                });
+            }
+            crate::plot::plot_monitor(&out, &panels)?;
+            println!("wrote {}", out.display());
             Ok(std::process::ExitCode::SUCCESS)
         }
         MonitorCommand::Run {

@@ -160,7 +160,8 @@ impl ModelFormat for MonitorModel {
     const VERSION: u32 = 1;
 }
 
-fn design_of(std: &Standardizer, s: &TimeSeries, p: &MonitorParams) -> Result<Design, String> {
+/// Standardise, block-average and build the VAR design of one execution, as training does.
+pub fn design_of(std: &Standardizer, s: &TimeSeries, p: &MonitorParams) -> Result<Design, String> {
     let ds = block_average(&std.apply(s)?, p.downsample);
     Design::new(&ds, p.ar_order, true)
 }

@@ -118,7 +118,10 @@ pub(crate) fn line_of_key(text: &str, key: &str) -> Option<usize> {
 /// Write bytes atomically, mapping the error into [`NavError`].
 pub(crate) fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<(), NavError> {
     crate::model_file::write_atomic(path, bytes).map_err(|e| match e {
-        crate::model_file::ModelFileError::Io { path, error } => NavError::Io { path, source: error },
+        crate::model_file::ModelFileError::Io { path, error } => NavError::Io {
+            path,
+            source: error,
+        },
         other => NavError::Io {
             path: path.to_path_buf(),
             source: std::io::Error::other(other.to_string()),

@@ -1,8 +1,11 @@
 //! SVG figures (plotters): segmentations as coloured state bands under the signals
-//! (like Fig. 6.7 of the IMP book).
+//! (like Fig. 6.7 of the IMP book), and monitor log-likelihoods against their
+//! threshold band.
 
+mod monitor;
 mod segmentation;
 
+pub use monitor::{plot_monitor, MonitorPanel};
 pub use segmentation::{plot_segmentation, SegmentationPanel};
 
 /// Errors while drawing a figure.
