@@ -642,9 +642,11 @@ fn cross_validate(
             .collect();
         let model = train(&train_runs, params)?;
         let mut fa = 0;
+        let mut where_fa = Vec::new();
         for r in &held {
-            if !alarms_of(&model, r)?.is_empty() {
+            if let Some(a) = alarms_of(&model, r)?.first() {
                 fa += 1;
+                where_fa.push(format!("{} (skill {} at {:.2} s, {:.2} s into it)", r.name, a.skill, a.time, a.skill_time));
             }
         }
         let mut det = 0;
@@ -658,6 +660,9 @@ fn cross_validate(
             held.len(),
             anomalous.len()
         );
+        for w in where_fa {
+            println!("    false alarm: {w}");
+        }
         nominal += held.len();
         false_alarms += fa;
         anom += anomalous.len();
