@@ -23,4 +23,5 @@ pub mod primitive;
 pub mod robot;
 pub mod segment;
 pub mod signal;
+pub mod sim;
 pub mod task;

@@ -1,0 +1,113 @@
+//! Anomalies injected into a kitting run, and their ground-truth log.
+
+use super::{SimError, Skill};
+
+/// The anomaly types of the kitting world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AnomalyKind {
+    /// A 40 N horizontal push on the gripper for 0.2 s (a co-worker bumps the arm).
+    HumanCollision,
+    /// The grasp constraint is released mid-transport and the finger force drops
+    /// to 0.5 N: the object slides out and falls.
+    Slip,
+    /// A tool (a kinematic box) is moved into the arm's transport path for 1.2 s.
+    ToolCollision,
+    /// A fixed wall appears in the transport path and stays (persistent).
+    WallCollision,
+    /// The object is displaced 7 cm just before the pick: the gripper closes on air.
+    MissedGrasp,
+}
+
+impl AnomalyKind {
+    /// All kinds.
+    pub const ALL: [AnomalyKind; 5] = [
+        AnomalyKind::HumanCollision,
+        AnomalyKind::Slip,
+        AnomalyKind::ToolCollision,
+        AnomalyKind::WallCollision,
+        AnomalyKind::MissedGrasp,
+    ];
+
+    /// Name used on the command line and in the manifest.
+    pub fn name(self) -> &'static str {
+        match self {
+            AnomalyKind::HumanCollision => "human_collision",
+            AnomalyKind::Slip => "slip",
+            AnomalyKind::ToolCollision => "tool_collision",
+            AnomalyKind::WallCollision => "wall_collision",
+            AnomalyKind::MissedGrasp => "missed_grasp",
+        }
+    }
+
+    /// Parse a name (see [`AnomalyKind::name`]).
+    pub fn parse(s: &str) -> Option<Self> {
+        AnomalyKind::ALL.into_iter().find(|k| k.name() == s)
+    }
+
+    /// Whether the anomaly persists (a wall stays; the others are accidental).
+    pub fn persistent(self) -> bool {
+        matches!(self, AnomalyKind::WallCollision)
+    }
+
+    /// The skill during which it is injected (human collisions: drawn per event).
+    pub fn skill(self) -> Skill {
+        match self {
+            AnomalyKind::MissedGrasp => Skill::Pick,
+            _ => Skill::PrePlace,
+        }
+    }
+}
+
+/// Per-object injection probabilities, in the order given.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct AnomalyRates(pub Vec<(AnomalyKind, f64)>);
+
+impl AnomalyRates {
+    /// Parse `TYPE:RATE,...` (rates in `[0, 1]`; an empty string means none).
+    pub fn parse(s: &str) -> Result<Self, SimError> {
+        let mut out = Vec::new();
+        for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            let bad = |problem: String| SimError::BadParameter {
+                name: "anomalies",
+                problem,
+            };
+            let (name, rate) = part
+                .split_once(':')
+                .ok_or_else(|| bad(format!("`{part}` is not TYPE:RATE")))?;
+            let kind = AnomalyKind::parse(name.trim()).ok_or_else(|| {
+                let names: Vec<_> = AnomalyKind::ALL.iter().map(|k| k.name()).collect();
+                bad(format!(
+                    "unknown type `{name}` (known: {})",
+                    names.join(", ")
+                ))
+            })?;
+            let rate: f64 = rate
+                .trim()
+                .parse()
+                .map_err(|_| bad(format!("rate `{rate}` is not a number")))?;
+            if !(0.0..=1.0).contains(&rate) {
+                return Err(bad(format!("rate {rate} is not in [0, 1]")));
+            }
+            out.push((kind, rate));
+        }
+        Ok(AnomalyRates(out))
+    }
+}
+
+/// One injected anomaly, as logged in the manifest.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct AnomalyEvent {
+    /// Type.
+    pub kind: AnomalyKind,
+    /// Skill during which it started.
+    pub skill: Skill,
+    /// Object index (0-based) of the cycle.
+    pub object: usize,
+    /// Start time, s (the CSV `time`).
+    pub start_time: f64,
+    /// Duration of the disturbance, s (`None`: until the end of the run).
+    pub duration: Option<f64>,
+    /// `"accidental"` or `"persistent"`.
+    pub nature: &'static str,
+}

@@ -1,0 +1,387 @@
+//! Run the kitting task and record it: CSV rows, ground truth, feature plot.
+
+use super::anomaly::{AnomalyEvent, AnomalyKind, AnomalyRates};
+use super::sensors::{ee_pose_twist, gauss, tactile, wrist_wrench, SensorNoise};
+use super::task::{home_joints, plan_object, tool_position, SkillPlan};
+use super::world::{kitting_objects, World, ARM_JOINTS, PICK_CENTRE, TABLE_TOP};
+use super::{SimError, Skill};
+use crate::robot::RobotModel;
+use crate::signal::{imp_features_row, ImpFeatureInput, IMP_FEATURE_NAMES};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rapier3d::prelude::*;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// Parameters of one recorded run.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunParams {
+    /// URDF of the robot.
+    pub urdf: PathBuf,
+    /// Seed of everything random in the run.
+    pub seed: u64,
+    /// Sensor rate, Hz.
+    pub rate: f64,
+    /// Physics steps per sensor sample.
+    pub substeps: usize,
+    /// Objects in the run (at most 6).
+    pub objects: usize,
+    /// Anomaly probabilities per object.
+    pub anomalies: AnomalyRates,
+    /// Sensor noise.
+    pub noise: SensorNoise,
+}
+
+impl RunParams {
+    /// Defaults: 100 Hz, 2 physics steps per sample (200 Hz physics), six objects.
+    pub fn new(urdf: PathBuf, seed: u64) -> Self {
+        Self {
+            urdf,
+            seed,
+            rate: 100.0,
+            substeps: 2,
+            objects: 6,
+            anomalies: AnomalyRates::default(),
+            noise: SensorNoise::default(),
+        }
+    }
+}
+
+/// A recorded run.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// CSV header columns.
+    pub columns: Vec<String>,
+    /// CSV text (header and rows).
+    pub csv: String,
+    /// Sample times, s.
+    pub time: Vec<f64>,
+    /// Skill id per row.
+    pub skill_ids: Vec<usize>,
+    /// The six IMP features per row.
+    pub features: Vec<[f64; 6]>,
+    /// Injected anomalies (ground truth).
+    pub anomalies: Vec<AnomalyEvent>,
+    /// Simulated time, s.
+    pub sim_time: f64,
+}
+
+/// The CSV columns, in order (units: s, N, N·m, m, rad, rad/s, N·m, m).
+pub fn csv_columns() -> Vec<String> {
+    let mut c: Vec<String> = ["time", "skill", "skill_id", "object", "anomaly"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for n in ["fx", "fy", "fz", "mx", "my", "mz"] {
+        c.push(n.into());
+    }
+    for side in ["l", "r"] {
+        for i in 0..28 {
+            c.push(format!("taxel_{side}_{i:02}"));
+        }
+    }
+    for n in [
+        "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz",
+    ] {
+        c.push(format!("ee_{n}"));
+    }
+    for pre in ["q", "qd", "effort"] {
+        for j in ARM_JOINTS {
+            c.push(format!("{pre}_{}", j.trim_start_matches("right_")));
+        }
+    }
+    for n in ["gripper_l", "gripper_r", "gripper_closed", "grasped"] {
+        c.push(n.into());
+    }
+    for n in IMP_FEATURE_NAMES {
+        c.push(n.into());
+    }
+    c
+}
+
+struct Active {
+    kind: AnomalyKind,
+    start: f64,
+    end: f64,
+    body: Option<RigidBodyHandle>,
+    dir: Vector,
+}
+
+/// Simulate one kitting run.
+pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
+    if !(params.rate > 0.0 && params.rate <= 1000.0) || params.substeps == 0 || params.objects == 0
+    {
+        return Err(SimError::BadParameter {
+            name: "rate/substeps/objects",
+            problem: "rate in (0, 1000] Hz, substeps ≥ 1 and objects ≥ 1".into(),
+        });
+    }
+    let mut rng = StdRng::seed_from_u64(params.seed);
+    let model = RobotModel::load(&params.urdf)?;
+    let chain = model.chain("base", "right_gripper")?;
+    let dt_sample = 1.0 / params.rate;
+    let dt = (dt_sample / params.substeps as f64) as f32;
+    let mut world = World::new(&params.urdf, dt)?;
+    let q_home = home_joints(&chain)?;
+    // Warm-up (not recorded): from zero joints to home in 1.5 s, settle 0.5 s.
+    let warm = SkillPlan {
+        skill: Skill::Home,
+        q0: vec![0.0; 7],
+        q1: q_home.clone(),
+        move_time: 1.5,
+        duration: 2.0,
+    };
+    let n_warm = (warm.duration / dt as f64).round() as usize;
+    for s in 0..n_warm {
+        world.set_arm_targets(&warm.at(s as f64 * dt as f64));
+        world.step();
+    }
+    let noise = &params.noise;
+    let bias: Vec<f64> = (0..6)
+        .map(|i| {
+            let b = noise.bias_max * (2.0 * rng.random::<f64>() - 1.0);
+            if i < 3 {
+                b
+            } else {
+                b * 0.1
+            }
+        })
+        .collect();
+    let columns = csv_columns();
+    let mut csv = columns.join(",");
+    csv.push('\n');
+    let mut out_time = Vec::new();
+    let mut skill_ids = Vec::new();
+    let mut features = Vec::new();
+    let mut events: Vec<AnomalyEvent> = Vec::new();
+    let mut active: Vec<Active> = Vec::new();
+    let mut t = 0.0f64;
+    let objects = kitting_objects();
+    for (i, spec) in objects.iter().take(params.objects).enumerate() {
+        // The co-worker places the object in the pick region.
+        let ox = PICK_CENTRE[0] + 0.02 * (rng.random::<f32>() - 0.5);
+        let oy = PICK_CENTRE[1] + 0.02 * (rng.random::<f32>() - 0.5);
+        let idx = world.spawn_object(spec, ox, oy, TABLE_TOP);
+        // The camera: ground-truth pose plus Gaussian noise.
+        let seen = (
+            ox as f64 + noise.camera_sigma * gauss(&mut rng),
+            oy as f64 + noise.camera_sigma * gauss(&mut rng),
+        );
+        let plan = plan_object(&chain, &q_home, spec, seen, i)?;
+        // At most one anomaly per object: the first type whose draw hits.
+        let mut scheduled: Option<(AnomalyKind, Skill, f64)> = None;
+        for &(kind, rate) in &params.anomalies.0 {
+            let u: f64 = rng.random();
+            if scheduled.is_none() && u < rate {
+                let skill = if kind == AnomalyKind::HumanCollision {
+                    [Skill::PrePick, Skill::Lift, Skill::PrePlace, Skill::Reset]
+                        [rng.random_range(0..4)]
+                } else {
+                    kind.skill()
+                };
+                let frac = match kind {
+                    AnomalyKind::HumanCollision => rng.random_range(0.2..0.6),
+                    AnomalyKind::Slip => 0.35,
+                    _ => 0.0,
+                };
+                scheduled = Some((kind, skill, frac));
+            }
+        }
+        for sp in &plan {
+            let n = (sp.duration * params.rate).round() as usize;
+            // Gripper: close after the pick descent, open after the place descent.
+            for s in 0..n {
+                let tl = s as f64 * dt_sample;
+                world.set_arm_targets(&sp.at(tl));
+                match sp.skill {
+                    Skill::Pick if tl >= sp.move_time => world.command_gripper(false, 20.0),
+                    Skill::Place if tl >= sp.move_time => world.command_gripper(true, 20.0),
+                    Skill::Home if s == 0 => world.command_gripper(true, 20.0),
+                    _ => {}
+                }
+                if let Some((kind, skill, frac)) = scheduled {
+                    if skill == sp.skill && tl >= frac * sp.duration {
+                        scheduled = None;
+                        let ev = inject(&mut world, &chain, kind, sp, idx, t, &mut rng);
+                        events.push(AnomalyEvent {
+                            kind,
+                            skill,
+                            object: i,
+                            start_time: t,
+                            duration: if ev.end.is_finite() {
+                                Some(ev.end - ev.start)
+                            } else {
+                                None
+                            },
+                            nature: if kind.persistent() {
+                                "persistent"
+                            } else {
+                                "accidental"
+                            },
+                        });
+                        active.push(ev);
+                    }
+                }
+                active.retain(|a| {
+                    if t >= a.end {
+                        if a.kind == AnomalyKind::HumanCollision {
+                            world.push = Vector::ZERO;
+                        }
+                        if let Some(b) = a.body {
+                            world.pw.remove_body(b);
+                        }
+                        false
+                    } else {
+                        if a.kind == AnomalyKind::HumanCollision {
+                            world.push = a.dir * 40.0;
+                        }
+                        true
+                    }
+                });
+                let mut prev_v = None;
+                for _ in 0..params.substeps {
+                    prev_v = world
+                        .grasp
+                        .and_then(|(_, k)| world.pw.bodies.get(world.objects[k].body))
+                        .map(|b| b.linvel());
+                    world.step();
+                }
+                let anomaly_on = active.iter().any(|a| t >= a.start) as u8;
+                let w = wrist_wrench(&world, prev_v);
+                let mut wrench = [0.0; 6];
+                for k in 0..6 {
+                    let sd = if k < 3 {
+                        noise.force_sigma
+                    } else {
+                        noise.moment_sigma
+                    };
+                    wrench[k] = w[k] + bias[k] + sd * gauss(&mut rng);
+                }
+                let mut tl_l = tactile(&world, 0);
+                let mut tl_r = tactile(&world, 1);
+                for v in tl_l.iter_mut().chain(tl_r.iter_mut()) {
+                    *v = (*v + noise.taxel_sigma * gauss(&mut rng)).max(0.0);
+                }
+                let (pose, twist) = ee_pose_twist(&world);
+                let (q, qd) = world.arm_state();
+                let eff = world.efforts();
+                let fing = world.finger_state();
+                let feat = imp_features_row(ImpFeatureInput {
+                    wrench: &wrench,
+                    twist: &twist,
+                    tactile_left: &tl_l,
+                    tactile_right: &tl_r,
+                });
+                let _ = write!(
+                    csv,
+                    "{t:.3},{},{},{i},{anomaly_on}",
+                    sp.skill.name(),
+                    sp.skill.id()
+                );
+                let mut put = |v: f64| {
+                    let _ = write!(csv, ",{v:.4}");
+                };
+                wrench
+                    .iter()
+                    .chain(&tl_l)
+                    .chain(&tl_r)
+                    .chain(&pose)
+                    .chain(&twist)
+                    .for_each(|v| put(*v));
+                q.iter()
+                    .chain(&qd)
+                    .chain(&eff)
+                    .chain(&fing)
+                    .for_each(|v| put(*v as f64));
+                put(if world.gripper_open_commanded() {
+                    0.0
+                } else {
+                    1.0
+                });
+                put(if world.grasp.is_some() { 1.0 } else { 0.0 });
+                feat.iter().for_each(|v| put(*v));
+                csv.push('\n');
+                out_time.push(t);
+                skill_ids.push(sp.skill.id());
+                features.push(feat);
+                t += dt_sample;
+            }
+        }
+        // The co-worker takes away whatever is not in the container (a missed or
+        // dropped object) before placing the next one.
+        let in_container = world
+            .pw
+            .bodies
+            .get(world.objects[idx].body)
+            .is_some_and(|b| {
+                let p = b.translation();
+                let c = super::world::CONTAINER_CENTRE;
+                (p.x - c[0]).abs() < 0.14 && (p.y - c[1]).abs() < 0.12 && p.z < TABLE_TOP + 0.1
+            });
+        if !in_container {
+            world.remove_object(idx);
+        }
+    }
+    Ok(RunOutput {
+        columns,
+        csv,
+        time: out_time,
+        skill_ids,
+        features,
+        anomalies: events,
+        sim_time: t,
+    })
+}
+
+fn inject(
+    world: &mut World,
+    chain: &crate::robot::Chain,
+    kind: AnomalyKind,
+    sp: &SkillPlan,
+    obj: usize,
+    t: f64,
+    rng: &mut StdRng,
+) -> Active {
+    let mid = tool_position(chain, &sp.at(0.5 * sp.move_time));
+    let mid = Vector::new(mid.x as f32, mid.y as f32, mid.z as f32);
+    let mut a = Active {
+        kind,
+        start: t,
+        end: f64::INFINITY,
+        body: None,
+        dir: Vector::ZERO,
+    };
+    match kind {
+        AnomalyKind::HumanCollision => {
+            let ang = rng.random_range(0.0..std::f32::consts::TAU);
+            a.dir = Vector::new(ang.cos(), ang.sin(), 0.0);
+            a.end = t + 0.2;
+        }
+        AnomalyKind::Slip => {
+            world.release();
+            world.grasp_inhibit = true;
+            world.command_gripper(false, 0.5);
+            a.end = t + 0.01;
+        }
+        AnomalyKind::ToolCollision => {
+            a.body = Some(world.add_obstacle(mid, Vector::new(0.03, 0.03, 0.03), true));
+            a.end = t + 1.2;
+        }
+        AnomalyKind::WallCollision => {
+            world.add_obstacle(
+                mid + Vector::new(0.0, 0.0, 0.05),
+                Vector::new(0.15, 0.01, 0.12),
+                false,
+            );
+        }
+        AnomalyKind::MissedGrasp => {
+            if let Some(b) = world.pw.bodies.get_mut(world.objects[obj].body) {
+                let p = b.translation();
+                b.set_translation(p + Vector::new(0.07, 0.0, 0.0), true);
+                b.set_linvel(Vector::ZERO, true);
+            }
+            a.end = t + 0.01;
+        }
+    }
+    a
+}

@@ -1,0 +1,137 @@
+//! The scripted demonstrator: Cartesian waypoints → IK → minimum-jerk joint
+//! trajectories, one plan per object.
+
+use super::world::{ObjectSpec, CONTAINER_CENTRE, TABLE_TOP};
+use super::{SimError, Skill};
+use crate::robot::{Chain, IkParams, IkTarget};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+/// One skill of the plan: move from `q0` to `q1` in `move_time`, then hold.
+#[derive(Debug, Clone)]
+pub struct SkillPlan {
+    /// Skill label.
+    pub skill: Skill,
+    /// Start joints, rad.
+    pub q0: Vec<f64>,
+    /// Goal joints, rad.
+    pub q1: Vec<f64>,
+    /// Time of the motion, s.
+    pub move_time: f64,
+    /// Whole skill time (motion + hold), s.
+    pub duration: f64,
+}
+
+impl SkillPlan {
+    /// Joint set-point at `t` s into the skill (minimum jerk in joint space).
+    pub fn at(&self, t: f64) -> Vec<f64> {
+        let s = (t / self.move_time).clamp(0.0, 1.0);
+        let b = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+        self.q0
+            .iter()
+            .zip(&self.q1)
+            .map(|(a, c)| a + (c - a) * b)
+            .collect()
+    }
+}
+
+/// Gripper pointing down (tool z along −Z of the base), fingers across base y.
+pub fn down_pose(x: f64, y: f64, z: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0),
+    )
+}
+
+/// Home position of the tool frame.
+pub const HOME: [f64; 3] = [0.55, -0.45, TABLE_TOP as f64 + 0.35];
+
+/// Solve IK for `pose` starting from `seed`.
+pub fn ik(
+    chain: &Chain,
+    name: &str,
+    pose: Isometry3<f64>,
+    seed: &[f64],
+) -> Result<Vec<f64>, SimError> {
+    let params = IkParams {
+        position_tolerance: 1e-4,
+        orientation_tolerance: 1e-3,
+        ..Default::default()
+    };
+    let sol = chain.solve_ik(&IkTarget::Pose(pose), Some(seed), &params)?;
+    if !sol.converged {
+        return Err(SimError::Ik {
+            waypoint: name.into(),
+            error: sol.position_error,
+        });
+    }
+    Ok(sol.joints)
+}
+
+/// Where object `slot` goes in the container `(x, y)`.
+pub fn place_slot(slot: usize) -> (f64, f64) {
+    let c = CONTAINER_CENTRE;
+    let dx = [-0.08, 0.0, 0.08][slot % 3];
+    let dy = [-0.05, 0.05][(slot / 3) % 2];
+    (c[0] as f64 + dx, c[1] as f64 + dy)
+}
+
+/// Plan the seven skills for one object seen at `(x, y)` (camera estimate),
+/// starting at joints `q_home` and going to container slot `slot`.
+pub fn plan_object(
+    chain: &Chain,
+    q_home: &[f64],
+    obj: &ObjectSpec,
+    seen: (f64, f64),
+    slot: usize,
+) -> Result<Vec<SkillPlan>, SimError> {
+    let t = TABLE_TOP as f64;
+    let h = obj.shape.height() as f64;
+    let grasp_z = t + h - 0.02;
+    let pre_pick = ik(
+        chain,
+        "pre_pick",
+        down_pose(seen.0, seen.1, grasp_z + 0.15),
+        q_home,
+    )?;
+    let pick = ik(chain, "pick", down_pose(seen.0, seen.1, grasp_z), &pre_pick)?;
+    let (px, py) = place_slot(slot);
+    let pre_place = ik(
+        chain,
+        "pre_place",
+        down_pose(px, py, t + 0.15 + h),
+        &pre_pick,
+    )?;
+    let place = ik(
+        chain,
+        "place",
+        down_pose(px, py, t + 0.012 + h - 0.02),
+        &pre_place,
+    )?;
+    let mk = |skill, q0: &[f64], q1: &[f64], move_time, duration| SkillPlan {
+        skill,
+        q0: q0.to_vec(),
+        q1: q1.to_vec(),
+        move_time,
+        duration,
+    };
+    Ok(vec![
+        mk(Skill::Home, q_home, q_home, 0.1, 0.6),
+        mk(Skill::PrePick, q_home, &pre_pick, 1.3, 1.5),
+        mk(Skill::Pick, &pre_pick, &pick, 0.8, 1.5),
+        mk(Skill::Lift, &pick, &pre_pick, 0.9, 1.0),
+        mk(Skill::PrePlace, &pre_pick, &pre_place, 1.4, 1.6),
+        mk(Skill::Place, &pre_place, &place, 0.8, 1.3),
+        mk(Skill::Reset, &place, q_home, 1.2, 1.4),
+    ])
+}
+
+/// Home joints, solved from a comfortable seed.
+pub fn home_joints(chain: &Chain) -> Result<Vec<f64>, SimError> {
+    let seed = [0.3, -0.6, 0.0, 1.4, 0.0, 0.8, 0.0];
+    ik(chain, "home", down_pose(HOME[0], HOME[1], HOME[2]), &seed)
+}
+
+/// Tool position of `q` (m), by forward kinematics.
+pub fn tool_position(chain: &Chain, q: &[f64]) -> Vector3<f64> {
+    chain.pose_unchecked(q).translation.vector
+}

@@ -1,0 +1,3 @@
+//! Simulated worlds: the Baxter kitting world ([`baxter`]).
+
+pub mod baxter;
