@@ -12,12 +12,26 @@ fn train_then_stream_with_bad_rows() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("d");
     assert!(spair()
-        .args(["demo", "synth", "--sequences", "6", "--samples", "400", "--dim", "2", "--modes", "2", "--out"])
+        .args([
+            "demo",
+            "synth",
+            "--sequences",
+            "6",
+            "--samples",
+            "400",
+            "--dim",
+            "2",
+            "--modes",
+            "2",
+            "--out"
+        ])
         .arg(&data)
         .status()
         .unwrap()
         .success());
-    let files: Vec<_> = (0..6).map(|i| data.join(format!("synth-{i:02}.csv"))).collect();
+    let files: Vec<_> = (0..6)
+        .map(|i| data.join(format!("synth-{i:02}.csv")))
+        .collect();
     let model = dir.path().join("monitor.json");
     let o = spair()
         .args(["monitor", "train"])
@@ -42,7 +56,12 @@ fn train_then_stream_with_bad_rows() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    child.stdin.take().unwrap().write_all((lines.join("\n") + "\n").as_bytes()).unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all((lines.join("\n") + "\n").as_bytes())
+        .unwrap();
     let o = child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -65,7 +84,12 @@ fn train_then_stream_with_bad_rows() {
         .stdout(Stdio::piped())
         .spawn()
         .unwrap();
-    child.stdin.take().unwrap().write_all(b"time,q,y1\n0,1,2\n").unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(b"time,q,y1\n0,1,2\n")
+        .unwrap();
     let o = child.wait_with_output().unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("no column `y0`"));

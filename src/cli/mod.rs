@@ -5,9 +5,10 @@ pub mod primitives;
 use clap::{Parser, Subcommand};
 
 mod demo;
+mod diagnose;
+mod kitting;
 mod monitor;
 mod robot;
-mod diagnose;
 mod segment;
 
 /// spair: robots that notice when a skill goes wrong, say what went wrong, and recover.
@@ -36,6 +37,8 @@ pub enum Command {
     Primitives(primitives::PrimitivesArgs),
     /// Anomaly diagnosis: one sticky HDP-VAR-HMM per anomaly type.
     Diagnose(diagnose::DiagnoseArgs),
+    /// Simulated Baxter kitting world: record demonstrations with injected anomalies.
+    Kitting(kitting::KittingArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -52,5 +55,6 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
         Command::Robot(args) => robot::run(args),
         Command::Primitives(args) => primitives::run(args),
         Command::Diagnose(args) => diagnose::run(args),
+        Command::Kitting(args) => kitting::run(args),
     }
 }

@@ -126,8 +126,7 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
     // Warm-up (not recorded): from zero joints to home in 1.5 s, settle 0.5 s.
     let warm = SkillPlan {
         skill: Skill::Home,
-        q0: vec![0.0; 7],
-        q1: q_home.clone(),
+        path: vec![vec![0.0; 7], q_home.clone()],
         move_time: 1.5,
         duration: 2.0,
     };

@@ -65,7 +65,7 @@ fn pair_forces(
             continue;
         };
         let pose1 = *c1.position();
-        for m in pair.solver_manifolds() {
+        for m in pair.manifolds() {
             for p in &m.points {
                 if p.data.impulse <= 0.0 {
                     continue;

@@ -11,10 +11,10 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 pub struct SkillPlan {
     /// Skill label.
     pub skill: Skill,
-    /// Start joints, rad.
-    pub q0: Vec<f64>,
-    /// Goal joints, rad.
-    pub q1: Vec<f64>,
+    /// Joint waypoints (rad), start to goal, passed at equal steps of the
+    /// minimum-jerk phase: two for a joint-space move, more for a straight
+    /// Cartesian line (IK at every waypoint).
+    pub path: Vec<Vec<f64>>,
     /// Time of the motion, s.
     pub move_time: f64,
     /// Whole skill time (motion + hold), s.
@@ -22,15 +22,19 @@ pub struct SkillPlan {
 }
 
 impl SkillPlan {
-    /// Joint set-point at `t` s into the skill (minimum jerk in joint space).
+    /// Joint set-point at `t` s into the skill (minimum-jerk phase, linear between waypoints).
     pub fn at(&self, t: f64) -> Vec<f64> {
         let s = (t / self.move_time).clamp(0.0, 1.0);
         let b = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-        self.q0
-            .iter()
-            .zip(&self.q1)
-            .map(|(a, c)| a + (c - a) * b)
-            .collect()
+        let n = self.path.len();
+        if n == 1 {
+            return self.path[0].clone();
+        }
+        let x = b * (n - 1) as f64;
+        let k = (x.floor() as usize).min(n - 2);
+        let u = x - k as f64;
+        let (q0, q1) = (&self.path[k], &self.path[k + 1]);
+        q0.iter().zip(q1).map(|(a, c)| a + (c - a) * u).collect()
     }
 }
 
@@ -93,7 +97,13 @@ pub fn plan_object(
         down_pose(seen.0, seen.1, grasp_z + 0.15),
         q_home,
     )?;
-    let pick = ik(chain, "pick", down_pose(seen.0, seen.1, grasp_z), &pre_pick)?;
+    let descend = line(
+        chain,
+        "pick",
+        [seen.0, seen.1, grasp_z + 0.15],
+        [seen.0, seen.1, grasp_z],
+        &pre_pick,
+    )?;
     let (px, py) = place_slot(slot);
     let pre_place = ik(
         chain,
@@ -101,28 +111,58 @@ pub fn plan_object(
         down_pose(px, py, t + 0.15 + h),
         &pre_pick,
     )?;
-    let place = ik(
+    let place_z = t + 0.012 + h - 0.02;
+    let lower = line(
         chain,
         "place",
-        down_pose(px, py, t + 0.012 + h - 0.02),
+        [px, py, t + 0.15 + h],
+        [px, py, place_z],
         &pre_place,
     )?;
+    let mut ascend = descend.clone();
+    ascend.reverse();
     let mk = |skill, q0: &[f64], q1: &[f64], move_time, duration| SkillPlan {
         skill,
-        q0: q0.to_vec(),
-        q1: q1.to_vec(),
+        path: vec![q0.to_vec(), q1.to_vec()],
         move_time,
         duration,
     };
+    let mkp = |skill, path: Vec<Vec<f64>>, move_time, duration| SkillPlan {
+        skill,
+        path,
+        move_time,
+        duration,
+    };
+    let place = lower[lower.len() - 1].clone();
     Ok(vec![
         mk(Skill::Home, q_home, q_home, 0.1, 0.6),
         mk(Skill::PrePick, q_home, &pre_pick, 1.3, 1.5),
-        mk(Skill::Pick, &pre_pick, &pick, 0.8, 1.5),
-        mk(Skill::Lift, &pick, &pre_pick, 0.9, 1.0),
+        mkp(Skill::Pick, descend, 0.8, 1.5),
+        mkp(Skill::Lift, ascend, 0.9, 1.0),
         mk(Skill::PrePlace, &pre_pick, &pre_place, 1.4, 1.6),
-        mk(Skill::Place, &pre_place, &place, 0.8, 1.3),
+        mkp(Skill::Place, lower, 0.8, 1.3),
         mk(Skill::Reset, &place, q_home, 1.2, 1.4),
     ])
+}
+
+/// A straight Cartesian line from `a` to `b` (gripper down) as 16 joint
+/// waypoints, each solved from the previous one.
+pub fn line(
+    chain: &Chain,
+    name: &str,
+    a: [f64; 3],
+    b: [f64; 3],
+    seed: &[f64],
+) -> Result<Vec<Vec<f64>>, SimError> {
+    let n = 16;
+    let mut out = vec![ik(chain, name, down_pose(a[0], a[1], a[2]), seed)?];
+    for k in 1..n {
+        let u = k as f64 / (n - 1) as f64;
+        let p = [0, 1, 2].map(|i| a[i] + (b[i] - a[i]) * u);
+        let prev = out[k - 1].clone();
+        out.push(ik(chain, name, down_pose(p[0], p[1], p[2]), &prev)?);
+    }
+    Ok(out)
 }
 
 /// Home joints, solved from a comfortable seed.

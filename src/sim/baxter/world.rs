@@ -16,9 +16,9 @@ pub const ARM_JOINTS: [&str; 7] = [
 pub const TABLE_TOP: f32 = -0.18;
 
 /// Proportional gains of the arm joints, N·m/rad.
-const KP: [f32; 7] = [1500.0, 3000.0, 1500.0, 1500.0, 400.0, 400.0, 200.0];
+const KP: [f32; 7] = [2000.0, 4000.0, 2000.0, 2000.0, 800.0, 800.0, 400.0];
 /// Derivative gains of the arm joints, N·m·s/rad.
-const KD: [f32; 7] = [60.0, 120.0, 40.0, 40.0, 8.0, 8.0, 4.0];
+const KD: [f32; 7] = [80.0, 160.0, 60.0, 60.0, 16.0, 16.0, 8.0];
 /// Integral gain on the set-point (1/s): removes the steady gravity sag.
 const KI: f32 = 3.0;
 /// Finger position gain N/m and damping N·s/m.
@@ -233,6 +233,9 @@ impl World {
         let mut pw = PhysicsWorld::new();
         pw.gravity = Vector::new(0.0, 0.0, -9.81);
         pw.integration_parameters.dt = dt;
+        // Contact recycling reuses stale contact normals on fast-moving multibody
+        // links (phantom finger contacts were seen with it): recompute every step.
+        pw.integration_parameters.contact_recycling = false;
         let handles = robot.insert_using_multibody_joints(
             &mut pw.bodies,
             &mut pw.colliders,
