@@ -5,10 +5,10 @@ pub mod primitives;
 use clap::{Parser, Subcommand};
 
 mod demo;
-mod diagnose;
-mod kitting;
 mod monitor;
 mod robot;
+mod diagnose;
+mod kitting;
 mod segment;
 
 /// spair: robots that notice when a skill goes wrong, say what went wrong, and recover.

@@ -62,7 +62,9 @@ pub fn ik(
         ..Default::default()
     };
     let sol = chain.solve_ik(&IkTarget::Pose(pose), Some(seed), &params)?;
-    if !sol.converged {
+    // Within 2 mm and 0.02 rad is good enough for a waypoint the PD controller tracks.
+    let close = sol.position_error < 2e-3 && sol.orientation_error.unwrap_or(0.0) < 0.02;
+    if !sol.converged && !close {
         return Err(SimError::Ik {
             waypoint: name.into(),
             error: sol.position_error,
@@ -74,8 +76,8 @@ pub fn ik(
 /// Where object `slot` goes in the container `(x, y)`.
 pub fn place_slot(slot: usize) -> (f64, f64) {
     let c = CONTAINER_CENTRE;
-    let dx = [-0.08, 0.0, 0.08][slot % 3];
-    let dy = [-0.05, 0.05][(slot / 3) % 2];
+    let dx = [-0.07, 0.0, 0.07][slot % 3];
+    let dy = [-0.045, 0.045][(slot / 3) % 2];
     (c[0] as f64 + dx, c[1] as f64 + dy)
 }
 

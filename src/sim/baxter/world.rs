@@ -86,7 +86,7 @@ pub fn kitting_objects() -> Vec<ObjectSpec> {
         ObjectSpec {
             name: "soup_can",
             shape: ObjectShape::Cylinder {
-                radius: 0.0175,
+                radius: 0.015,
                 height: 0.10,
             },
             mass: 0.6,
@@ -104,7 +104,7 @@ pub fn kitting_objects() -> Vec<ObjectSpec> {
             name: "battery_pack",
             shape: ObjectShape::Box {
                 x: 0.05,
-                y: 0.032,
+                y: 0.028,
                 z: 0.07,
             },
             mass: 1.0,
@@ -120,7 +120,7 @@ pub fn kitting_objects() -> Vec<ObjectSpec> {
         ObjectSpec {
             name: "sauce_bottle",
             shape: ObjectShape::Cylinder {
-                radius: 0.018,
+                radius: 0.015,
                 height: 0.12,
             },
             mass: 0.45,
@@ -586,6 +586,6 @@ impl World {
 }
 
 /// Centre `(x, y)` of the container in the base frame, m.
-pub const CONTAINER_CENTRE: [f32; 2] = [0.55, -0.78];
+pub const CONTAINER_CENTRE: [f32; 2] = [0.62, -0.68];
 /// Where the co-worker puts objects `(x, y)`, m.
 pub const PICK_CENTRE: [f32; 2] = [0.72, -0.30];
