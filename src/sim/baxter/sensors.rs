@@ -80,7 +80,7 @@ fn pair_forces(
 }
 
 /// True wrench `[fx, fy, fz, mx, my, mz]` on the distal side of the wrist, in the
-/// `right_hand` frame about its origin (N, N·m). `prev_obj_vel` is the held
+/// `right_hand` frame about its origin (N, N·m). `held_prev_vel` is the held
 /// object's linear velocity one physics step ago.
 pub fn wrist_wrench(world: &World, held_prev_vel: Option<Vector>) -> [f64; 6] {
     let Some(hand) = world.pw.bodies.get(world.hand) else {
@@ -119,8 +119,7 @@ pub fn wrist_wrench(world: &World, held_prev_vel: Option<Vector>) -> [f64; 6] {
             });
             // Newton on the object: F_gripper→obj = m a − m g − F_env; the sensor
             // feels the opposite.
-            let f_obj =
-                -(rb.linvel() * 0.0 + a * o.spec.mass - world.pw.gravity * o.spec.mass - f_env);
+            let f_obj = -(a * o.spec.mass - world.pw.gravity * o.spec.mass - f_env);
             add(f_obj, rb.center_of_mass());
         }
     }

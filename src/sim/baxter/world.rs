@@ -494,7 +494,7 @@ impl World {
         e
     }
 
-    /// Teleport the arm to `q` (rad) with zero velocity (before a run starts).
+    /// Set the arm set-points to `q` (rad), in [`ARM_JOINTS`] order.
     pub fn set_arm_targets(&mut self, q: &[f64]) {
         for k in 0..7 {
             self.target[k] = q[k] as f32;
