@@ -646,7 +646,10 @@ fn cross_validate(
         for r in &held {
             if let Some(a) = alarms_of(&model, r)?.first() {
                 fa += 1;
-                where_fa.push(format!("{} (skill {} at {:.2} s, {:.2} s into it)", r.name, a.skill, a.time, a.skill_time));
+                where_fa.push(format!(
+                    "{} (skill {} at {:.2} s, {:.2} s into it)",
+                    r.name, a.skill, a.time, a.skill_time
+                ));
             }
         }
         let mut det = 0;
