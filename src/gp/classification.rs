@@ -20,7 +20,7 @@
 //! kernel is used as given.
 
 use super::cholesky::{Cholesky, JitterPolicy};
-use super::kernel::{row_sq_norms, InnerProducts, Kernel, Linear};
+use super::kernel::{check_kernel_name, row_sq_norms, InnerProducts, Kernel, Linear};
 use super::{mat_to_rows, rows_to_mat, sigmoid, GpError};
 use crate::model_file::ModelFormat;
 use faer::{Mat, MatRef};
@@ -195,13 +195,7 @@ impl<K: Kernel> From<GpClassifier<K>> for GpClassifierFile<K> {
 impl<K: Kernel> TryFrom<GpClassifierFile<K>> for GpClassifier<K> {
     type Error = GpError;
     fn try_from(f: GpClassifierFile<K>) -> Result<Self, GpError> {
-        if f.kernel_name != K::NAME {
-            return Err(GpError::InconsistentModel(format!(
-                "model uses kernel `{}`, expected `{}`",
-                f.kernel_name,
-                K::NAME
-            )));
-        }
+        check_kernel_name::<K>(&f.kernel_name)?;
         let params = f.params.check()?;
         let x = rows_to_mat(&f.x, None, "stored inputs")?;
         if f.y.len() != x.nrows() || f.f_hat.len() != x.nrows() {

@@ -505,3 +505,15 @@ impl TryFrom<KernelRepr> for SquaredExponential {
         Ok(Self::new(v[0], v[1]))
     }
 }
+
+/// Refuse a stored model whose kernel is not `K` (model files name their kernel).
+pub fn check_kernel_name<K: Kernel>(stored: &str) -> Result<(), GpError> {
+    if stored == K::NAME {
+        Ok(())
+    } else {
+        Err(GpError::InconsistentModel(format!(
+            "model uses kernel `{stored}`, expected `{}`",
+            K::NAME
+        )))
+    }
+}

@@ -26,7 +26,7 @@
 //! and per output in the original units.
 
 use super::cholesky::{Cholesky, JitterPolicy};
-use super::kernel::{row_sq_norms, InnerProducts, Kernel, SquaredExponential};
+use super::kernel::{check_kernel_name, row_sq_norms, InnerProducts, Kernel, SquaredExponential};
 use super::lbfgs::{minimize, LbfgsSettings};
 use super::{mat_to_rows, rows_to_mat, GpError};
 use crate::model_file::ModelFormat;
@@ -310,13 +310,7 @@ impl<K: Kernel> From<GpRegression<K>> for GpRegressionFile<K> {
 impl<K: Kernel> TryFrom<GpRegressionFile<K>> for GpRegression<K> {
     type Error = GpError;
     fn try_from(f: GpRegressionFile<K>) -> Result<Self, GpError> {
-        if f.kernel_name != K::NAME {
-            return Err(GpError::InconsistentModel(format!(
-                "model uses kernel `{}`, expected `{}`",
-                f.kernel_name,
-                K::NAME
-            )));
-        }
+        check_kernel_name::<K>(&f.kernel_name)?;
         let params = f.params.check()?;
         let x = rows_to_mat(&f.x, None, "stored inputs")?;
         let y_norm = rows_to_mat(&f.y_normalised, None, "stored targets")?;
