@@ -1,14 +1,39 @@
 //! # spair — skill-failure introspection and recovery for robots
 //!
-//! The pipeline, one module per stage:
+//! A robot running a skill should notice when it goes wrong, say what went wrong,
+//! and recover — learning from people instead of failing at the same spot again.
+//! Everything in spair is organised around **one interface**, [`anomaly`]:
+//!
+//! ```text
+//! World ─► Detector ─► Human confirms ─► Diagnoser ─► RecoveryPolicy ─► World
+//!   ▲                                                     │ escalate
+//!   └──────────── learn from the Outcome ◄────────────────┘
+//! ```
+//!
+//! Start with the [`anomaly`] module docs: its traits ([`anomaly::Detector`],
+//! [`anomaly::Diagnoser`], [`anomaly::RecoveryPolicy`], [`anomaly::Human`],
+//! [`anomaly::World`]) and the [`anomaly::Supervisor`] loop are what the
+//! manipulation recovery (reverse execution, human interaction: [`recovery`])
+//! and the navigation recovery implement.
+//!
+//! ## The pipeline that builds the models, one module per stage
 //!
 //! ```text
 //! signal ──► hmm (sticky HDP-VAR-HMM segmentation) ──► primitive (DMP) + task graph
 //!                 └──► introspect (monitor, diagnoser) ◄──────────────┘
-//! live stream ─► Detector ─► Diagnoser ─► RecoveryPolicy ─► world (sim or robot)
 //! ```
 //!
-//! Robots (`robot`) and simulators sit beside the pipeline.
+//! * [`signal`] — CSV time series, the IMP feature map, standardisation, streams;
+//! * [`hmm`] — the sticky HDP-VAR-HMM (Fox et al. 2011) and its Gibbs sampler;
+//! * [`segment`] — demonstrations into movement primitives;
+//! * [`primitive`] and [`task`] — DMPs and the task graph with exploring nodes;
+//! * [`introspect`] — the log-likelihood monitor (a `Detector`) and the diagnoser;
+//! * [`recovery`] — recovery policies;
+//! * [`gp`] and [`nav`] — Gaussian processes and navigation maps for the
+//!   navigation recovery.
+//!
+//! Robots ([`robot`]: URDF kinematics) and simulators ([`sim`]) sit beside the
+//! pipeline.
 
 // Numeric kernels index several arrays with the same subscript, as the equations do.
 #![allow(clippy::needless_range_loop)]
@@ -22,6 +47,7 @@ pub mod model_file;
 pub mod nav;
 pub mod plot;
 pub mod primitive;
+pub mod recovery;
 pub mod robot;
 pub mod segment;
 pub mod signal;

@@ -417,6 +417,7 @@ impl Detector for MonitorRunner<'_> {
             margin: loglik - threshold,
             columns: self.model.columns.clone(),
             window: self.window(),
+            source: crate::anomaly::AnomalySource::Detector,
         })
     }
 

@@ -1,3 +1,5 @@
-//! Simulated worlds: the Baxter kitting world ([`baxter`]).
+//! Simulated worlds: the Baxter kitting world ([`baxter`]) and the
+//! differential-drive base shared by the mobile worlds ([`diff_drive`]).
 
 pub mod baxter;
+pub mod diff_drive;

@@ -1,0 +1,136 @@
+//! # The shared anomaly interface
+//!
+//! Every introspection and recovery behaviour of spair — manipulation on the
+//! simulated Baxter, navigation on the simulated Scitos, or a real robot — goes
+//! through the same five steps and the same few types:
+//!
+//! ```text
+//!            ┌──────────── learn from the outcome ────────────┐
+//!            ▼                                                │
+//! World ─► Detector ─► (Human confirms) ─► Diagnoser ─► RecoveryPolicy ─► World
+//! step()   observe()     confirm()          diagnose()   recover() / escalate
+//! ```
+//!
+//! | step | type / trait | manipulation (IMP/SPAIR) | navigation (Del Duchetto et al. 2018) |
+//! |---|---|---|---|
+//! | detect | [`Detector`] → [`Anomaly`] | per-skill HMM log-likelihood below `μ − cσ` ([`crate::introspect::MonitorRunner`]) | GP classifier on the virtual-scan window, p > 0.78 |
+//! | confirm | [`Human::confirm`] | (the operator trusts the monitor) | operator confirms or rejects; a rejection is a negative example ([`Detector::learn`]) |
+//! | diagnose | [`Diagnoser`] → [`Diagnosis`] | per-type HMM likelihoods; accidental vs persistent | one failure kind per place |
+//! | recover | [`RecoveryPolicy::recover`] → [`Attempt`] | reverse execution; human demonstration of a new branch | GP regressor drives while its variance is low |
+//! | escalate | [`Attempt::Escalate`] | after two failed reversals, ask a human | variance above τ, ask for a demonstration |
+//! | learn | [`RecoveryPolicy::learn`] ← [`Outcome`] | Dirichlet–multinomial counts of successful reverse targets; new task-graph branch | the demonstration joins the GP's training set |
+//!
+//! The [`Supervisor`] owns the loop: it steps the [`World`], feeds the detector,
+//! and on an alarm asks the human to confirm, diagnoses, runs the first policy that
+//! handles the diagnosis, follows escalations to the next policy, records the
+//! [`Outcome`] and lets every policy that acted learn from the [`Outcome`].
+//!
+//! The human is a role behind the [`Human`] trait: in simulation a scripted
+//! teacher answers (it knows the ground truth), on a robot a person would. What a
+//! demonstration *is* depends on the world ([`World::Demonstration`]: a joint
+//! trajectory for the arm, a teleoperated velocity sequence for the base), so the
+//! trait is generic over the world and neither side needs special cases.
+//!
+//! Where a policy needs a capability of the world (going back to an earlier
+//! primitive, asking for the current route), it states it as a trait bound on `W`
+//! (see [`crate::recovery`]), so one policy serves every world that offers it.
+
+mod supervisor;
+mod types;
+
+pub use supervisor::{Supervisor, SupervisorReport};
+pub use types::{Anomaly, AnomalySource, Attempt, Diagnosis, Nature, Observation, Outcome, Sample};
+
+/// An online detector: fed one observation at a time.
+pub trait Detector {
+    /// Consume one observation; return an anomaly if one is detected now.
+    fn observe(&mut self, obs: Observation<'_>) -> Option<Anomaly>;
+    /// Forget the current run (a new execution starts, e.g. after a recovery).
+    fn reset(&mut self);
+    /// Learn from the human's verdict on a detection (`real == false`: a false
+    /// alarm, e.g. a negative example for a learned classifier). Default: ignore.
+    fn learn(&mut self, _anomaly: &Anomaly, _real: bool) {}
+}
+
+/// Names the type of an anomaly from its window.
+pub trait Diagnoser {
+    /// Diagnose one anomaly.
+    fn diagnose(&self, anomaly: &Anomaly) -> Diagnosis;
+}
+
+/// A world the supervisor drives: a simulated or real robot executing its task.
+pub trait World {
+    /// What a human demonstration is in this world.
+    type Demonstration;
+
+    /// Advance the nominal task by one control step and return the observation,
+    /// or `None` when the task has ended.
+    fn step(&mut self) -> Option<Sample>;
+
+    /// Whether the task (so far, or at its end) achieved its goal.
+    fn succeeded(&self) -> bool;
+}
+
+/// The human role: an operator who watches, confirms, chooses and demonstrates.
+pub trait Human<W: World + ?Sized> {
+    /// Is this detection a real failure? A rejected detection resumes the task.
+    fn confirm(&mut self, _world: &W, _anomaly: &Anomaly) -> bool {
+        true
+    }
+
+    /// Notice a failure the detector missed (polled every step, like a person
+    /// watching the robot). Returns a description of what is wrong.
+    fn notices_failure(&mut self, _world: &W) -> Option<String> {
+        None
+    }
+
+    /// Choose one of `options` (e.g. the primitive to go back to); `None`: no
+    /// opinion, let the robot decide.
+    fn choose(
+        &mut self,
+        world: &W,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        options: &[String],
+    ) -> Option<usize>;
+
+    /// Demonstrate a recovery from the world's current state.
+    fn demonstrate(
+        &mut self,
+        world: &mut W,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+    ) -> Option<W::Demonstration>;
+}
+
+/// A recovery behaviour: reverse execution, human interaction, a learned GP
+/// recovery controller… Each is one implementation of this trait.
+pub trait RecoveryPolicy<W: World + ?Sized> {
+    /// Name used in reports and escalation records.
+    fn name(&self) -> &str;
+
+    /// Whether this policy is the one to try first for `diagnosis` (the
+    /// supervisor tries the handling policies in order; escalations go to the
+    /// next policy that [`accepts_escalation`](Self::accepts_escalation)).
+    fn handles(&self, diagnosis: &Diagnosis) -> bool;
+
+    /// Whether this policy takes over when another one escalates.
+    fn accepts_escalation(&self, _diagnosis: &Diagnosis) -> bool {
+        false
+    }
+
+    /// Try to recover the world from `anomaly`. May ask the human, and may step
+    /// the world while feeding `detector` to see whether the retried motion runs
+    /// nominally (a new alarm during the retry is a failed attempt).
+    fn recover(
+        &mut self,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        world: &mut W,
+        human: &mut dyn Human<W>,
+        detector: &mut dyn Detector,
+    ) -> Attempt;
+
+    /// Learn from how the whole episode ended (also when another policy resolved it).
+    fn learn(&mut self, outcome: &Outcome);
+}

@@ -1,0 +1,172 @@
+//! The supervisor loop: step the world, detect, confirm, diagnose, recover,
+//! escalate, learn.
+
+use super::{
+    Anomaly, AnomalySource, Attempt, Detector, Diagnoser, Human, Outcome, RecoveryPolicy, World,
+};
+use serde::{Deserialize, Serialize};
+
+/// What one supervised run produced.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct SupervisorReport {
+    /// World steps taken.
+    pub steps: usize,
+    /// Every confirmed anomaly with its diagnosis, attempts and result, in order.
+    pub outcomes: Vec<Outcome>,
+    /// Detections the human rejected (false alarms).
+    pub rejected: Vec<Anomaly>,
+    /// Whether the world reports success at the end.
+    pub succeeded: bool,
+    /// Whether the run stopped because an anomaly could not be resolved.
+    pub aborted: bool,
+}
+
+/// Owns the loop of the shared anomaly interface (see the [module docs](super)).
+///
+/// For each step of the world: the detector sees the observation; an alarm is
+/// shown to the human, who may reject it (the detector learns a false alarm and
+/// the task goes on) — or the human may report a failure the detector missed.
+/// A confirmed anomaly is diagnosed; the first policy that
+/// [`handles`](RecoveryPolicy::handles) the diagnosis is called until it resolves
+/// the anomaly or escalates; an escalation goes to the next policy (in the
+/// supervisor's order) that
+/// [`accepts_escalation`](RecoveryPolicy::accepts_escalation). At most
+/// `max_attempts` attempts are made per anomaly. Every policy then learns from
+/// the outcome, the detector is reset (the recovered skill starts afresh), and
+/// the task continues — or, if the anomaly stayed unresolved, the run stops.
+pub struct Supervisor<'a, W: World + ?Sized> {
+    detector: Box<dyn Detector + 'a>,
+    diagnoser: Box<dyn Diagnoser + 'a>,
+    policies: Vec<Box<dyn RecoveryPolicy<W> + 'a>>,
+    max_attempts: usize,
+}
+
+impl<'a, W: World + ?Sized> Supervisor<'a, W> {
+    /// A supervisor with a detector, a diagnoser and no policies yet; at most 8
+    /// attempts per anomaly.
+    pub fn new(detector: Box<dyn Detector + 'a>, diagnoser: Box<dyn Diagnoser + 'a>) -> Self {
+        Self {
+            detector,
+            diagnoser,
+            policies: Vec::new(),
+            max_attempts: 8,
+        }
+    }
+
+    /// Add a recovery policy (tried in the order added).
+    pub fn with_policy(mut self, policy: Box<dyn RecoveryPolicy<W> + 'a>) -> Self {
+        self.policies.push(policy);
+        self
+    }
+
+    /// Cap on attempts per anomaly (≥ 1).
+    pub fn max_attempts(mut self, n: usize) -> Self {
+        self.max_attempts = n.max(1);
+        self
+    }
+
+    /// The policies, in order.
+    pub fn policies(&self) -> &[Box<dyn RecoveryPolicy<W> + 'a>] {
+        &self.policies
+    }
+
+    /// The policies, mutably (e.g. to save what they learned).
+    pub fn policies_mut(&mut self) -> &mut [Box<dyn RecoveryPolicy<W> + 'a>] {
+        &mut self.policies
+    }
+
+    /// The detector.
+    pub fn detector_mut(&mut self) -> &mut (dyn Detector + 'a) {
+        self.detector.as_mut()
+    }
+
+    /// Run the world to its end under supervision.
+    pub fn run(&mut self, world: &mut W, human: &mut dyn Human<W>) -> SupervisorReport {
+        let mut report = SupervisorReport::default();
+        self.detector.reset();
+        while let Some(sample) = world.step() {
+            report.steps += 1;
+            let anomaly = match self.detector.observe(sample.as_observation()) {
+                Some(a) => {
+                    let real = human.confirm(world, &a);
+                    self.detector.learn(&a, real);
+                    if !real {
+                        report.rejected.push(a);
+                        continue;
+                    }
+                    a
+                }
+                None => match human.notices_failure(world) {
+                    Some(_) => {
+                        let a = Anomaly {
+                            time: sample.time,
+                            skill: sample.skill.clone(),
+                            skill_time: 0.0,
+                            score: 0.0,
+                            threshold: 0.0,
+                            margin: 0.0,
+                            columns: Vec::new(),
+                            window: vec![sample.values.clone()],
+                            source: AnomalySource::Human,
+                        };
+                        self.detector.learn(&a, true);
+                        a
+                    }
+                    None => continue,
+                },
+            };
+            let outcome = self.handle(anomaly, world, human);
+            for p in &mut self.policies {
+                p.learn(&outcome);
+            }
+            self.detector.reset();
+            let resolved = outcome.resolved;
+            report.outcomes.push(outcome);
+            if !resolved {
+                report.aborted = true;
+                break;
+            }
+        }
+        report.succeeded = !report.aborted && world.succeeded();
+        report
+    }
+
+    /// Diagnose one anomaly and run the policies on it.
+    pub fn handle(&mut self, anomaly: Anomaly, world: &mut W, human: &mut dyn Human<W>) -> Outcome {
+        let diagnosis = self.diagnoser.diagnose(&anomaly);
+        let mut attempts = Vec::new();
+        let mut current = self.policies.iter().position(|p| p.handles(&diagnosis));
+        let mut resolved = false;
+        while let Some(i) = current {
+            if attempts.len() >= self.max_attempts {
+                break;
+            }
+            let policy = &mut self.policies[i];
+            let attempt =
+                policy.recover(&anomaly, &diagnosis, world, human, self.detector.as_mut());
+            attempts.push((policy.name().to_string(), attempt.clone()));
+            match attempt {
+                Attempt::Resolved { .. } => {
+                    resolved = true;
+                    break;
+                }
+                Attempt::Failed { .. } => {}
+                Attempt::Escalate { .. } => {
+                    current = self
+                        .policies
+                        .iter()
+                        .enumerate()
+                        .skip(i + 1)
+                        .find(|(_, p)| p.accepts_escalation(&diagnosis))
+                        .map(|(j, _)| j);
+                }
+            }
+        }
+        Outcome {
+            anomaly,
+            diagnosis,
+            attempts,
+            resolved,
+        }
+    }
+}

@@ -1,0 +1,74 @@
+//! Recovery behaviours, each one implementation of
+//! [`RecoveryPolicy`](crate::anomaly::RecoveryPolicy):
+//!
+//! * [`reverse`] — reverse execution for accidental anomalies (IMP book §6.3):
+//!   go back to an earlier primitive chosen by a Dirichlet–multinomial policy
+//!   learned from successful human choices (Eq. 6.3), and retry; escalate after
+//!   two failed reversals.
+//! * [`human`] — human interaction for persistent anomalies (§6.4): ask for a
+//!   demonstration, learn a new primitive and goal (Eq. 6.5), add it as an
+//!   exploring branch of the task graph and take that branch when the fault
+//!   recurs.
+//!
+//! A policy states what it needs of a world as a trait bound ([`Reversible`],
+//! [`Teachable`], both on [`TaskProgress`]), so the same policy drives every
+//! world that offers it.
+
+pub mod human;
+pub mod reverse;
+
+pub use human::{HumanInteraction, Teachable};
+pub use reverse::{ReverseExecution, ReverseTable, Reversible};
+
+use crate::anomaly::{Detector, World};
+
+/// A world whose task is a sequence of behaviours.
+pub trait TaskProgress: World {
+    /// Position of the current behaviour in the task: it advances as the task
+    /// does, drops on a reversal, and stays while a branch replaces the current
+    /// behaviour.
+    fn task_position(&self) -> usize;
+}
+
+/// How a retried stretch of the task went, as watched by the detector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Retry {
+    /// The world got past the faulty primitive without a new alarm.
+    Passed,
+    /// The detector raised a new alarm during the retry.
+    Alarm,
+    /// The task ended during the retry (success as the world reports it).
+    Ended {
+        /// The world's verdict.
+        succeeded: bool,
+    },
+}
+
+/// Step `world` feeding `detector` until `past(world)` holds (the faulty part
+/// is behind), a new alarm is raised, or the world ends. At most `max_steps`.
+pub fn watch_retry<W: World + ?Sized>(
+    world: &mut W,
+    detector: &mut dyn Detector,
+    max_steps: usize,
+    past: impl Fn(&W) -> bool,
+) -> Retry {
+    detector.reset();
+    for _ in 0..max_steps {
+        if past(world) {
+            return Retry::Passed;
+        }
+        match world.step() {
+            None => {
+                return Retry::Ended {
+                    succeeded: world.succeeded(),
+                }
+            }
+            Some(s) => {
+                if detector.observe(s.as_observation()).is_some() {
+                    return Retry::Alarm;
+                }
+            }
+        }
+    }
+    Retry::Alarm
+}
