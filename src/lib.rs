@@ -43,6 +43,7 @@ pub mod cli;
 pub mod gp;
 pub mod hmm;
 pub mod introspect;
+pub mod kitting;
 pub mod model_file;
 pub mod nav;
 pub mod plot;

@@ -134,3 +134,49 @@ pub trait RecoveryPolicy<W: World + ?Sized> {
     /// Learn from how the whole episode ended (also when another policy resolved it).
     fn learn(&mut self, outcome: &Outcome);
 }
+
+// Borrowed components: a supervisor built per run can use detectors, diagnosers
+// and policies that live (and keep learning) across runs.
+
+impl<D: Detector + ?Sized> Detector for &mut D {
+    fn observe(&mut self, obs: Observation<'_>) -> Option<Anomaly> {
+        (**self).observe(obs)
+    }
+    fn reset(&mut self) {
+        (**self).reset()
+    }
+    fn learn(&mut self, anomaly: &Anomaly, real: bool) {
+        (**self).learn(anomaly, real)
+    }
+}
+
+impl<G: Diagnoser + ?Sized> Diagnoser for &G {
+    fn diagnose(&self, anomaly: &Anomaly) -> Diagnosis {
+        (**self).diagnose(anomaly)
+    }
+}
+
+impl<W: World + ?Sized, P: RecoveryPolicy<W> + ?Sized> RecoveryPolicy<W> for &mut P {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn handles(&self, diagnosis: &Diagnosis) -> bool {
+        (**self).handles(diagnosis)
+    }
+    fn accepts_escalation(&self, diagnosis: &Diagnosis) -> bool {
+        (**self).accepts_escalation(diagnosis)
+    }
+    fn recover(
+        &mut self,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        world: &mut W,
+        human: &mut dyn Human<W>,
+        detector: &mut dyn Detector,
+    ) -> Attempt {
+        (**self).recover(anomaly, diagnosis, world, human, detector)
+    }
+    fn learn(&mut self, outcome: &Outcome) {
+        (**self).learn(outcome)
+    }
+}

@@ -50,10 +50,22 @@ pub enum KittingCommand {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The whole IMP/SPAIR pipeline: demonstrate → segment → learn IMPs →
+    /// train monitor and diagnoser → evaluation trials with injected anomalies,
+    /// detection, diagnosis and recovery → `DIR/report.json`, SVG plots.
+    Run(super::kitting_run::KittingRunArgs),
 }
 
 /// Run `spair kitting`.
 pub fn run(args: KittingArgs) -> anyhow::Result<std::process::ExitCode> {
+    match args.what {
+        KittingCommand::Run(a) => super::kitting_run::run(a),
+        what => record(what),
+    }
+}
+
+/// `spair kitting record`.
+fn record(what: KittingCommand) -> anyhow::Result<std::process::ExitCode> {
     let KittingCommand::Record {
         demos,
         anomalies,
@@ -63,7 +75,10 @@ pub fn run(args: KittingArgs) -> anyhow::Result<std::process::ExitCode> {
         objects,
         urdf,
         out,
-    } = args.what;
+    } = what
+    else {
+        anyhow::bail!("not a `kitting record` command");
+    };
     let rates = AnomalyRates::parse(&anomalies)?;
     anyhow::ensure!(
         (1..=6).contains(&objects),

@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 mod demo;
 mod diagnose;
 mod kitting;
+mod kitting_run;
 mod monitor;
 mod robot;
 mod segment;

@@ -15,9 +15,11 @@ pub mod cv;
 pub mod diagnoser;
 pub mod filter;
 pub mod monitor;
+pub mod outcome;
 pub mod threshold;
 
 pub use filter::ForwardFilter;
+pub use outcome::{train_outcome, OutcomeChecker, OutcomeModel, OutcomeParams};
 pub use monitor::{train, MonitorModel, MonitorParams, MonitorRunner, Run, SkillMonitor};
 
 /// Errors of the introspection monitor.

@@ -2,9 +2,11 @@
 //! (like Fig. 6.7 of the IMP book), and monitor log-likelihoods against their
 //! threshold band.
 
+mod alarm;
 mod monitor;
 mod segmentation;
 
+pub use alarm::{plot_alarms, AlarmPanel};
 pub use monitor::{plot_monitor, MonitorPanel};
 pub use segmentation::{plot_segmentation, SegmentationPanel};
 

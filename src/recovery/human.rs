@@ -11,7 +11,7 @@
 //! branch's introspection model is retrained with the runs of the branch (the
 //! book's "exploration of exploration").
 
-use super::{watch_retry, Retry, TaskProgress};
+use super::{watch_retry, TaskProgress};
 use crate::anomaly::RecoveryPolicy;
 use crate::anomaly::{Anomaly, Attempt, Detector, Diagnosis, Human, Nature, Outcome};
 use serde::{Deserialize, Serialize};
@@ -134,16 +134,16 @@ impl<W: Teachable + ?Sized> RecoveryPolicy<W> for HumanInteraction {
             };
         }
         let faulty = world.task_position();
-        match watch_retry(world, detector, self.max_retry_steps, |w| {
+        let result = watch_retry(world, detector, self.max_retry_steps, |w| {
             w.task_position() > faulty
-        }) {
-            Retry::Passed | Retry::Ended { succeeded: true } => {
-                self.failed_branch = None;
-                Attempt::Resolved { action }
-            }
-            _ => {
-                self.failed_branch = Some((pair, id));
-                Attempt::Failed { action }
+        });
+        if result.ok() {
+            self.failed_branch = None;
+            Attempt::Resolved { action }
+        } else {
+            self.failed_branch = Some((pair, id));
+            Attempt::Failed {
+                action: format!("{action}: {}", result.describe()),
             }
         }
     }

@@ -31,12 +31,19 @@ pub trait TaskProgress: World {
 }
 
 /// How a retried stretch of the task went, as watched by the detector.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Retry {
     /// The world got past the faulty primitive without a new alarm.
     Passed,
-    /// The detector raised a new alarm during the retry.
-    Alarm,
+    /// The detector raised a new alarm during the retry (in this skill, at this time).
+    Alarm {
+        /// Skill of the new alarm.
+        skill: String,
+        /// Its time, s.
+        time: f64,
+    },
+    /// The retry took longer than allowed.
+    Timeout,
     /// The task ended during the retry (success as the world reports it).
     Ended {
         /// The world's verdict.
@@ -64,11 +71,31 @@ pub fn watch_retry<W: World + ?Sized>(
                 }
             }
             Some(s) => {
-                if detector.observe(s.as_observation()).is_some() {
-                    return Retry::Alarm;
+                if let Some(a) = detector.observe(s.as_observation()) {
+                    return Retry::Alarm {
+                        skill: a.skill,
+                        time: a.time,
+                    };
                 }
             }
         }
     }
-    Retry::Alarm
+    Retry::Timeout
+}
+
+impl Retry {
+    /// Whether the retry got the task going again.
+    pub fn ok(&self) -> bool {
+        matches!(self, Retry::Passed | Retry::Ended { succeeded: true })
+    }
+
+    /// A few words on how it went, for the attempt's record.
+    pub fn describe(&self) -> String {
+        match self {
+            Retry::Passed => "passed".into(),
+            Retry::Alarm { skill, time } => format!("new alarm in {skill} at {time:.2} s"),
+            Retry::Timeout => "timed out".into(),
+            Retry::Ended { succeeded } => format!("task ended (success: {succeeded})"),
+        }
+    }
 }

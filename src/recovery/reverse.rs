@@ -18,7 +18,7 @@
 //! After `max_failures` failed reversals for one anomaly the policy escalates
 //! (to human interaction).
 
-use super::{watch_retry, Retry, TaskProgress};
+use super::{watch_retry, TaskProgress};
 use crate::anomaly::RecoveryPolicy;
 use crate::anomaly::{Anomaly, Attempt, Detector, Diagnosis, Human, Nature, Outcome};
 use serde::{Deserialize, Serialize};
@@ -240,7 +240,16 @@ impl<W: Reversible + ?Sized> RecoveryPolicy<W> for ReverseExecution {
                 }
             };
         ep.tried.push(target);
-        let action = format!("reverse to {} ({} back)", names[target], n - 1 - target);
+        let who = if human_pick.is_some() {
+            "human's choice"
+        } else {
+            "learned policy"
+        };
+        let action = format!(
+            "reverse to {} ({} back, {who})",
+            names[target],
+            n - 1 - target
+        );
         if let Err(e) = world.reverse_to(target) {
             return Attempt::Failed {
                 action: format!("{action}: {e}"),
@@ -250,12 +259,13 @@ impl<W: Reversible + ?Sized> RecoveryPolicy<W> for ReverseExecution {
         let result = watch_retry(world, detector, self.max_retry_steps, |w| {
             w.task_position() > faulty
         });
-        let ok = matches!(result, Retry::Passed | Retry::Ended { succeeded: true });
-        if ok {
+        if result.ok() {
             ep.succeeded_with = Some(target);
             Attempt::Resolved { action }
         } else {
-            Attempt::Failed { action }
+            Attempt::Failed {
+                action: format!("{action}: {}", result.describe()),
+            }
         }
     }
 

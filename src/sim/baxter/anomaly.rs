@@ -108,6 +108,8 @@ pub struct AnomalyEvent {
     pub start_time: f64,
     /// Duration of the disturbance, s (`None`: until the end of the run).
     pub duration: Option<f64>,
-    /// `"accidental"` or `"persistent"`.
+    /// `"accidental"` or `"persistent"` for an injected anomaly; `"natural"`
+    /// for a failure nobody injected (logged by the supervised world's ground
+    /// truth, e.g. the fingers struck the object and the grasp failed).
     pub nature: &'static str,
 }

@@ -39,9 +39,11 @@
 //! - [`record`]: one run to CSV rows, the manifest and the feature plot.
 
 pub mod anomaly;
+pub mod kitting;
 pub mod record;
 pub mod sensors;
 pub mod task;
+pub mod teacher;
 pub mod world;
 
 pub use anomaly::{AnomalyEvent, AnomalyKind, AnomalyRates};

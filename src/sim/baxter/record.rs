@@ -1,12 +1,12 @@
 //! Run the kitting task and record it: CSV rows, ground truth, feature plot.
 
 use super::anomaly::{AnomalyEvent, AnomalyKind, AnomalyRates};
-use super::sensors::{ee_pose_twist, gauss, tactile, wrist_wrench, SensorNoise};
+use super::sensors::{gauss, sense, SensorFrame, SensorNoise};
 use super::task::{home_joints, plan_object, tool_position, SkillPlan};
 use super::world::{kitting_objects, World, ARM_JOINTS, PICK_CENTRE, TABLE_TOP};
 use super::{SimError, Skill};
 use crate::robot::RobotModel;
-use crate::signal::{imp_features_row, ImpFeatureInput, IMP_FEATURE_NAMES};
+use crate::signal::IMP_FEATURE_NAMES;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rapier3d::prelude::*;
@@ -99,13 +99,42 @@ pub fn csv_columns() -> Vec<String> {
     c
 }
 
-struct Active {
-    kind: AnomalyKind,
-    start: f64,
-    end: f64,
-    body: Option<RigidBodyHandle>,
-    dir: Vector,
+/// An injected disturbance while it lasts.
+pub(super) struct Active {
+    pub(super) kind: AnomalyKind,
+    pub(super) start: f64,
+    pub(super) end: f64,
+    pub(super) body: Option<RigidBodyHandle>,
+    pub(super) dir: Vector,
 }
+
+/// Apply the active disturbances at time `t` (the push of a human collision)
+/// and end those whose time is over (remove a tool moved into the path).
+pub(super) fn update_disturbances(world: &mut World, active: &mut Vec<Active>, t: f64) {
+    active.retain(|a| {
+        if t >= a.end {
+            if a.kind == AnomalyKind::HumanCollision {
+                world.push = Vector::ZERO;
+            }
+            if let Some(b) = a.body {
+                world.pw.remove_body(b);
+            }
+            false
+        } else {
+            if a.kind == AnomalyKind::HumanCollision {
+                world.push = a.dir * 40.0;
+            }
+            true
+        }
+    });
+}
+
+/// Half extents of the wall of a wall collision (x, y, z), m: a thin plate
+/// across the transport path, narrow enough (12 cm) that it blocks the
+/// transport (Pre-place) but not the return to home (Reset).
+pub const WALL_HALF: [f32; 3] = [0.06, 0.01, 0.12];
+/// Height of the wall's centre above the middle of the transport path, m.
+pub const WALL_LIFT: f32 = 0.05;
 
 /// Simulate one kitting run.
 pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
@@ -221,22 +250,7 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
                         active.push(ev);
                     }
                 }
-                active.retain(|a| {
-                    if t >= a.end {
-                        if a.kind == AnomalyKind::HumanCollision {
-                            world.push = Vector::ZERO;
-                        }
-                        if let Some(b) = a.body {
-                            world.pw.remove_body(b);
-                        }
-                        false
-                    } else {
-                        if a.kind == AnomalyKind::HumanCollision {
-                            world.push = a.dir * 40.0;
-                        }
-                        true
-                    }
-                });
+                update_disturbances(&mut world, &mut active, t);
                 let mut prev_v = None;
                 for _ in 0..params.substeps {
                     prev_v = world
@@ -246,31 +260,17 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
                     world.step();
                 }
                 let anomaly_on = active.iter().any(|a| t >= a.start) as u8;
-                let w = wrist_wrench(&world, prev_v);
-                let mut wrench = [0.0; 6];
-                for k in 0..6 {
-                    let sd = if k < 3 {
-                        noise.force_sigma
-                    } else {
-                        noise.moment_sigma
-                    };
-                    wrench[k] = w[k] + bias[k] + sd * gauss(&mut rng);
-                }
-                let mut tl_l = tactile(&world, 0);
-                let mut tl_r = tactile(&world, 1);
-                for v in tl_l.iter_mut().chain(tl_r.iter_mut()) {
-                    *v = (*v + noise.taxel_sigma * gauss(&mut rng)).max(0.0);
-                }
-                let (pose, twist) = ee_pose_twist(&world);
+                let SensorFrame {
+                    wrench,
+                    tactile_l: tl_l,
+                    tactile_r: tl_r,
+                    pose,
+                    twist,
+                    features: feat,
+                } = sense(&world, prev_v, &bias, noise, &mut rng);
                 let (q, qd) = world.arm_state();
                 let eff = world.efforts();
                 let fing = world.finger_state();
-                let feat = imp_features_row(ImpFeatureInput {
-                    wrench: &wrench,
-                    twist: &twist,
-                    tactile_left: &tl_l,
-                    tactile_right: &tl_r,
-                });
                 let _ = write!(
                     csv,
                     "{t:.3},{},{},{i},{anomaly_on}",
@@ -332,7 +332,7 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
     })
 }
 
-fn inject(
+pub(super) fn inject(
     world: &mut World,
     chain: &crate::robot::Chain,
     kind: AnomalyKind,
@@ -367,11 +367,12 @@ fn inject(
             a.end = t + 1.2;
         }
         AnomalyKind::WallCollision => {
-            world.add_obstacle(
-                mid + Vector::new(0.0, 0.0, 0.05),
-                Vector::new(0.15, 0.01, 0.12),
+            // Stays: `end` is infinite, so the body is never removed.
+            a.body = Some(world.add_obstacle(
+                mid + Vector::new(0.0, 0.0, WALL_LIFT),
+                Vector::new(WALL_HALF[0], WALL_HALF[1], WALL_HALF[2]),
                 false,
-            );
+            ));
         }
         AnomalyKind::MissedGrasp => {
             if let Some(b) = world.pw.bodies.get_mut(world.objects[obj].body) {

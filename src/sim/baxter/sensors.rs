@@ -195,3 +195,64 @@ pub fn ee_pose_twist(world: &World) -> ([f64; 7], [f64; 6]) {
         [v.x, v.y, v.z, w.x, w.y, w.z].map(|x| x as f64),
     )
 }
+
+/// Everything the robot senses at one sample, with bias and noise applied.
+#[derive(Debug, Clone, Copy)]
+pub struct SensorFrame {
+    /// Wrist wrench `[fx, fy, fz, mx, my, mz]`, N and N·m.
+    pub wrench: [f64; 6],
+    /// Left pad taxels, N.
+    pub tactile_l: [f64; 28],
+    /// Right pad taxels, N.
+    pub tactile_r: [f64; 28],
+    /// Tool pose `[x, y, z, qx, qy, qz, qw]`.
+    pub pose: [f64; 7],
+    /// Tool twist `[vx, vy, vz, wx, wy, wz]`.
+    pub twist: [f64; 6],
+    /// The IMP feature vector.
+    pub features: [f64; 6],
+}
+
+/// Read every sensor: the F/T wrench plus the run's `bias` and noise, the
+/// tactile pads plus noise (clamped at zero: a taxel measures pressure), the
+/// tool pose and twist, and the IMP features computed from them. The noise
+/// draws come in a fixed order (wrench, left pad, right pad), so a seeded run
+/// is reproducible.
+pub fn sense(
+    world: &World,
+    held_prev_vel: Option<Vector>,
+    bias: &[f64],
+    noise: &SensorNoise,
+    rng: &mut StdRng,
+) -> SensorFrame {
+    let w = wrist_wrench(world, held_prev_vel);
+    let mut wrench = [0.0; 6];
+    for k in 0..6 {
+        let sd = if k < 3 {
+            noise.force_sigma
+        } else {
+            noise.moment_sigma
+        };
+        wrench[k] = w[k] + bias.get(k).copied().unwrap_or(0.0) + sd * gauss(rng);
+    }
+    let mut tactile_l = tactile(world, 0);
+    let mut tactile_r = tactile(world, 1);
+    for v in tactile_l.iter_mut().chain(tactile_r.iter_mut()) {
+        *v = (*v + noise.taxel_sigma * gauss(rng)).max(0.0);
+    }
+    let (pose, twist) = ee_pose_twist(world);
+    let features = crate::signal::imp_features_row(crate::signal::ImpFeatureInput {
+        wrench: &wrench,
+        twist: &twist,
+        tactile_left: &tactile_l,
+        tactile_right: &tactile_r,
+    });
+    SensorFrame {
+        wrench,
+        tactile_l,
+        tactile_r,
+        pose,
+        twist,
+        features,
+    }
+}

@@ -494,6 +494,12 @@ impl World {
         e
     }
 
+    /// Clear the integral terms of the joint controllers (after a collision the
+    /// blocked joints wind them up; a recovery starts from a clean controller).
+    pub fn reset_integrators(&mut self) {
+        self.integ = [0.0; 7];
+    }
+
     /// Set the arm set-points to `q` (rad), in [`ARM_JOINTS`] order.
     pub fn set_arm_targets(&mut self, q: &[f64]) {
         for k in 0..7 {

@@ -1,0 +1,246 @@
+//! `spair kitting run`: the end-to-end IMP/SPAIR pipeline on the simulated
+//! Baxter (see [`crate::kitting`]), its report and plots.
+
+use crate::kitting::evaluate::{human_table, reverse_table, summarise, Summary, TrialRecord};
+use crate::kitting::{run_pipeline, KittingRunParams, PipelineOutput};
+use crate::model_file::write_atomic;
+use crate::plot::{plot_alarms, AlarmPanel};
+use crate::sim::baxter::AnomalyRates;
+use anyhow::Context;
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `spair kitting run`.
+#[derive(Debug, Args)]
+pub struct KittingRunArgs {
+    /// Evaluation trials with injected anomalies (six objects each).
+    #[arg(long, default_value_t = 6)]
+    pub trials: usize,
+    /// Evaluation trials without anomalies (false alarms).
+    #[arg(long, default_value_t = 2)]
+    pub nominal_trials: usize,
+    /// Anomaly rates per object in the evaluation trials, `TYPE:RATE,...`
+    /// (default: each accidental type 0.12, wall_collision 0.05).
+    #[arg(long)]
+    pub anomalies: Option<String>,
+    /// Scripted demonstrations.
+    #[arg(long, default_value_t = 3)]
+    pub demos: usize,
+    /// Anomaly-free DMP runs the monitor is trained on.
+    #[arg(long, default_value_t = 4)]
+    pub nominal_runs: usize,
+    /// Monitor threshold width c in μ − cσ.
+    #[arg(long, default_value_t = 3.0)]
+    pub c: f64,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Robot URDF.
+    #[arg(long, default_value = "robots/baxter.urdf")]
+    pub urdf: PathBuf,
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// No progress lines on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Run `spair kitting run`.
+pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
+    let mut p = KittingRunParams::new(a.urdf.clone(), a.seed);
+    p.trials = a.trials;
+    p.nominal_trials = a.nominal_trials;
+    p.demos = a.demos;
+    p.nominal_runs = a.nominal_runs;
+    p.monitor.c = a.c;
+    if let Some(s) = &a.anomalies {
+        p.anomalies = AnomalyRates::parse(s)?;
+    }
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let quiet = a.quiet;
+    let start = std::time::Instant::now();
+    let progress = move |s: &str| {
+        if !quiet {
+            eprintln!("[{:6.1} s] {s}", start.elapsed().as_secs_f64());
+        }
+    };
+    let out = run_pipeline(&p, &a.out, &progress).map_err(anyhow::Error::msg)?;
+    let summary = summarise(&out.trials);
+    print_table(&summary, &out);
+    write_plots(&a.out, &out.trials)?;
+    write_trial_csvs(&a.out.join("trials"), &out.trials)?;
+    let graph_svg = crate::task::svg::to_svg(&out.knowledge.graph)?;
+    write_atomic(&a.out.join("task_graph.svg"), graph_svg.as_bytes())?;
+    let report = serde_json::json!({
+        "spair_version": env!("CARGO_PKG_VERSION"),
+        "seed": a.seed,
+        "parameters": p,
+        "timings_s": out.timings,
+        "segmentation": out.segmentation,
+        "monitor": {
+            "skills": out.monitor.skills.iter().map(|s| serde_json::json!({
+                "skill": s.skill, "executions": s.executions,
+                "states": s.hmm.num_states(),
+            })).collect::<Vec<_>>(),
+            "unmonitored": out.monitor.unmonitored,
+        },
+        "nominal_training_cycles_successful": out.nominal_training_cycles,
+        "diagnoser_training_windows": out.diagnoser_training,
+        "training_alarms": out.training_alarms,
+        "outcome_check": out.outcome.skills.iter().map(|s| serde_json::json!({
+            "skill": s.skill, "executions": s.executions, "threshold": s.threshold,
+            "scale": s.scale,
+        })).collect::<Vec<_>>(),
+        "summary": summary,
+        "trials": out.trials,
+        "reverse_policy": reverse_table(&out.reverse),
+        "human_interaction": human_table(&out.human),
+        "branches": out.knowledge.branches.iter().map(|b| serde_json::json!({
+            "fault": b.fault, "behaviour": b.behaviour, "label": b.label,
+            "primitive": b.primitive, "node": b.node, "runs": b.runs,
+            "goal_offset_m": b.goal_offset.translation.vector.as_slice(),
+        })).collect::<Vec<_>>(),
+        "task_graph_dot": crate::task::dot::to_dot(&out.knowledge.graph),
+    });
+    write_atomic(
+        &a.out.join("report.json"),
+        serde_json::to_string_pretty(&report)?.as_bytes(),
+    )?;
+    eprintln!("report: {}", a.out.join("report.json").display());
+    Ok(std::process::ExitCode::SUCCESS)
+}
+
+fn pct(v: f64) -> String {
+    if v.is_finite() {
+        format!("{:.1} %", 100.0 * v)
+    } else {
+        "–".into()
+    }
+}
+
+fn print_table(s: &Summary, out: &PipelineOutput) {
+    let seg = &out.segmentation.overall;
+    println!(
+        "segmentation of the demonstrations vs skills: accuracy {:.3}, NMI {:.3}, boundary F1 {:.3}, {:.1} segments/demo",
+        seg.accuracy, seg.nmi, seg.boundaries.f1, seg.segments
+    );
+    println!(
+        "{:<16} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9} {:>9} {:>8} {:>6}",
+        "anomaly", "occurred", "natural", "detected", "lat. med", "lat. max", "diagnosed", "recovered", "by rev.", "attempts", "human"
+    );
+    let opt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.2} s"));
+    for t in &s.per_type {
+        println!(
+            "{:<16} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9} {:>9} {:>8.2} {:>6}",
+            t.kind,
+            t.injected,
+            t.natural,
+            t.detected,
+            opt(t.latency_median),
+            opt(t.latency_max),
+            t.diagnosed_correctly,
+            t.recovered,
+            t.recovered_by_reverse,
+            t.mean_attempts,
+            t.human_requests
+        );
+    }
+    println!(
+        "detection {} | diagnosis {} | false alarms {} ({:.2} per nominal minute, {:.3} per anomaly-free cycle)",
+        pct(s.detection_rate),
+        pct(s.diagnosis_accuracy),
+        s.false_alarms,
+        s.false_alarms_per_nominal_minute,
+        s.false_alarms_per_nominal_cycle
+    );
+    println!(
+        "accidental recovered by reverse execution {} | persistent recovered with a learned branch {} | objects placed {} | trials fully successful {}",
+        pct(s.accidental_recovered_by_reverse),
+        s.persistent_recovered_after_one_demo
+            .map_or("–".to_string(), pct),
+        pct(s.object_success_rate),
+        pct(s.task_success_rate)
+    );
+}
+
+/// L_t vs θ(t) around each detected occurrence and false alarm (at most 16).
+fn write_plots(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> {
+    let mut panels = Vec::new();
+    for tr in trials {
+        for o in &tr.outcomes {
+            let a = &o.anomaly;
+            let injected = tr
+                .occurrences
+                .iter()
+                .find(|r| r.latency.is_some_and(|l| (r.occurrence.start + l - a.time).abs() < 1e-6))
+                .map(|r| (r.occurrence.start, r.occurrence.kind.name()));
+            let pts: Vec<_> = tr
+                .trace
+                .iter()
+                .filter(|p| p.skill == a.skill && p.t >= a.time - a.skill_time - 1e-9 && p.t <= a.time + 1e-9)
+                .collect();
+            if pts.len() < 2 {
+                continue;
+            }
+            panels.push(AlarmPanel {
+                title: format!(
+                    "trial {} {}: {} → diagnosed {} ({})",
+                    tr.index,
+                    a.skill,
+                    injected.map_or("false alarm", |i| i.1),
+                    o.diagnosis.label,
+                    if o.resolved { "recovered" } else { "not recovered" }
+                ),
+                t: pts.iter().map(|p| p.t).collect(),
+                loglik: pts.iter().map(|p| p.loglik).collect(),
+                threshold: pts.iter().map(|p| p.threshold).collect(),
+                injected: injected.map(|i| i.0),
+                alarm: a.time,
+            });
+            if panels.len() >= 16 {
+                break;
+            }
+        }
+    }
+    plot_alarms(&dir.join("alarms.svg"), &panels)?;
+    Ok(())
+}
+
+/// One CSV per trial: every sample with the monitor's L_t and θ(t).
+fn write_trial_csvs(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> {
+    use std::fmt::Write as _;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    for tr in trials {
+        let mut csv = String::from("time,cycle,skill,anomaly,ee_x,ee_y,ee_z");
+        for n in crate::signal::IMP_FEATURE_NAMES {
+            let _ = write!(csv, ",{n}");
+        }
+        csv.push_str(",loglik,threshold\n");
+        let mut k = 0;
+        for r in &tr.log {
+            while k < tr.trace.len() && tr.trace[k].t < r.t - 1e-9 {
+                k += 1;
+            }
+            let (ll, th) = match tr.trace.get(k) {
+                Some(p) if (p.t - r.t).abs() < 1e-9 => (p.loglik, p.threshold),
+                _ => (f64::NAN, f64::NAN),
+            };
+            let _ = write!(
+                csv,
+                "{:.3},{},{},{},{:.4},{:.4},{:.4}",
+                r.t, r.cycle, r.label, r.anomaly as u8, r.ee[0], r.ee[1], r.ee[2]
+            );
+            for v in r.features {
+                let _ = write!(csv, ",{v:.4}");
+            }
+            if ll.is_finite() && th.is_finite() {
+                let _ = writeln!(csv, ",{ll:.3},{th:.3}");
+            } else {
+                csv.push_str(",,\n");
+            }
+        }
+        write_atomic(&dir.join(format!("trial_{:02}.csv", tr.index)), csv.as_bytes())?;
+    }
+    Ok(())
+}

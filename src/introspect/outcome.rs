@@ -1,0 +1,303 @@
+//! Skill-outcome check: did a skill end where its nominal executions end?
+//!
+//! A likelihood monitor ([`super::monitor`]) flags data the skill's model does
+//! not explain. It cannot flag an *absent* event: after a missed grasp the
+//! gripper closes on air and the stream is clean free motion, which the model
+//! explains very well, so `L_t` stays high. The IMP task graph guards against
+//! this with milestones — the state a skill must leave for its successors. This
+//! detector is that check on the signals.
+//!
+//! For every skill it keeps the *end vectors* of the nominal executions — the
+//! mean of each feature over the last `tail` samples — scaled per feature by
+//! their spread across executions (floored at `floor` times the feature's
+//! spread over all training data, so that a feature constant at every nominal
+//! end does not turn noise into alarms). The novelty of an end vector is its
+//! Euclidean distance to the *nearest* nominal end vector: several objects give
+//! several nominal end states (a thin bar and a tall bottle load the pads
+//! differently), and a nearest-neighbour distance respects that where a single
+//! Gaussian would not. The threshold is calibrated like the monitor's, on
+//! nominal data only: `μ + k·σ` of the leave-one-out nearest-neighbour
+//! distances of the nominal executions (default `k = 3`, the monitor's `c`),
+//! and never below [`MIN_THRESHOLD`].
+
+use super::{IntrospectError, Run};
+use crate::anomaly::{Anomaly, AnomalySource, Detector, Observation};
+use serde::{Deserialize, Serialize};
+
+/// Smallest threshold: an end state less than one spread unit from a nominal
+/// one is never novel (when every nominal end is nearly identical, `μ + kσ`
+/// of their distances would otherwise be a fraction of the sensor noise).
+pub const MIN_THRESHOLD: f64 = 1.0;
+
+/// Parameters of the outcome check.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OutcomeParams {
+    /// Samples at the end of a skill that are averaged.
+    pub tail: usize,
+    /// Threshold width: `μ + k·σ` of the nominal leave-one-out distances.
+    pub k: f64,
+    /// Floor of the spread as a fraction of the feature's overall spread.
+    pub floor: f64,
+    /// Samples of history an alarm carries.
+    pub window: usize,
+}
+
+impl Default for OutcomeParams {
+    /// `tail = 10`, `k = 3`, `floor = 0.1`, `window = 25`.
+    fn default() -> Self {
+        Self {
+            tail: 10,
+            k: 3.0,
+            floor: 0.1,
+            window: 25,
+        }
+    }
+}
+
+impl OutcomeParams {
+    /// Validate.
+    pub fn check(&self) -> Result<(), IntrospectError> {
+        if self.tail == 0 || self.window == 0 {
+            return Err(IntrospectError::Params("tail and window must be ≥ 1".into()));
+        }
+        if !(self.k.is_finite() && self.k > 0.0 && self.floor.is_finite() && self.floor >= 0.0) {
+            return Err(IntrospectError::Params(
+                "k must be finite and > 0, floor finite and ≥ 0".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The nominal end states of one skill.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SkillOutcome {
+    /// Skill label.
+    pub skill: String,
+    /// Per-feature scale (spread across executions, with the floor).
+    pub scale: Vec<f64>,
+    /// Scaled end vectors of the nominal executions.
+    pub ends: Vec<Vec<f64>>,
+    /// Alarm when the nearest-neighbour distance exceeds this.
+    pub threshold: f64,
+    /// Nominal executions used.
+    pub executions: usize,
+}
+
+fn nearest(ends: &[Vec<f64>], x: &[f64], skip: Option<usize>) -> f64 {
+    ends.iter()
+        .enumerate()
+        .filter(|(i, _)| Some(*i) != skip)
+        .map(|(_, e)| e.iter().zip(x).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt())
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A trained outcome check.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct OutcomeModel {
+    /// Feature columns.
+    pub columns: Vec<String>,
+    /// Parameters.
+    pub params: OutcomeParams,
+    /// Per skill.
+    pub skills: Vec<SkillOutcome>,
+}
+
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (m, var.sqrt())
+}
+
+/// Learn the nominal end states from nominal runs (skills with ≥ 3 executions
+/// of at least `tail` samples).
+pub fn train_outcome(runs: &[Run], params: &OutcomeParams) -> Result<OutcomeModel, IntrospectError> {
+    params.check()?;
+    let first = runs
+        .first()
+        .ok_or_else(|| IntrospectError::Data("no training run".into()))?;
+    let d = first.series.dim();
+    let columns = first.series.columns.clone();
+    let mut all: Vec<Vec<f64>> = vec![Vec::new(); d];
+    let mut tails: Vec<(String, Vec<Vec<f64>>)> = Vec::new();
+    for r in runs {
+        if r.series.columns != columns {
+            return Err(IntrospectError::Data(format!(
+                "run `{}` has columns {:?}, expected {columns:?}",
+                r.name, r.series.columns
+            )));
+        }
+        for (j, col) in all.iter_mut().enumerate() {
+            col.extend((0..r.series.len()).map(|t| r.series.data[t * d + j]));
+        }
+        for (skill, a, b) in r.executions() {
+            if b - a < params.tail {
+                continue;
+            }
+            let avg: Vec<f64> = (0..d)
+                .map(|j| {
+                    (b - params.tail..b)
+                        .map(|t| r.series.data[t * d + j])
+                        .sum::<f64>()
+                        / params.tail as f64
+                })
+                .collect();
+            match tails.iter_mut().find(|(s, _)| *s == skill) {
+                Some((_, v)) => v.push(avg),
+                None => tails.push((skill, vec![avg])),
+            }
+        }
+    }
+    let overall: Vec<f64> = all.iter().map(|c| mean_sd(c).1).collect();
+    let skills = tails
+        .into_iter()
+        .filter(|(_, v)| v.len() >= 3)
+        .map(|(skill, v)| {
+            let scale: Vec<f64> = (0..d)
+                .map(|j| {
+                    let col: Vec<f64> = v.iter().map(|x| x[j]).collect();
+                    let s = mean_sd(&col).1;
+                    (s * s + (params.floor * overall[j]).powi(2))
+                        .sqrt()
+                        .max(f64::MIN_POSITIVE)
+                })
+                .collect();
+            let ends: Vec<Vec<f64>> = v
+                .iter()
+                .map(|x| x.iter().zip(&scale).map(|(a, s)| a / s).collect())
+                .collect();
+            let loo: Vec<f64> = (0..ends.len())
+                .map(|i| nearest(&ends, &ends[i], Some(i)))
+                .collect();
+            let (m, sd) = mean_sd(&loo);
+            SkillOutcome {
+                skill,
+                scale,
+                threshold: (m + params.k * sd).max(MIN_THRESHOLD),
+                executions: ends.len(),
+                ends,
+            }
+        })
+        .collect::<Vec<_>>();
+    if skills.is_empty() {
+        return Err(IntrospectError::Data(
+            "no skill has 3 nominal executions for the outcome check".into(),
+        ));
+    }
+    Ok(OutcomeModel {
+        columns,
+        params: params.clone(),
+        skills,
+    })
+}
+
+/// The online outcome check (a [`Detector`]): constant work per sample, no
+/// allocation except when an alarm is built.
+pub struct OutcomeChecker<'m> {
+    model: &'m OutcomeModel,
+    current: Option<usize>,
+    label: String,
+    active: bool,
+    start: f64,
+    n: usize,
+    ring: Vec<f64>,
+    head: usize,
+    len: usize,
+    end: Vec<f64>,
+}
+
+impl<'m> OutcomeChecker<'m> {
+    /// A checker for `model`.
+    pub fn new(model: &'m OutcomeModel) -> Self {
+        let cap = model.params.window.max(model.params.tail);
+        Self {
+            model,
+            current: None,
+            label: String::new(),
+            active: false,
+            start: 0.0,
+            n: 0,
+            ring: vec![0.0; cap * model.columns.len()],
+            head: 0,
+            len: 0,
+            end: vec![0.0; model.columns.len()],
+        }
+    }
+
+    fn row(&self, back: usize) -> &[f64] {
+        let d = self.model.columns.len();
+        let cap = self.ring.len() / d.max(1);
+        let idx = (self.head + cap - 1 - back) % cap;
+        &self.ring[idx * d..(idx + 1) * d]
+    }
+
+    /// Nearest-neighbour distance and threshold of the skill that just ended,
+    /// if it is checked and long enough.
+    fn end_score(&mut self) -> Option<(f64, f64)> {
+        let si = self.current?;
+        let tail = self.model.params.tail;
+        if self.n < tail {
+            return None;
+        }
+        let d = self.model.columns.len();
+        for j in 0..d {
+            let avg = (0..tail).map(|b| self.row(b)[j]).sum::<f64>() / tail as f64;
+            self.end[j] = avg / self.model.skills[si].scale[j];
+        }
+        let so = &self.model.skills[si];
+        Some((nearest(&so.ends, &self.end, None), so.threshold))
+    }
+}
+
+impl Detector for OutcomeChecker<'_> {
+    fn observe(&mut self, obs: Observation<'_>) -> Option<Anomaly> {
+        let d = self.model.columns.len();
+        if obs.values.len() != d || obs.values.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let mut alarm = None;
+        if !self.active || obs.skill != self.label {
+            if let Some((score, k)) = self.end_score() {
+                if score > k {
+                    let w = self.model.params.window.min(self.len);
+                    alarm = Some(Anomaly {
+                        time: obs.time,
+                        skill: self.label.clone(),
+                        skill_time: obs.time - self.start,
+                        score,
+                        threshold: k,
+                        margin: k - score,
+                        columns: self.model.columns.clone(),
+                        window: (0..w).rev().map(|b| self.row(b).to_vec()).collect(),
+                        source: AnomalySource::Detector,
+                    });
+                }
+            }
+            self.label.clear();
+            self.label.push_str(obs.skill);
+            self.active = true;
+            self.current = self.model.skills.iter().position(|s| s.skill == obs.skill);
+            self.start = obs.time;
+            self.n = 0;
+        }
+        let cap = self.ring.len() / d.max(1);
+        self.ring[self.head * d..(self.head + 1) * d].copy_from_slice(obs.values);
+        self.head = (self.head + 1) % cap;
+        self.len = (self.len + 1).min(cap);
+        self.n += 1;
+        alarm
+    }
+
+    fn reset(&mut self) {
+        self.current = None;
+        self.active = false;
+        self.label.clear();
+        self.n = 0;
+        self.len = 0;
+    }
+}

@@ -1,0 +1,376 @@
+//! The end-to-end IMP/SPAIR kitting pipeline on the simulated Baxter
+//! (`spair kitting run`):
+//!
+//! 1. **Demonstrate**: the scripted demonstrator records `demos` six-object runs
+//!    (kinesthetic teaching in the paper) → `DIR/demos/*.csv`.
+//! 2. **Segment**: the sticky HDP-VAR-HMM segments the demonstrations' IMP
+//!    features; its agreement with the demonstrator's skills is reported. The
+//!    primitives themselves are the demonstrator's skills (their boundaries are
+//!    known in simulation), so that one primitive per skill is learned even when
+//!    the sampler splits or merges a phase.
+//! 3. **Learn IMPs**: one DMP per skill from every execution of it in the
+//!    demonstrations (joint space for free motion, Cartesian for the contact
+//!    skills Pick and Place); the task graph Home → … → Reset.
+//! 4. **Introspection**: the robot executes `nominal_runs` anomaly-free runs
+//!    with its DMPs; a per-skill monitor (sticky HDP-VAR-HMM, `μ − cσ`) is
+//!    trained on them, and a skill-outcome check
+//!    ([`crate::introspect::outcome`]) for expected events that do not happen
+//!    (a missed grasp looks like clean free motion to a likelihood). Separate anomaly runs (each type injected on every object
+//!    of one run) are executed; the monitor's alarm windows, labelled with the
+//!    injected type, train the per-type diagnoser.
+//! 5. **Evaluate**: `trials` fresh six-object trials (seeds never used for
+//!    training) with injected anomalies, and `nominal_trials` without, run under
+//!    the [`Supervisor`](crate::anomaly::Supervisor) with reverse execution and
+//!    human interaction; the policies and learned branches carry over from trial
+//!    to trial.
+//!
+//! Every trial is scored against the injected ground truth ([`evaluate`]).
+
+pub mod evaluate;
+pub mod models;
+
+use crate::anomaly::{Detector, Supervisor};
+use crate::hmm::HdpVarHmmParams;
+use crate::introspect::diagnoser::{Diagnoser as HmmDiagnoser, DiagnoserOptions, LabelledWindow};
+use crate::introspect::{train as train_monitor, train_outcome, MonitorModel, MonitorParams};
+use crate::introspect::{OutcomeModel, OutcomeParams, Run};
+use crate::primitive::DmpParams;
+use crate::recovery::{HumanInteraction, ReverseExecution};
+use crate::signal::{TimeSeries, IMP_FEATURE_NAMES};
+use crate::sim::baxter::kitting::{Executor, KittingParams, KittingWorld, Knowledge, LogRow};
+use crate::sim::baxter::teacher::ScriptedTeacher;
+use crate::sim::baxter::{record_run, AnomalyKind, AnomalyRates, RunParams};
+use evaluate::{match_alarm, TrialRecord};
+use models::{run_of_log, KittingDetector, WindowDiagnoser};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Parameters of `spair kitting run`.
+#[derive(Debug, Clone, Serialize)]
+pub struct KittingRunParams {
+    /// Robot URDF.
+    pub urdf: PathBuf,
+    /// Base seed; every run and trial derives its own from it.
+    pub seed: u64,
+    /// Sensor and control rate, Hz.
+    pub rate: f64,
+    /// Scripted demonstrations.
+    pub demos: usize,
+    /// Anomaly-free DMP runs for the monitor.
+    pub nominal_runs: usize,
+    /// Anomaly runs per type for the diagnoser.
+    pub anomaly_runs: usize,
+    /// Evaluation trials with anomalies.
+    pub trials: usize,
+    /// Evaluation trials without anomalies (false alarms).
+    pub nominal_trials: usize,
+    /// Anomaly rates of the evaluation trials.
+    pub anomalies: AnomalyRates,
+    /// Objects per run.
+    pub objects: usize,
+    /// Monitor parameters.
+    pub monitor: MonitorParams,
+    /// Truncation of the per-type diagnoser models.
+    pub diagnoser_truncation: usize,
+    /// Skill-outcome check parameters.
+    pub outcome: OutcomeParams,
+}
+
+impl KittingRunParams {
+    /// Defaults that finish in a few minutes on 2 cores.
+    pub fn new(urdf: PathBuf, seed: u64) -> Self {
+        let monitor = MonitorParams {
+            downsample: 2,
+            window: 25,
+            seed,
+            ..MonitorParams::default()
+        };
+        Self {
+            urdf,
+            seed,
+            rate: 50.0,
+            demos: 3,
+            nominal_runs: 4,
+            anomaly_runs: 1,
+            trials: 6,
+            nominal_trials: 2,
+            anomalies: AnomalyRates(
+                AnomalyKind::ALL
+                    .iter()
+                    .map(|&k| (k, if k.persistent() { 0.05 } else { 0.12 }))
+                    .collect(),
+            ),
+            objects: 6,
+            monitor,
+            diagnoser_truncation: 10,
+            outcome: OutcomeParams::default(),
+        }
+    }
+
+    /// Check the values.
+    pub fn check(&self) -> Result<(), String> {
+        if self.demos == 0 || self.nominal_runs == 0 || self.anomaly_runs == 0 {
+            return Err("demos, nominal runs and anomaly runs must be ≥ 1".into());
+        }
+        if self.objects == 0 || self.objects > 6 {
+            return Err(format!("objects must be in 1..=6, got {}", self.objects));
+        }
+        if !(self.rate > 0.0 && self.rate <= 500.0) {
+            return Err(format!("rate must be in (0, 500] Hz, got {}", self.rate));
+        }
+        if self.nominal_runs * self.objects < 3 {
+            return Err("the monitor needs ≥ 3 nominal executions per skill".into());
+        }
+        self.monitor.check().map_err(|e| e.to_string())
+    }
+
+    fn kitting(&self, seed: u64, anomalies: AnomalyRates) -> KittingParams {
+        KittingParams {
+            objects: self.objects,
+            anomalies,
+            ..KittingParams::new(self.urdf.clone(), seed)
+        }
+    }
+}
+
+/// Seeds of the pipeline's stages, kept apart so that no evaluation trial
+/// shares a seed with a training run.
+fn stage_seed(base: u64, stage: u64, k: usize) -> u64 {
+    base.wrapping_mul(1_000_003)
+        .wrapping_add(stage * 10_000)
+        .wrapping_add(k as u64)
+}
+
+/// Everything the pipeline learned and measured.
+pub struct PipelineOutput {
+    /// Segmentation agreement with the demonstrator's skills.
+    pub segmentation: evaluate::SegmentationSummary,
+    /// The trained monitor.
+    pub monitor: MonitorModel,
+    /// The trained skill-outcome check.
+    pub outcome: OutcomeModel,
+    /// The trained diagnoser.
+    pub diagnoser: HmmDiagnoser,
+    /// Successful cycles / cycles of the monitor's nominal training runs.
+    pub nominal_training_cycles: (usize, usize),
+    /// Training windows per type.
+    pub diagnoser_training: Vec<(String, usize)>,
+    /// Every alarm in the anomaly runs: injected type, skill, time, matched.
+    pub training_alarms: Vec<(String, String, f64, bool)>,
+    /// Evaluation trials.
+    pub trials: Vec<TrialRecord>,
+    /// The reverse policy after all trials.
+    pub reverse: ReverseExecution,
+    /// The human-interaction policy after all trials.
+    pub human: HumanInteraction,
+    /// Learned branches and the final task graph.
+    pub knowledge: Knowledge,
+    /// Wall-clock seconds of the stages.
+    pub timings: Vec<(String, f64)>,
+}
+
+fn run_world(world: &mut KittingWorld) {
+    use crate::anomaly::World;
+    while world.step().is_some() {}
+}
+
+/// Run the pipeline; `progress` is told each stage.
+pub fn run_pipeline(
+    p: &KittingRunParams,
+    out: &Path,
+    progress: &dyn Fn(&str),
+) -> Result<PipelineOutput, String> {
+    p.check()?;
+    let mut timings = Vec::new();
+    let clock = std::time::Instant::now();
+    let lap = |name: &str, timings: &mut Vec<(String, f64)>| {
+        timings.push((name.to_string(), clock.elapsed().as_secs_f64()));
+    };
+
+    // 1. Demonstrations.
+    progress("recording demonstrations");
+    let demo_dir = out.join("demos");
+    models::ensure_dir(&demo_dir)?;
+    let mut demo_files = Vec::new();
+    for k in 0..p.demos {
+        let rp = RunParams {
+            rate: p.rate,
+            substeps: 4,
+            objects: p.objects,
+            ..RunParams::new(p.urdf.clone(), stage_seed(p.seed, 1, k))
+        };
+        let run = record_run(&rp).map_err(|e| e.to_string())?;
+        let path = demo_dir.join(format!("demo_{k:02}.csv"));
+        crate::model_file::write_atomic(&path, run.csv.as_bytes()).map_err(|e| e.to_string())?;
+        demo_files.push(path);
+    }
+    lap("demonstrations", &mut timings);
+
+    // 2. Segmentation.
+    progress("segmenting demonstrations (sticky HDP-VAR-HMM)");
+    let segmentation = evaluate::segment_demos(&demo_files, p.seed)?;
+    lap("segmentation", &mut timings);
+
+    // 3. Primitives.
+    progress("learning DMPs");
+    let dmps = models::learn_skill_primitives(&demo_files, &DmpParams::default())?;
+    lap("primitives", &mut timings);
+
+    // 4a. Nominal runs → monitor.
+    progress("nominal runs and monitor training");
+    let mut runs: Vec<Run> = Vec::new();
+    let mut nominal_cycles = (0usize, 0usize);
+    for k in 0..p.nominal_runs {
+        let mut w = KittingWorld::new(
+            p.kitting(stage_seed(p.seed, 2, k), AnomalyRates::default()),
+            Executor::Dmp(dmps.clone()),
+            Knowledge::new(),
+        )
+        .map_err(|e| e.to_string())?;
+        run_world(&mut w);
+        // Train on successful cycles only: a cycle whose object did not reach
+        // the container failed on its own (e.g. the fingers struck the object)
+        // and is not nominal.
+        let ok: Vec<LogRow> = w
+            .log
+            .iter()
+            .filter(|r| w.placed.get(r.cycle).copied().unwrap_or(false))
+            .cloned()
+            .collect();
+        nominal_cycles.0 += w.placed.iter().filter(|p| **p).count();
+        nominal_cycles.1 += w.placed.len();
+        runs.push(run_of_log(&format!("nominal_{k}"), &ok)?);
+    }
+    let monitor = train_monitor(&runs, &p.monitor).map_err(|e| e.to_string())?;
+    let outcome = train_outcome(&runs, &p.outcome).map_err(|e| e.to_string())?;
+    lap("monitor", &mut timings);
+
+    // 4b. Anomaly runs → diagnoser.
+    progress("anomaly runs and diagnoser training");
+    let mut windows = Vec::new();
+    let mut training_alarms = Vec::new();
+    let dt = 1.0 / p.rate;
+    for (ti, &kind) in AnomalyKind::ALL.iter().enumerate() {
+        for k in 0..p.anomaly_runs {
+            let seed = stage_seed(p.seed, 3, ti * 100 + k);
+            let mut w = KittingWorld::new(
+                p.kitting(seed, AnomalyRates(vec![(kind, 1.0)])),
+                Executor::Dmp(dmps.clone()),
+                Knowledge::new(),
+            )
+            .map_err(|e| e.to_string())?;
+            run_world(&mut w);
+            let mut det = KittingDetector::new(&monitor, &outcome)?;
+            let mut credited: Vec<(usize, u64)> = Vec::new();
+            for row in &w.log {
+                let obs = crate::anomaly::Observation {
+                    time: row.t,
+                    skill: &row.label,
+                    values: &row.features,
+                };
+                if let Some(a) = det.observe(obs) {
+                    let matched = match_alarm(&w.events, &w.log, row.cycle, &a);
+                    training_alarms.push((kind.name().to_string(), a.skill.clone(), a.time, matched.is_some()));
+                    // Only the first alarm of each occurrence is a training window.
+                    let matched = matched.filter(|o| {
+                        let key = (o.cycle, o.start.to_bits());
+                        let fresh = !credited.contains(&key);
+                        credited.push(key);
+                        fresh
+                    });
+                    if let Some(label) = matched {
+                        let n = a.window.len();
+                        let series = TimeSeries::new(
+                            (0..n).map(|i| i as f64 * dt).collect(),
+                            IMP_FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
+                            a.window.iter().flatten().copied().collect(),
+                        )?;
+                        windows.push(LabelledWindow {
+                            name: format!("{}_{k}_t{:.2}", kind.name(), a.time),
+                            series,
+                            label: label.kind.name().to_string(),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    let mut diagnoser_training: Vec<(String, usize)> = Vec::new();
+    for w in &windows {
+        match diagnoser_training.iter_mut().find(|(l, _)| *l == w.label) {
+            Some(e) => e.1 += 1,
+            None => diagnoser_training.push((w.label.clone(), 1)),
+        }
+    }
+    let hp = HdpVarHmmParams::default()
+        .truncation(p.diagnoser_truncation)
+        .seed(p.seed);
+    let diagnoser = HmmDiagnoser::train(&windows, "time", &hp, &DiagnoserOptions::default())
+        .map_err(|e| format!("diagnoser: {e}"))?;
+    lap("diagnoser", &mut timings);
+
+    // 5. Evaluation.
+    let persistent: Vec<String> = AnomalyKind::ALL
+        .iter()
+        .filter(|k| k.persistent())
+        .map(|k| k.name().to_string())
+        .collect();
+    let wd = WindowDiagnoser {
+        model: &diagnoser,
+        persistent,
+        sample_period: dt,
+    };
+    let mut reverse = ReverseExecution::default();
+    let mut human = HumanInteraction::default();
+    let mut knowledge = Knowledge::new();
+    let mut trials = Vec::new();
+    let total = p.trials + p.nominal_trials;
+    for k in 0..total {
+        let nominal = k >= p.trials;
+        progress(&format!(
+            "evaluation trial {}/{}{}",
+            k + 1,
+            total,
+            if nominal { " (nominal)" } else { "" }
+        ));
+        let rates = if nominal {
+            AnomalyRates::default()
+        } else {
+            p.anomalies.clone()
+        };
+        let seed = stage_seed(p.seed, 4, k);
+        let mut world = KittingWorld::new(
+            p.kitting(seed, rates),
+            Executor::Dmp(dmps.clone()),
+            std::mem::take(&mut knowledge),
+        )
+        .map_err(|e| e.to_string())?;
+        let mut teacher = ScriptedTeacher::new(seed ^ 0x5eed);
+        let mut detector = KittingDetector::new(&monitor, &outcome)?;
+        let report = {
+            let mut sup = Supervisor::new(Box::new(&mut detector), Box::new(&wd))
+                .with_policy(Box::new(&mut reverse))
+                .with_policy(Box::new(&mut human));
+            sup.run(&mut world, &mut teacher)
+        };
+        trials.push(TrialRecord::new(
+            k, seed, nominal, &world, report, detector.trace, &teacher,
+        ));
+        knowledge = std::mem::take(&mut world.knowledge);
+    }
+    lap("evaluation", &mut timings);
+    Ok(PipelineOutput {
+        segmentation,
+        monitor,
+        outcome,
+        diagnoser,
+        nominal_training_cycles: nominal_cycles,
+        diagnoser_training,
+        training_alarms,
+        trials,
+        reverse,
+        human,
+        knowledge,
+        timings,
+    })
+}

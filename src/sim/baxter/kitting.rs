@@ -1,0 +1,930 @@
+//! The kitting task as a steppable [`World`](crate::anomaly::World) for the
+//! supervisor: the robot executes its primitives (learned DMPs or the scripted
+//! demonstrator's plan) object after object, the physics runs, anomalies are
+//! injected, and recovery policies may send the arm back to an earlier primitive
+//! ([`Reversible`]) or along a branch learned from a demonstration
+//! ([`Teachable`]).
+//!
+//! # Sensing
+//! After moving to home the robot tares its wrist F/T sensor (the mean of 0.5 s
+//! of readings becomes the offset), as one zeroes a real sensor before a task:
+//! the per-run sensor bias then no longer separates one run from another.
+//!
+//! # Reversal
+//! `reverse_to(k)` clears the joint controllers' integral terms (wound up
+//! while the arm was blocked), lifts the tool 10 cm straight up (if IK allows), then moves in
+//! joint space (minimum-jerk, 1.2 s) to the start of primitive `k`, and resumes
+//! the cycle there. Going back to Pick or earlier opens the gripper and looks at
+//! the object again (camera = ground truth + noise) to re-plan the goals; if the
+//! object is no longer standing in the pick region (it fell, or rolled away), the
+//! co-worker puts it back there first, as a person working beside the robot would.
+//!
+//! # Branches (IMP book §6.4)
+//! A branch is a joint-space DMP learned from one human demonstration that
+//! replaces primitive `B_i` for a fault. Its goal for a new cycle follows Eq. 6.5,
+//! `N_g^h = P · T`: `P` is the nominal goal pose of `B_i` in this cycle and
+//! `T = P_demo⁻¹ · E_demo` the transformation from the nominal goal at the time
+//! of the demonstration to where the demonstration ended. Taking a branch first
+//! backs the arm off to the start of `B_i` (0.8 s), then runs the DMP.
+
+use super::anomaly::{AnomalyEvent, AnomalyKind, AnomalyRates};
+use super::record::{inject, update_disturbances, Active, WALL_HALF};
+use super::sensors::{gauss, sense, SensorNoise};
+use super::task::{down_pose, home_joints, ik, plan_object, tool_position, SkillPlan};
+use super::world::{kitting_objects, ObjectSpec, World, PICK_CENTRE, TABLE_TOP};
+use super::{SimError, Skill};
+use crate::anomaly::{Sample, World as SupervisedWorld};
+use crate::primitive::learn::fit_dmp;
+use crate::primitive::cartesian::quat_to_xyzw;
+use crate::primitive::{CartesianDmp, Demo, Dmp, DmpParams};
+use crate::recovery::{Reversible, TaskProgress, Teachable};
+use crate::robot::{Chain, RobotModel};
+use crate::task::TaskGraph;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// Label of the samples while the arm returns to an earlier primitive.
+pub const REVERSE_LABEL: &str = "reverse";
+
+/// A learned primitive of one skill.
+#[derive(Debug, Clone)]
+pub enum SkillPrimitive {
+    /// A joint-space DMP (free-space motions).
+    Joint(Dmp),
+    /// A Cartesian DMP of the tool pose (Ude 2014), turned into joint
+    /// set-points by IK at every sample: the contact skills (Pick, Place),
+    /// whose straight approach line a joint-space DMP does not keep when the
+    /// goal moves.
+    Cartesian(CartesianDmp),
+}
+
+/// How the primitives are executed.
+#[derive(Debug, Clone)]
+pub enum Executor {
+    /// The scripted demonstrator's plans (minimum-jerk through IK waypoints).
+    Scripted,
+    /// One learned primitive per skill (index = skill id), generalised to each
+    /// cycle's start and goal.
+    Dmp(Vec<SkillPrimitive>),
+}
+
+/// One primitive as executed: joint set-points every `dt` from its start.
+#[derive(Debug, Clone)]
+pub struct Motion {
+    /// Label of the samples (skill name, `reverse`, or a branch label).
+    pub label: String,
+    /// Joint set-points, one per `dt`.
+    pub path: Vec<Vec<f64>>,
+    /// Sample period, s.
+    pub dt: f64,
+    /// End of the motion part (gripper actions happen here), s.
+    pub move_time: f64,
+    /// Whole primitive time (motion + hold), s.
+    pub duration: f64,
+}
+
+impl Motion {
+    /// The set-point at `t` s (held after the end of the path).
+    pub fn at(&self, t: f64) -> &[f64] {
+        let k = ((t / self.dt).round().max(0.0) as usize).min(self.path.len() - 1);
+        &self.path[k]
+    }
+
+    fn from_plan(sp: &SkillPlan, dt: f64) -> Self {
+        let n = (sp.move_time / dt).ceil() as usize;
+        Self {
+            label: sp.skill.name().to_string(),
+            path: (0..=n).map(|k| sp.at(k as f64 * dt)).collect(),
+            dt,
+            move_time: sp.move_time,
+            duration: sp.duration,
+        }
+    }
+
+    /// Minimum-jerk joint move through `waypoints` (equal time per leg).
+    fn through(label: &str, waypoints: &[Vec<f64>], move_time: f64, hold: f64, dt: f64) -> Self {
+        let sp = SkillPlan {
+            skill: Skill::Home,
+            path: waypoints.to_vec(),
+            move_time,
+            duration: move_time + hold,
+        };
+        let mut m = Self::from_plan(&sp, dt);
+        m.label = label.to_string();
+        m
+    }
+}
+
+/// A branch learned from a human demonstration.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Branch {
+    /// The fault it answers.
+    pub fault: String,
+    /// The primitive it replaces.
+    pub behaviour: String,
+    /// Label of its samples (`behaviour~fault`).
+    pub label: String,
+    /// The learned DMP.
+    pub dmp: Dmp,
+    /// `T` of Eq. 6.5 (demonstration end relative to the nominal goal).
+    pub goal_offset: Isometry3<f64>,
+    /// Primitive id of the branch in the task graph.
+    pub primitive: u32,
+    /// Its exploring node.
+    pub node: usize,
+    /// Times it ran.
+    pub runs: usize,
+    /// Whether its introspection model should be retrained.
+    pub retrain_requested: bool,
+}
+
+/// What the robot keeps from one trial to the next: learned branches and the
+/// task graph with its exploring nodes.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Knowledge {
+    /// Learned branches.
+    pub branches: Vec<Branch>,
+    /// The task graph.
+    pub graph: TaskGraph,
+}
+
+impl Knowledge {
+    /// The kitting task graph Home → … → Reset (skill ids as primitives), no branches.
+    pub fn new() -> Self {
+        let ids: Vec<u32> = Skill::ALL.iter().map(|s| s.id() as u32).collect();
+        Self {
+            branches: Vec::new(),
+            graph: TaskGraph::from_label_sequences(&[ids]),
+        }
+    }
+}
+
+impl Default for Knowledge {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// A human demonstration in the kitting world: joint positions every `dt`.
+#[derive(Debug, Clone)]
+pub struct KittingDemonstration {
+    /// Sample period, s.
+    pub dt: f64,
+    /// Joint positions, one row per sample.
+    pub joints: Vec<Vec<f64>>,
+}
+
+/// Parameters of a supervised kitting trial.
+#[derive(Debug, Clone, Serialize)]
+pub struct KittingParams {
+    /// URDF of the robot.
+    pub urdf: PathBuf,
+    /// Seed of everything random in the trial.
+    pub seed: u64,
+    /// Sensor (and control) rate, Hz.
+    pub rate: f64,
+    /// Physics steps per sample.
+    pub substeps: usize,
+    /// Objects (at most 6).
+    pub objects: usize,
+    /// Anomaly probabilities per object.
+    pub anomalies: AnomalyRates,
+    /// Sensor noise.
+    pub noise: SensorNoise,
+}
+
+impl KittingParams {
+    /// Defaults: 50 Hz sensing, 4 physics steps per sample (200 Hz physics), six objects.
+    pub fn new(urdf: PathBuf, seed: u64) -> Self {
+        Self {
+            urdf,
+            seed,
+            rate: 50.0,
+            substeps: 4,
+            objects: 6,
+            anomalies: AnomalyRates::default(),
+            noise: SensorNoise::default(),
+        }
+    }
+}
+
+/// One logged sample (for reports and plots).
+#[derive(Debug, Clone, Serialize)]
+pub struct LogRow {
+    /// Time, s.
+    pub t: f64,
+    /// Object cycle.
+    pub cycle: usize,
+    /// Sample label.
+    pub label: String,
+    /// Tool position, m.
+    pub ee: [f64; 3],
+    /// IMP features.
+    pub features: [f64; 6],
+    /// Whether an injected disturbance was active.
+    pub anomaly: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    /// Executing primitive `skill_i` of the cycle.
+    Primitive,
+    /// Returning to the start of primitive `target`.
+    Returning { target: usize },
+    /// Executing branch `id` in place of primitive `skill_i`.
+    Branch { id: usize },
+}
+
+/// The kitting task under supervision.
+pub struct KittingWorld {
+    params: KittingParams,
+    executor: Executor,
+    world: World,
+    chain: Chain,
+    rng: StdRng,
+    bias: Vec<f64>,
+    q_home: Vec<f64>,
+    specs: Vec<ObjectSpec>,
+    cycle: usize,
+    obj: usize,
+    plan: Vec<SkillPlan>,
+    skill_i: usize,
+    phase: Phase,
+    motion: Motion,
+    t_skill: f64,
+    t: f64,
+    scheduled: Option<(AnomalyKind, Skill, f64)>,
+    active: Vec<Active>,
+    wall: Option<RigidBodyHandle>,
+    /// Ground truth of the injected anomalies.
+    pub events: Vec<AnomalyEvent>,
+    /// Objects that ended in the container, per cycle.
+    pub placed: Vec<bool>,
+    /// Every sample.
+    pub log: Vec<LogRow>,
+    /// Learned branches and the task graph.
+    pub knowledge: Knowledge,
+    finished: bool,
+    dt: f64,
+}
+
+fn sim_err(e: impl std::fmt::Display) -> String {
+    e.to_string()
+}
+
+impl KittingWorld {
+    /// Build the scene, move to home (not logged) and plan the first object.
+    pub fn new(
+        params: KittingParams,
+        executor: Executor,
+        knowledge: Knowledge,
+    ) -> Result<Self, SimError> {
+        if !(params.rate > 0.0 && params.rate <= 1000.0)
+            || params.substeps == 0
+            || params.objects == 0
+            || params.objects > 6
+        {
+            return Err(SimError::BadParameter {
+                name: "rate/substeps/objects",
+                problem: "rate in (0, 1000] Hz, substeps ≥ 1 and 1 ≤ objects ≤ 6".into(),
+            });
+        }
+        let mut rng = StdRng::seed_from_u64(params.seed);
+        let model = RobotModel::load(&params.urdf)?;
+        let chain = model.chain("base", "right_gripper")?;
+        let dt = 1.0 / params.rate;
+        let mut world = World::new(&params.urdf, (dt / params.substeps as f64) as f32)?;
+        let q_home = home_joints(&chain)?;
+        let warm = SkillPlan {
+            skill: Skill::Home,
+            path: vec![vec![0.0; 7], q_home.clone()],
+            move_time: 1.5,
+            duration: 2.0,
+        };
+        let pdt = world.dt as f64;
+        for s in 0..(warm.duration / pdt).round() as usize {
+            world.set_arm_targets(&warm.at(s as f64 * pdt));
+            world.step();
+        }
+        let bias: Vec<f64> = (0..6)
+            .map(|i| {
+                let b = params.noise.bias_max * (2.0 * rng.random::<f64>() - 1.0);
+                if i < 3 {
+                    b
+                } else {
+                    b * 0.1
+                }
+            })
+            .collect();
+        // Tare the F/T sensor at home before the task, as a robot zeroes its
+        // wrist sensor: the mean of 0.5 s of readings becomes the offset.
+        let noise = params.noise.clone();
+        let n_tare = (0.5 * params.rate).round().max(1.0) as usize;
+        let mut tare = [0.0; 6];
+        for _ in 0..n_tare {
+            for _ in 0..params.substeps {
+                world.step();
+            }
+            let f = sense(&world, None, &bias, &noise, &mut rng);
+            for k in 0..6 {
+                tare[k] += f.wrench[k] / n_tare as f64;
+            }
+        }
+        let bias: Vec<f64> = bias.iter().zip(tare).map(|(b, t)| b - t).collect();
+        let specs = kitting_objects();
+        let mut w = Self {
+            motion: Motion::through("home", &[q_home.clone()], 0.1, 0.0, dt),
+            params,
+            executor,
+            world,
+            chain,
+            rng,
+            bias,
+            q_home,
+            specs,
+            cycle: 0,
+            obj: 0,
+            plan: Vec::new(),
+            skill_i: 0,
+            phase: Phase::Primitive,
+            t_skill: 0.0,
+            t: 0.0,
+            scheduled: None,
+            active: Vec::new(),
+            wall: None,
+            events: Vec::new(),
+            placed: Vec::new(),
+            log: Vec::new(),
+            knowledge,
+            finished: false,
+            dt,
+        };
+        w.start_cycle()?;
+        Ok(w)
+    }
+
+    /// The robot's kinematic chain (base → right_gripper).
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// Current object cycle (0-based).
+    pub fn cycle(&self) -> usize {
+        self.cycle
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The current cycle's nominal plan.
+    pub fn plan(&self) -> &[SkillPlan] {
+        &self.plan
+    }
+
+    /// Index of the current primitive in the cycle (0 = Home … 6 = Reset).
+    pub fn skill_index(&self) -> usize {
+        self.skill_i
+    }
+
+    /// The wall of a wall collision, if one stands: centre and half extents.
+    pub fn wall(&self) -> Option<([f64; 3], [f64; 3])> {
+        let b = self.world.pw.bodies.get(self.wall?)?;
+        let p = b.translation();
+        Some((
+            [p.x as f64, p.y as f64, p.z as f64],
+            WALL_HALF.map(|v| v as f64),
+        ))
+    }
+
+    /// The injected anomalies of the current cycle, in order.
+    pub fn cycle_events(&self) -> impl Iterator<Item = &AnomalyEvent> {
+        let c = self.cycle;
+        self.events.iter().filter(move |e| e.object == c)
+    }
+
+    /// Whether the gripper holds an object (the grasp constraint is on).
+    pub fn holding(&self) -> bool {
+        self.world.grasp.is_some()
+    }
+
+    /// Commanded joint set-point now.
+    pub fn setpoint(&self) -> Vec<f64> {
+        self.motion.at(self.t_skill).to_vec()
+    }
+
+    fn start_cycle(&mut self) -> Result<(), SimError> {
+        let spec = self.specs[self.cycle].clone();
+        let ox = PICK_CENTRE[0] + 0.02 * (self.rng.random::<f32>() - 0.5);
+        let oy = PICK_CENTRE[1] + 0.02 * (self.rng.random::<f32>() - 0.5);
+        self.obj = self.world.spawn_object(&spec, ox, oy, TABLE_TOP);
+        self.replan()?;
+        self.scheduled = None;
+        for &(kind, rate) in &self.params.anomalies.0 {
+            let u: f64 = self.rng.random();
+            if self.scheduled.is_none() && u < rate {
+                if kind == AnomalyKind::WallCollision && self.wall.is_some() {
+                    continue;
+                }
+                let skill = if kind == AnomalyKind::HumanCollision {
+                    [Skill::PrePick, Skill::Lift, Skill::PrePlace, Skill::Reset]
+                        [self.rng.random_range(0..4)]
+                } else {
+                    kind.skill()
+                };
+                let frac = match kind {
+                    AnomalyKind::HumanCollision => self.rng.random_range(0.2..0.6),
+                    AnomalyKind::Slip => 0.35,
+                    _ => 0.0,
+                };
+                self.scheduled = Some((kind, skill, frac));
+            }
+        }
+        self.placed.push(false);
+        self.skill_i = 0;
+        self.phase = Phase::Primitive;
+        self.world.command_gripper(true, 20.0);
+        self.begin_primitive(&self.q_home.clone());
+        Ok(())
+    }
+
+    /// Look at the object (camera = ground truth + noise) and plan the cycle.
+    fn replan(&mut self) -> Result<(), SimError> {
+        let spec = self.specs[self.cycle].clone();
+        let p = self
+            .world
+            .pw
+            .bodies
+            .get(self.world.objects[self.obj].body)
+            .map(|b| b.translation())
+            .unwrap_or(Vector::ZERO);
+        let sigma = self.params.noise.camera_sigma;
+        let seen = (
+            p.x as f64 + sigma * gauss(&mut self.rng),
+            p.y as f64 + sigma * gauss(&mut self.rng),
+        );
+        self.plan = plan_object(&self.chain, &self.q_home, &spec, seen, self.cycle)?;
+        Ok(())
+    }
+
+    /// Start primitive `skill_i` from set-point `from`.
+    fn begin_primitive(&mut self, from: &[f64]) {
+        let sp = &self.plan[self.skill_i];
+        self.motion = match &self.executor {
+            Executor::Scripted => Motion::from_plan(sp, self.dt),
+            Executor::Dmp(prims) => {
+                let goal = sp.path.last().cloned().unwrap_or_else(|| from.to_vec());
+                match prims
+                    .get(sp.skill.id())
+                    .and_then(|p| self.roll(p, from, &goal, sp.move_time))
+                {
+                    Some(path) => Motion {
+                        label: sp.skill.name().to_string(),
+                        path,
+                        dt: self.dt,
+                        move_time: sp.move_time,
+                        duration: sp.duration,
+                    },
+                    // A primitive that cannot roll out here falls back to the plan.
+                    None => Motion::from_plan(sp, self.dt),
+                }
+            }
+        };
+        self.t_skill = 0.0;
+    }
+
+    /// Joint set-points of a primitive from `from` to `goal` over `tau` s.
+    fn roll(&self, p: &SkillPrimitive, from: &[f64], goal: &[f64], tau: f64) -> Option<Vec<Vec<f64>>> {
+        match p {
+            SkillPrimitive::Joint(d) => {
+                let tr = d.rollout(from, goal, tau, self.dt).ok()?;
+                Some((0..tr.time.len()).map(|k| tr.row(k).to_vec()).collect())
+            }
+            SkillPrimitive::Cartesian(c) => {
+                let a = self.chain.pose_unchecked(from);
+                let b = self.chain.pose_unchecked(goal);
+                let tr = c
+                    .rollout(
+                        a.translation.vector.as_slice(),
+                        &quat_to_xyzw(&a.rotation),
+                        b.translation.vector.as_slice(),
+                        &quat_to_xyzw(&b.rotation),
+                        tau,
+                        self.dt,
+                    )
+                    .ok()?;
+                let mut seed = from.to_vec();
+                let mut out = Vec::with_capacity(tr.time.len());
+                for (p, q) in tr.position.iter().zip(&tr.orientation) {
+                    let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]));
+                    let pose = Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rot);
+                    seed = ik(&self.chain, "cartesian primitive", pose, &seed).ok()?;
+                    out.push(seed.clone());
+                }
+                Some(out)
+            }
+        }
+    }
+
+    fn object_standing_in_pick_region(&self) -> bool {
+        self.world
+            .pw
+            .bodies
+            .get(self.world.objects[self.obj].body)
+            .is_some_and(|b| {
+                let p = b.translation();
+                let up = b.rotation() * Vector::Z;
+                let spec = &self.specs[self.cycle];
+                let upright = match spec.shape {
+                    super::world::ObjectShape::Cylinder { .. } => up.y.abs() > 0.95,
+                    _ => up.z.abs() > 0.95,
+                };
+                (p.x - PICK_CENTRE[0]).abs() < 0.08
+                    && (p.y - PICK_CENTRE[1]).abs() < 0.08
+                    && p.z < TABLE_TOP + spec.shape.height()
+                    && upright
+            })
+    }
+
+    fn object_in_container(&self) -> bool {
+        self.world
+            .pw
+            .bodies
+            .get(self.world.objects[self.obj].body)
+            .is_some_and(|b| {
+                let p = b.translation();
+                let c = super::world::CONTAINER_CENTRE;
+                (p.x - c[0]).abs() < 0.14 && (p.y - c[1]).abs() < 0.12 && p.z < TABLE_TOP + 0.1
+            })
+    }
+
+    /// End of the current primitive: go on to the next one, or the next cycle.
+    fn advance(&mut self) -> Result<(), SimError> {
+        let from = self.motion.path.last().cloned().unwrap_or_default();
+        match self.phase {
+            Phase::Returning { target } => {
+                self.skill_i = target;
+                self.phase = Phase::Primitive;
+                self.begin_primitive(&from);
+                return Ok(());
+            }
+            Phase::Branch { .. } | Phase::Primitive => {
+                self.log_natural_failure();
+                self.phase = Phase::Primitive;
+                self.skill_i += 1;
+            }
+        }
+        if self.skill_i < self.plan.len() {
+            self.begin_primitive(&from);
+            return Ok(());
+        }
+        // Cycle done: score it; the co-worker takes away what is not in the container.
+        let ok = self.object_in_container();
+        if let Some(p) = self.placed.last_mut() {
+            *p = ok;
+        }
+        if !ok {
+            self.world.remove_object(self.obj);
+        }
+        self.cycle += 1;
+        if self.cycle >= self.params.objects {
+            self.finished = true;
+            return Ok(());
+        }
+        self.start_cycle()
+    }
+
+    /// Ground truth of failures nobody injected: at the end of Pick, Lift or
+    /// Pre-place the gripper should hold the object; if it does not and no
+    /// injected anomaly explains it, log a *natural* missed grasp (end of Pick)
+    /// or slip (later), dated at the start of the skill, once per cycle.
+    fn log_natural_failure(&mut self) {
+        let skill = self.plan[self.skill_i].skill;
+        if !matches!(skill, Skill::Pick | Skill::Lift | Skill::PrePlace) || self.holding() {
+            return;
+        }
+        if self.events.iter().any(|e| e.object == self.cycle) {
+            return;
+        }
+        let kind = if skill == Skill::Pick {
+            AnomalyKind::MissedGrasp
+        } else {
+            AnomalyKind::Slip
+        };
+        self.events.push(AnomalyEvent {
+            kind,
+            skill,
+            object: self.cycle,
+            start_time: self.t - self.t_skill,
+            duration: None,
+            nature: "natural",
+        });
+    }
+
+    fn task_index(&self) -> usize {
+        self.cycle * Skill::ALL.len() + self.skill_i
+    }
+
+    fn apply_gripper(&mut self) {
+        let skill = self.plan[self.skill_i].skill;
+        let t = self.t_skill;
+        match (self.phase, skill) {
+            (Phase::Returning { .. }, _) => {}
+            (_, Skill::Pick) if t >= self.motion.move_time => {
+                self.world.command_gripper(false, 20.0)
+            }
+            (_, Skill::Place) if t >= self.motion.move_time => {
+                self.world.command_gripper(true, 20.0)
+            }
+            (_, Skill::Home) if t == 0.0 => self.world.command_gripper(true, 20.0),
+            _ => {}
+        }
+    }
+
+    fn maybe_inject(&mut self) {
+        let Some((kind, skill, frac)) = self.scheduled else {
+            return;
+        };
+        let sp = &self.plan[self.skill_i];
+        if self.phase != Phase::Primitive
+            || sp.skill != skill
+            || self.t_skill < frac * sp.duration
+        {
+            return;
+        }
+        self.scheduled = None;
+        let sp = sp.clone();
+        let a = inject(
+            &mut self.world,
+            &self.chain,
+            kind,
+            &sp,
+            self.obj,
+            self.t,
+            &mut self.rng,
+        );
+        if kind == AnomalyKind::WallCollision {
+            self.wall = a.body;
+        }
+        self.events.push(AnomalyEvent {
+            kind,
+            skill,
+            object: self.cycle,
+            start_time: self.t,
+            duration: a.end.is_finite().then(|| a.end - a.start),
+            nature: if kind.persistent() {
+                "persistent"
+            } else {
+                "accidental"
+            },
+        });
+        self.active.push(a);
+    }
+
+    /// Advance one sample; `Err` only for a planning failure of the next cycle.
+    fn try_step(&mut self) -> Result<Option<Sample>, SimError> {
+        if self.finished {
+            return Ok(None);
+        }
+        if self.t_skill >= self.motion.duration - 1e-9 {
+            self.advance()?;
+            if self.finished {
+                return Ok(None);
+            }
+        }
+        let target = self.motion.at(self.t_skill).to_vec();
+        self.world.set_arm_targets(&target);
+        self.apply_gripper();
+        self.maybe_inject();
+        update_disturbances(&mut self.world, &mut self.active, self.t);
+        let mut prev_v = None;
+        for _ in 0..self.params.substeps {
+            prev_v = self
+                .world
+                .grasp
+                .and_then(|(_, k)| self.world.pw.bodies.get(self.world.objects[k].body))
+                .map(|b| b.linvel());
+            self.world.step();
+        }
+        let frame = sense(
+            &self.world,
+            prev_v,
+            &self.bias,
+            &self.params.noise,
+            &mut self.rng,
+        );
+        let anomaly = self.active.iter().any(|a| self.t >= a.start);
+        let sample = Sample {
+            time: self.t,
+            skill: self.motion.label.clone(),
+            values: frame.features.to_vec(),
+        };
+        self.log.push(LogRow {
+            t: self.t,
+            cycle: self.cycle,
+            label: self.motion.label.clone(),
+            ee: [frame.pose[0], frame.pose[1], frame.pose[2]],
+            features: frame.features,
+            anomaly,
+        });
+        self.t += self.dt;
+        self.t_skill += self.dt;
+        Ok(Some(sample))
+    }
+
+    /// The tool lifted `dz` straight up from set-point `q`, if IK finds it.
+    fn lifted(&self, q: &[f64], dz: f64) -> Option<Vec<f64>> {
+        let p = tool_position(&self.chain, q);
+        ik(&self.chain, "retract", down_pose(p.x, p.y, p.z + dz), q).ok()
+    }
+}
+
+impl SupervisedWorld for KittingWorld {
+    type Demonstration = KittingDemonstration;
+
+    fn step(&mut self) -> Option<Sample> {
+        match self.try_step() {
+            Ok(s) => s,
+            Err(_) => {
+                // The next object cannot be planned: the task ends here.
+                self.finished = true;
+                None
+            }
+        }
+    }
+
+    fn succeeded(&self) -> bool {
+        self.placed.len() == self.params.objects && self.placed.iter().all(|p| *p)
+    }
+}
+
+impl TaskProgress for KittingWorld {
+    fn task_position(&self) -> usize {
+        match self.phase {
+            Phase::Returning { target } => self.cycle * Skill::ALL.len() + target,
+            _ => self.task_index(),
+        }
+    }
+}
+
+impl Reversible for KittingWorld {
+    fn behaviours_so_far(&self) -> Vec<String> {
+        self.plan[..=self.skill_i.min(self.plan.len() - 1)]
+            .iter()
+            .map(|s| s.skill.name().to_string())
+            .collect()
+    }
+
+    fn reverse_to(&mut self, k: usize) -> Result<(), String> {
+        if k > self.skill_i || k >= self.plan.len() {
+            return Err(format!("cannot reverse to primitive {k} from {}", self.skill_i));
+        }
+        let now = self.motion.at(self.t_skill).to_vec();
+        if k <= Skill::Pick.id() {
+            // Re-grasp: open, and let the co-worker put a fallen object back.
+            self.world.command_gripper(true, 20.0);
+            if !self.object_standing_in_pick_region() {
+                self.world.remove_object(self.obj);
+                let spec = self.specs[self.cycle].clone();
+                let ox = PICK_CENTRE[0] + 0.02 * (self.rng.random::<f32>() - 0.5);
+                let oy = PICK_CENTRE[1] + 0.02 * (self.rng.random::<f32>() - 0.5);
+                self.obj = self.world.spawn_object(&spec, ox, oy, TABLE_TOP);
+            }
+            self.replan().map_err(sim_err)?;
+        }
+        let start = self.plan[k].path[0].clone();
+        let mut via = vec![now.clone()];
+        if let Some(up) = self.lifted(&now, 0.10) {
+            via.push(up);
+        }
+        via.push(start);
+        self.world.reset_integrators();
+        self.motion = Motion::through(REVERSE_LABEL, &via, 1.2, 0.2, self.dt);
+        self.t_skill = 0.0;
+        self.phase = Phase::Returning { target: k };
+        Ok(())
+    }
+}
+
+impl Teachable for KittingWorld {
+    fn branch_for(&self, fault: &str, behaviour: &str) -> Option<usize> {
+        self.knowledge
+            .branches
+            .iter()
+            .position(|b| b.fault == fault && b.behaviour == behaviour)
+    }
+
+    fn add_branch(
+        &mut self,
+        fault: &str,
+        behaviour: &str,
+        demo: KittingDemonstration,
+    ) -> Result<usize, String> {
+        let i = self
+            .plan
+            .iter()
+            .position(|s| s.skill.name() == behaviour)
+            .ok_or_else(|| format!("no primitive `{behaviour}` in the cycle"))?;
+        let n = demo.joints.len();
+        if n < 3 || demo.joints.iter().any(|r| r.len() != 7) {
+            return Err(format!("demonstration has {n} samples of 7 joints; need ≥ 3"));
+        }
+        let time: Vec<f64> = (0..n).map(|k| k as f64 * demo.dt).collect();
+        let flat: Vec<f64> = demo.joints.iter().flatten().copied().collect();
+        let d = Demo::new(time, 7, flat)?;
+        let dmp = fit_dmp(&[d], &DmpParams::default()).map_err(sim_err)?;
+        // Eq. 6.5: T = P⁻¹ · E (nominal goal P, demonstrated end E).
+        let nominal_goal = self.plan[i].path.last().cloned().unwrap_or_default();
+        let p = self.chain.pose_unchecked(&nominal_goal);
+        let e = self.chain.pose_unchecked(&demo.joints[n - 1]);
+        let goal_offset = p.inverse() * e;
+        let primitive = (Skill::ALL.len() + self.knowledge.branches.len()) as u32;
+        let g = &mut self.knowledge.graph;
+        let from = if i > 0 {
+            g.behaviour((i - 1) as u32).unwrap_or(g.start())
+        } else {
+            g.start()
+        };
+        let to = g.behaviour((i + 1) as u32).unwrap_or(g.goal());
+        let node = g
+            .add_exploring_node(from, primitive, to)
+            .map_err(sim_err)?;
+        self.knowledge.branches.push(Branch {
+            fault: fault.to_string(),
+            behaviour: behaviour.to_string(),
+            label: format!("{behaviour}~{fault}"),
+            dmp,
+            goal_offset,
+            primitive,
+            node,
+            runs: 0,
+            retrain_requested: false,
+        });
+        Ok(self.knowledge.branches.len() - 1)
+    }
+
+    fn take_branch(&mut self, id: usize) -> Result<(), String> {
+        let b = self
+            .knowledge
+            .branches
+            .get(id)
+            .ok_or_else(|| format!("no branch {id}"))?;
+        let i = self
+            .plan
+            .iter()
+            .position(|s| s.skill.name() == b.behaviour)
+            .ok_or_else(|| format!("no primitive `{}` in the cycle", b.behaviour))?;
+        let start = self.plan[i].path[0].clone();
+        let nominal_goal = self.plan[i].path.last().cloned().unwrap_or_default();
+        // Eq. 6.5: the branch goal of this cycle is N_g^h = P · T.
+        let goal_pose = self.chain.pose_unchecked(&nominal_goal) * b.goal_offset;
+        let p = goal_pose.translation.vector;
+        let goal = ik(&self.chain, "branch goal", down_pose(p.x, p.y, p.z), &nominal_goal)
+            .map_err(sim_err)?;
+        let tau = b.dmp.tau;
+        let roll = b.dmp.rollout(&start, &goal, tau, self.dt).map_err(sim_err)?;
+        let now = self.motion.at(self.t_skill).to_vec();
+        let back = Motion::through("", &[now, start], 0.8, 0.0, self.dt);
+        let mut path = back.path;
+        path.extend((0..roll.time.len()).map(|k| roll.row(k).to_vec()));
+        let move_time = path.len() as f64 * self.dt;
+        let label = b.label.clone();
+        if let Some(b) = self.knowledge.branches.get_mut(id) {
+            b.runs += 1;
+        }
+        let _ = self.knowledge.graph.record_transition(
+            self.knowledge.branches[id].node,
+            self.knowledge
+                .graph
+                .behaviour((i + 1) as u32)
+                .unwrap_or(self.knowledge.graph.goal()),
+        );
+        self.skill_i = i;
+        self.world.reset_integrators();
+        self.motion = Motion {
+            label,
+            path,
+            dt: self.dt,
+            move_time,
+            duration: move_time + 0.3,
+        };
+        self.t_skill = 0.0;
+        self.phase = Phase::Branch { id };
+        Ok(())
+    }
+
+    fn retrain_branch(&mut self, id: usize) -> Result<(), String> {
+        let b = self
+            .knowledge
+            .branches
+            .get_mut(id)
+            .ok_or_else(|| format!("no branch {id}"))?;
+        b.retrain_requested = true;
+        Ok(())
+    }
+}

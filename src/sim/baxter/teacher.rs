@@ -1,0 +1,115 @@
+//! The simulated human co-worker as a [`Human`]: a scripted teacher who knows
+//! what really happened (the injected ground truth) and answers as a sensible
+//! operator would.
+//!
+//! * **Choosing where to go back to** (reverse execution): when the gripper
+//!   should hold the object and does not (a slip, a missed grasp — injected or
+//!   not), back to Pre-pick (the object must be grasped again); after a human
+//!   or tool collision, re-do the current primitive.
+//! * **Demonstrating** (human interaction): for a wall in the transport path, a
+//!   movement from the start of the primitive up over the wall (8 cm clearance
+//!   ± 1 cm of human variability) and down to the primitive's goal, by IK
+//!   through four via points and minimum-jerk joint interpolation, like a
+//!   kinesthetic demonstration; anything else is demonstrated as the nominal
+//!   motion lifted 8 cm in the middle.
+//! * **Confirming**: the teacher trusts the robot's monitor (every alarm is acted
+//!   on, so a false alarm costs a needless recovery and is counted as such).
+
+use super::kitting::{KittingDemonstration, KittingWorld};
+use super::task::{down_pose, ik, tool_position};
+use super::{AnomalyKind, Skill};
+use crate::anomaly::{Anomaly, Diagnosis, Human};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+
+/// The scripted teacher, with counts of what it was asked.
+#[derive(Debug)]
+pub struct ScriptedTeacher {
+    rng: StdRng,
+    /// Reverse targets chosen.
+    pub choices: usize,
+    /// Demonstrations given.
+    pub demonstrations: usize,
+}
+
+impl ScriptedTeacher {
+    /// A teacher whose human variability is seeded with `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self {
+            rng: StdRng::seed_from_u64(seed),
+            choices: 0,
+            demonstrations: 0,
+        }
+    }
+}
+
+impl Human<KittingWorld> for ScriptedTeacher {
+    fn choose(
+        &mut self,
+        world: &KittingWorld,
+        _anomaly: &Anomaly,
+        _diagnosis: &Diagnosis,
+        options: &[String],
+    ) -> Option<usize> {
+        let last = world.cycle_events().last().map(|e| e.kind);
+        let current = options.len().checked_sub(1)?;
+        // The operator sees whether the gripper holds the object when it should
+        // (from the end of Pick until Place opens it).
+        let should_hold = (Skill::Lift.id()..=Skill::Place.id()).contains(&world.skill_index());
+        let lost = should_hold && !world.holding();
+        let pick = if lost || matches!(last, Some(AnomalyKind::Slip | AnomalyKind::MissedGrasp)) {
+            Skill::PrePick.id().min(current)
+        } else {
+            current
+        };
+        self.choices += 1;
+        Some(pick)
+    }
+
+    fn demonstrate(
+        &mut self,
+        world: &mut KittingWorld,
+        anomaly: &Anomaly,
+        _diagnosis: &Diagnosis,
+    ) -> Option<KittingDemonstration> {
+        let plan = world.plan();
+        let sp = plan.iter().find(|s| s.skill.name() == anomaly.skill)?;
+        let q0 = sp.path.first()?.clone();
+        let q1 = sp.path.last()?.clone();
+        let chain = world.chain();
+        let a = tool_position(chain, &q0);
+        let b = tool_position(chain, &q1);
+        let clearance = 0.08 + 0.01 * (2.0 * self.rng.random::<f64>() - 1.0);
+        let top = match world.wall() {
+            Some((c, h)) => c[2] + h[2] + clearance,
+            None => a.z.max(b.z) + clearance,
+        };
+        let via = [
+            [a.x, a.y, top],
+            [0.5 * (a.x + b.x), 0.5 * (a.y + b.y), top],
+            [b.x, b.y, top],
+        ];
+        let mut joints = vec![q0.clone()];
+        let mut seed = q0;
+        for (k, p) in via.iter().enumerate() {
+            let q = ik(chain, &format!("demo via {k}"), down_pose(p[0], p[1], p[2]), &seed).ok()?;
+            joints.push(q.clone());
+            seed = q;
+        }
+        joints.push(q1);
+        // Minimum-jerk through the via points: 2.4 s in all, sampled at 50 Hz.
+        let dt = 0.02;
+        let plan = super::task::SkillPlan {
+            skill: sp.skill,
+            path: joints,
+            move_time: 2.4,
+            duration: 2.4,
+        };
+        let n = (plan.move_time / dt).round() as usize;
+        self.demonstrations += 1;
+        Some(KittingDemonstration {
+            dt,
+            joints: (0..=n).map(|k| plan.at(k as f64 * dt)).collect(),
+        })
+    }
+}
