@@ -1,0 +1,365 @@
+//! The shared anomaly interface and the manipulation recovery policies on a
+//! scripted world: alarm → diagnosis → policy → outcome → update; the
+//! Dirichlet–multinomial reverse table (Eq. 6.3); escalation after two failed
+//! reversals; exploring branches in the task graph.
+
+use spair::anomaly::{
+    Anomaly, AnomalySource, Attempt, Detector, Diagnoser, Diagnosis, Human, Nature, Observation,
+    Sample, Supervisor, World,
+};
+use spair::recovery::{HumanInteraction, ReverseExecution, ReverseTable, Reversible};
+use spair::recovery::{TaskProgress, Teachable};
+use spair::task::TaskGraph;
+
+/// A task of named behaviours, one sample each per step, `steps_per` steps per
+/// behaviour. A fault makes the sample of one behaviour `1.0` (instead of 0)
+/// until it is cleared: accidental faults clear when the robot reverses to
+/// `clear_from` or earlier, persistent ones only on a branch.
+struct ScriptedWorld {
+    names: Vec<&'static str>,
+    steps_per: usize,
+    pos: usize,
+    step_in: usize,
+    t: f64,
+    fault_at: Option<usize>,
+    persistent: bool,
+    clear_from: usize,
+    reversals: Vec<usize>,
+    branch_taken: bool,
+    on_branch: bool,
+    graph: TaskGraph,
+    branches: Vec<(String, String, usize)>,
+}
+
+impl ScriptedWorld {
+    fn new(fault_at: Option<usize>, persistent: bool, clear_from: usize) -> Self {
+        Self {
+            names: vec!["home", "pre_pick", "pick", "lift", "pre_place", "place"],
+            steps_per: 5,
+            pos: 0,
+            step_in: 0,
+            t: 0.0,
+            fault_at,
+            persistent,
+            clear_from,
+            reversals: Vec::new(),
+            branch_taken: false,
+            on_branch: false,
+            graph: TaskGraph::from_label_sequences(&[vec![0, 1, 2, 3, 4, 5]]),
+            branches: Vec::new(),
+        }
+    }
+}
+
+impl World for ScriptedWorld {
+    type Demonstration = &'static str;
+
+    fn step(&mut self) -> Option<Sample> {
+        if self.step_in == self.steps_per {
+            self.step_in = 0;
+            self.pos += 1;
+            self.on_branch = false;
+        }
+        if self.pos >= self.names.len() {
+            return None;
+        }
+        self.step_in += 1;
+        self.t += 0.1;
+        let faulty = self.fault_at == Some(self.pos) && !self.on_branch;
+        Some(Sample {
+            time: self.t,
+            skill: self.names[self.pos].to_string(),
+            values: vec![if faulty { 1.0 } else { 0.0 }],
+        })
+    }
+
+    fn succeeded(&self) -> bool {
+        self.pos >= self.names.len()
+    }
+}
+
+impl TaskProgress for ScriptedWorld {
+    fn task_position(&self) -> usize {
+        self.pos
+    }
+}
+
+impl Reversible for ScriptedWorld {
+    fn behaviours_so_far(&self) -> Vec<String> {
+        self.names[..=self.pos].iter().map(|s| s.to_string()).collect()
+    }
+
+    fn reverse_to(&mut self, k: usize) -> Result<(), String> {
+        self.reversals.push(k);
+        if !self.persistent && k <= self.clear_from {
+            self.fault_at = None;
+        }
+        self.pos = k;
+        self.step_in = 0;
+        Ok(())
+    }
+}
+
+impl Teachable for ScriptedWorld {
+    fn branch_for(&self, fault: &str, behaviour: &str) -> Option<usize> {
+        self.branches
+            .iter()
+            .position(|(f, b, _)| f == fault && b == behaviour)
+    }
+
+    fn add_branch(&mut self, fault: &str, behaviour: &str, _d: &'static str) -> Result<usize, String> {
+        let i = self.names.iter().position(|n| *n == behaviour).ok_or("no behaviour")?;
+        let from = self.graph.behaviour(i as u32 - 1).ok_or("no node")?;
+        let to = self.graph.behaviour(i as u32 + 1).ok_or("no node")?;
+        let node = self
+            .graph
+            .add_exploring_node(from, 100 + self.branches.len() as u32, to)
+            .map_err(|e| e.to_string())?;
+        self.branches.push((fault.into(), behaviour.into(), node));
+        Ok(self.branches.len() - 1)
+    }
+
+    fn take_branch(&mut self, _id: usize) -> Result<(), String> {
+        self.branch_taken = true;
+        self.on_branch = true;
+        self.step_in = 0;
+        Ok(())
+    }
+
+    fn retrain_branch(&mut self, _id: usize) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// Alarms on a sample of 1.0, once per behaviour execution.
+#[derive(Default)]
+struct ThresholdDetector {
+    alarmed_in: Option<String>,
+    rejected: usize,
+}
+
+impl Detector for ThresholdDetector {
+    fn observe(&mut self, obs: Observation<'_>) -> Option<Anomaly> {
+        if self.alarmed_in.as_deref() != Some(obs.skill) {
+            self.alarmed_in = None;
+        }
+        if obs.values[0] > 0.5 && self.alarmed_in.is_none() {
+            self.alarmed_in = Some(obs.skill.to_string());
+            return Some(Anomaly {
+                time: obs.time,
+                skill: obs.skill.to_string(),
+                skill_time: 0.0,
+                score: -obs.values[0],
+                threshold: -0.5,
+                margin: -0.5,
+                columns: vec!["x".into()],
+                window: vec![obs.values.to_vec()],
+                source: AnomalySource::Detector,
+            });
+        }
+        None
+    }
+    fn reset(&mut self) {
+        self.alarmed_in = None;
+    }
+    fn learn(&mut self, _a: &Anomaly, real: bool) {
+        self.rejected += (!real) as usize;
+    }
+}
+
+struct FixedDiagnoser(&'static str, Nature);
+
+impl Diagnoser for FixedDiagnoser {
+    fn diagnose(&self, _a: &Anomaly) -> Diagnosis {
+        Diagnosis::new(self.0, 0.9, self.1)
+    }
+}
+
+/// Picks a fixed option and demonstrates on request; may reject alarms.
+struct Operator {
+    pick: Option<usize>,
+    asked: usize,
+    demos: usize,
+    reject: bool,
+}
+
+impl Human<ScriptedWorld> for Operator {
+    fn confirm(&mut self, _w: &ScriptedWorld, _a: &Anomaly) -> bool {
+        !self.reject
+    }
+    fn choose(&mut self, _w: &ScriptedWorld, _a: &Anomaly, _d: &Diagnosis, o: &[String]) -> Option<usize> {
+        self.asked += 1;
+        self.pick.map(|p| p.min(o.len() - 1))
+    }
+    fn demonstrate(&mut self, _w: &mut ScriptedWorld, _a: &Anomaly, _d: &Diagnosis) -> Option<&'static str> {
+        self.demos += 1;
+        Some("around the obstacle")
+    }
+}
+
+fn operator(pick: Option<usize>) -> Operator {
+    Operator {
+        pick,
+        asked: 0,
+        demos: 0,
+        reject: false,
+    }
+}
+
+#[test]
+fn multinomial_counts_prior_and_argmax() {
+    let mut t = ReverseTable::new(1.0, 0.5).unwrap();
+    // Untried pair: the prior favours the nearest behaviour.
+    let p = t.probabilities("slip", "pre_place", 4);
+    let prior: Vec<f64> = (0..4).map(|j| 0.5f64.powi(3 - j as i32)).collect();
+    let z: f64 = prior.iter().sum();
+    for j in 0..4 {
+        assert!((p[j] - prior[j] / z).abs() < 1e-12);
+    }
+    assert_eq!(t.best("slip", "pre_place", 4, &[]), Some(3));
+    // Eq. 6.3: (n_j + α_j) / Σ (n_k + α_k).
+    t.record_success("slip", "pre_place", 4, 1);
+    t.record_success("slip", "pre_place", 4, 1);
+    let p = t.probabilities("slip", "pre_place", 4);
+    let z = 2.0 + prior.iter().sum::<f64>();
+    assert!((p[1] - (2.0 + prior[1]) / z).abs() < 1e-12);
+    assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    assert_eq!(t.best("slip", "pre_place", 4, &[]), Some(1));
+    assert_eq!(t.best("slip", "pre_place", 4, &[1]), Some(3));
+    assert_eq!(t.successes("slip", "pre_place"), 2);
+    assert_eq!(t.successes("slip", "lift"), 0);
+    assert!(ReverseTable::new(0.0, 0.5).is_err());
+    assert!(ReverseTable::new(1.0, 1.5).is_err());
+}
+
+#[test]
+fn supervisor_reverses_learns_and_then_acts_alone() {
+    let mut reverse = ReverseExecution::default();
+    let mut human = HumanInteraction::default();
+    // Accidental fault in `lift`, cleared by going back to `pre_pick` (index 1).
+    for trial in 0..3 {
+        let mut w = ScriptedWorld::new(Some(3), false, 1);
+        let mut op = operator(Some(1));
+        let mut det = ThresholdDetector::default();
+        let diag = FixedDiagnoser("slip", Nature::Accidental);
+        let report = Supervisor::new(Box::new(&mut det), Box::new(&diag))
+            .with_policy(Box::new(&mut reverse))
+            .with_policy(Box::new(&mut human))
+            .run(&mut w, &mut op);
+        assert!(report.succeeded, "trial {trial}: {report:?}");
+        assert_eq!(report.outcomes.len(), 1);
+        let o = &report.outcomes[0];
+        assert!(o.resolved);
+        assert_eq!(o.resolved_by(), Some(ReverseExecution::NAME));
+        assert_eq!(w.reversals, vec![1]);
+        // The human is asked only until the pair has one success.
+        assert_eq!(op.asked, usize::from(trial == 0), "trial {trial}");
+    }
+    assert_eq!(reverse.table.counts("slip", "lift", 4), vec![0, 3, 0, 0]);
+}
+
+#[test]
+fn two_failed_reversals_escalate_to_a_human_demonstration() {
+    let mut reverse = ReverseExecution::default();
+    let mut human = HumanInteraction::default();
+    // The fault is persistent but diagnosed accidental: reversing never helps.
+    let mut w = ScriptedWorld::new(Some(4), true, 0);
+    let mut op = operator(Some(4));
+    let mut det = ThresholdDetector::default();
+    let diag = FixedDiagnoser("tool_collision", Nature::Accidental);
+    let report = Supervisor::new(Box::new(&mut det), Box::new(&diag))
+        .with_policy(Box::new(&mut reverse))
+        .with_policy(Box::new(&mut human))
+        .run(&mut w, &mut op);
+    assert!(report.succeeded, "{report:?}");
+    let o = &report.outcomes[0];
+    let kinds: Vec<(&str, bool, bool)> = o
+        .attempts
+        .iter()
+        .map(|(p, a)| {
+            (
+                p.as_str(),
+                matches!(a, Attempt::Failed { .. }),
+                matches!(a, Attempt::Escalate { .. }),
+            )
+        })
+        .collect();
+    assert_eq!(
+        kinds,
+        vec![
+            (ReverseExecution::NAME, true, false),
+            (ReverseExecution::NAME, true, false),
+            (ReverseExecution::NAME, false, true),
+            (HumanInteraction::NAME, false, false),
+        ]
+    );
+    assert_eq!(o.resolved_by(), Some(HumanInteraction::NAME));
+    assert_eq!(op.demos, 1);
+    assert!(w.branch_taken);
+    // Failed reversals are not counted as successes.
+    assert_eq!(reverse.table.successes("tool_collision", "pre_place"), 0);
+    // The branch is an exploring node between lift and place.
+    let e = w.graph.exploring_nodes().collect::<Vec<_>>();
+    assert_eq!(e.len(), 1);
+}
+
+#[test]
+fn persistent_fault_learns_a_branch_once_and_reuses_it() {
+    let mut reverse = ReverseExecution::default();
+    let mut human = HumanInteraction::default();
+    let mut graph_branches = Vec::new();
+    let mut demos = 0;
+    for _ in 0..5 {
+        let mut w = ScriptedWorld::new(Some(4), true, 0);
+        w.branches = std::mem::take(&mut graph_branches);
+        let mut op = operator(None);
+        let mut det = ThresholdDetector::default();
+        let diag = FixedDiagnoser("wall_collision", Nature::Persistent);
+        let report = Supervisor::new(Box::new(&mut det), Box::new(&diag))
+            .with_policy(Box::new(&mut reverse))
+            .with_policy(Box::new(&mut human))
+            .run(&mut w, &mut op);
+        assert!(report.succeeded);
+        assert_eq!(report.outcomes[0].resolved_by(), Some(HumanInteraction::NAME));
+        assert!(w.reversals.is_empty(), "persistent faults skip reverse execution");
+        demos += op.demos;
+        graph_branches = w.branches;
+    }
+    assert_eq!(demos, 1, "one demonstration, then the learned branch");
+    assert_eq!(human.reuses.get("wall_collision|pre_place"), Some(&4));
+    // More than three recurrences: the branch's model was retrained once.
+    assert_eq!(human.retrained.get("wall_collision|pre_place"), Some(&1));
+}
+
+#[test]
+fn rejected_alarms_are_false_alarms_and_the_task_goes_on() {
+    let mut reverse = ReverseExecution::default();
+    let mut w = ScriptedWorld::new(Some(2), false, 0);
+    let mut op = operator(Some(0));
+    op.reject = true;
+    let mut det = ThresholdDetector::default();
+    let diag = FixedDiagnoser("slip", Nature::Accidental);
+    let report = Supervisor::new(Box::new(&mut det), Box::new(&diag))
+        .with_policy(Box::new(&mut reverse))
+        .run(&mut w, &mut op);
+    assert!(report.outcomes.is_empty());
+    assert_eq!(report.rejected.len(), 1);
+    assert_eq!(det.rejected, 1);
+    assert!(report.succeeded);
+}
+
+#[test]
+fn an_unhandled_diagnosis_aborts_the_run() {
+    let mut human = HumanInteraction::default();
+    let mut w = ScriptedWorld::new(Some(2), false, 0);
+    let mut op = operator(None);
+    let mut det = ThresholdDetector::default();
+    // Accidental, but only the human-interaction policy is present and it
+    // handles persistent faults only (it accepts escalations, none comes).
+    let diag = FixedDiagnoser("slip", Nature::Accidental);
+    let report = Supervisor::new(Box::new(&mut det), Box::new(&diag))
+        .with_policy(Box::new(&mut human))
+        .run(&mut w, &mut op);
+    assert!(report.aborted && !report.succeeded);
+    assert!(report.outcomes[0].attempts.is_empty());
+}
