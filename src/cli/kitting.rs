@@ -50,20 +50,25 @@ pub enum KittingCommand {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Draw recorded end-effector trajectories: top (x–y) and side (x–z) views, SVG.
+    Plot(super::kitting_plot::PlotArgs),
 }
 
 /// Run `spair kitting`.
 pub fn run(args: KittingArgs) -> anyhow::Result<std::process::ExitCode> {
-    let KittingCommand::Record {
-        demos,
-        anomalies,
-        seed,
-        rate,
-        substeps,
-        objects,
-        urdf,
-        out,
-    } = args.what;
+    let (demos, anomalies, seed, rate, substeps, objects, urdf, out) = match args.what {
+        KittingCommand::Plot(p) => return super::kitting_plot::run(p),
+        KittingCommand::Record {
+            demos,
+            anomalies,
+            seed,
+            rate,
+            substeps,
+            objects,
+            urdf,
+            out,
+        } => (demos, anomalies, seed, rate, substeps, objects, urdf, out),
+    };
     let rates = AnomalyRates::parse(&anomalies)?;
     anyhow::ensure!(
         (1..=6).contains(&objects),

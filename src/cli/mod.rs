@@ -7,7 +7,9 @@ use clap::{Parser, Subcommand};
 mod demo;
 mod diagnose;
 mod kitting;
+mod kitting_plot;
 mod monitor;
+mod monitor_stream;
 mod robot;
 mod segment;
 

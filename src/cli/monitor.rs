@@ -1,13 +1,17 @@
 //! `spair monitor train | run | eval`: the IMP log-likelihood anomaly monitor.
 
-use crate::anomaly::{Anomaly, Detector, Observation};
-use crate::introspect::{train, MonitorModel, MonitorParams, MonitorRunner, Run};
+use crate::anomaly::Anomaly;
+use crate::introspect::select::{self, CvResult, SelectionRow};
+use crate::introspect::{
+    train, Band, Detection, MonitorModel, MonitorParams, Run, ThresholdKind,
+};
 use crate::model_file;
-use crate::signal::{read_csv, CsvSpec, StreamParser};
+use crate::signal::{read_csv, CsvSpec};
+use super::monitor_stream::{monitor_stream, serve};
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use serde_json::json;
-use std::io::{BufRead, Write};
+use std::io::BufRead;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
@@ -33,6 +37,42 @@ pub struct DataArgs {
     pub skill_column: Option<String>,
 }
 
+/// Overrides of the trained detection rule (default: as trained).
+#[derive(Debug, Args, Clone, Default)]
+pub struct DetectArgs {
+    /// Threshold kind: `cumulative` (L_t against μ(t) − cσ(t)) or `latent` (per hidden state).
+    #[arg(long)]
+    pub threshold: Option<ThresholdKind>,
+    /// Band rule: `gaussian` (μ − cσ) or `student` (small-sample prediction bound).
+    #[arg(long)]
+    pub band: Option<Band>,
+    /// Threshold width c.
+    #[arg(long)]
+    pub c: Option<f64>,
+    /// Seconds below the threshold before an alarm.
+    #[arg(long)]
+    pub persistence: Option<f64>,
+}
+
+impl DetectArgs {
+    fn apply(&self, mut d: Detection) -> anyhow::Result<Detection> {
+        if let Some(t) = self.threshold {
+            d.threshold = t;
+        }
+        if let Some(b) = self.band {
+            d.band = b;
+        }
+        if let Some(c) = self.c {
+            d.c = c;
+        }
+        if let Some(p) = self.persistence {
+            d.persistence = p;
+        }
+        d.check()?;
+        Ok(d)
+    }
+}
+
 /// Monitor subcommands.
 #[derive(Debug, Subcommand)]
 pub enum MonitorCommand {
@@ -56,6 +96,36 @@ pub enum MonitorCommand {
         /// Anomalous runs scored in the cross-validation.
         #[arg(long, num_args = 1..)]
         anomalous: Vec<PathBuf>,
+        /// Threshold the deployed monitor tests (both are trained): `cumulative` or `latent`.
+        #[arg(long, default_value = "cumulative")]
+        threshold: ThresholdKind,
+        /// Band rule: `gaussian` (μ − cσ, the IMP papers) or `student` (small-sample prediction bound).
+        #[arg(long, default_value = "gaussian")]
+        band: Band,
+        /// Seconds the score must stay below the threshold before an alarm.
+        #[arg(long, default_value_t = 0.0)]
+        persistence: f64,
+        /// Window (modelled steps) of the latent-state score.
+        #[arg(long, default_value_t = 10)]
+        latent_window: usize,
+        /// With --cv: also score, with the same fold models, every rule of
+        /// {cumulative, latent} × {gaussian, student} × {0, --persistence}.
+        #[arg(long)]
+        compare: bool,
+        /// With --cv and --anomalous: choose truncation, VAR order and columns from
+        /// the grid by held-out balanced accuracy, then train with the best.
+        #[arg(long)]
+        select: bool,
+        /// Selection grid: truncations.
+        #[arg(long, value_delimiter = ',', default_value = "3,5,8")]
+        grid_truncation: Vec<usize>,
+        /// Selection grid: VAR orders.
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        grid_ar: Vec<usize>,
+        /// Selection grid: column sets, `;`-separated lists of `,`-separated
+        /// columns (default: --columns only).
+        #[arg(long)]
+        grid_columns: Option<String>,
         /// Truncation L per skill.
         #[arg(long, default_value_t = 5)]
         truncation: usize,
@@ -93,6 +163,12 @@ pub enum MonitorCommand {
         /// Print one JSON line per sample.
         #[arg(long)]
         trace: bool,
+        /// With --listen: drop a client that sends nothing for this many seconds
+        /// (what it sent before is kept: its rows are processed, its summary printed).
+        #[arg(long, default_value_t = 30.0)]
+        client_timeout: f64,
+        #[command(flatten)]
+        detect: DetectArgs,
     },
     /// Plot L_t of nominal and anomalous runs against the threshold band (SVG).
     Plot {
@@ -127,6 +203,8 @@ pub enum MonitorCommand {
         /// Treat these files as anomalous even without a truth column.
         #[arg(long)]
         all_anomalous: bool,
+        #[command(flatten)]
+        detect: DetectArgs,
         /// Write the report here (JSON).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -175,19 +253,25 @@ fn stem(p: &Path) -> String {
 }
 
 /// All alarms of one recorded run.
-fn alarms_of(model: &MonitorModel, run: &Run) -> anyhow::Result<Vec<Anomaly>> {
-    let mut m = MonitorRunner::new(model)?;
-    let mut out = Vec::new();
-    for t in 0..run.series.len() {
-        if let Some(a) = m.observe(Observation {
-            time: run.series.time[t],
-            skill: &run.skills[t],
-            values: run.series.row(t),
-        }) {
-            out.push(a);
-        }
+fn alarms_of(model: &MonitorModel, run: &Run, det: &Detection) -> anyhow::Result<Vec<Anomaly>> {
+    Ok(model.alarms(run, det)?)
+}
+
+/// Column sets of `--grid-columns` (`a,b;c,d`).
+fn parse_column_sets(s: &str) -> anyhow::Result<Vec<Vec<String>>> {
+    let sets: Vec<Vec<String>> = s
+        .split(';')
+        .map(|set| {
+            set.split(',')
+                .map(|c| c.trim().to_string())
+                .filter(|c| !c.is_empty())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    if sets.iter().any(Vec::is_empty) {
+        bail!("--grid-columns `{s}`: every `;`-separated set needs at least one column");
     }
-    Ok(out)
+    Ok(sets)
 }
 
 fn skill_starts(run: &Run) -> Vec<(String, f64)> {
@@ -207,6 +291,15 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             folds,
             cv,
             anomalous,
+            threshold,
+            band,
+            persistence,
+            latent_window,
+            compare,
+            select: do_select,
+            grid_truncation,
+            grid_ar,
+            grid_columns,
             truncation,
             ar_order,
             downsample,
@@ -217,7 +310,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             if data.columns.is_empty() {
                 bail!("--columns is required for training");
             }
-            let params = MonitorParams {
+            let mut params = MonitorParams {
                 truncation,
                 ar_order,
                 c,
@@ -226,26 +319,98 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                 iterations,
                 burn_in: iterations / 3,
                 seed,
+                threshold,
+                band,
+                persistence,
+                latent_window,
                 ..Default::default()
             };
             params.check()?;
-            let runs: Vec<Run> = read_runs(&files, &data, &data.columns, None)?
+            let column_sets = match &grid_columns {
+                Some(g) if do_select => parse_column_sets(g)?,
+                _ => vec![data.columns.clone()],
+            };
+            let mut all_columns = data.columns.clone();
+            for c in column_sets.iter().flatten() {
+                if !all_columns.contains(c) {
+                    all_columns.push(c.clone());
+                }
+            }
+            let runs: Vec<Run> = read_runs(&files, &data, &all_columns, None)?
                 .into_iter()
                 .map(|r| r.0)
                 .collect();
-            if let Some(k) = cv {
-                let anom: Vec<Run> = read_runs(&anomalous, &data, &data.columns, None)?
-                    .into_iter()
-                    .map(|r| r.0)
-                    .collect();
-                cross_validate(&runs, &anom, &params, k)?;
+            let anom: Vec<Run> = read_runs(&anomalous, &data, &all_columns, None)?
+                .into_iter()
+                .map(|r| r.0)
+                .collect();
+            let mut columns = data.columns.clone();
+            let mut selection = None;
+            if do_select {
+                let k = cv.unwrap_or(3);
+                if anom.is_empty() {
+                    bail!("--select scores detection too: give --anomalous runs");
+                }
+                let g = select::grid(&grid_truncation, &grid_ar, &column_sets);
+                println!(
+                    "model selection: {} settings, {k}-fold run-level CV, {} (c = {c})",
+                    g.len(),
+                    params.detection()
+                );
+                println!("{}", selection_header());
+                let report = select::select(&runs, &anom, &params, &g, k, |row| {
+                    println!("{}", selection_line(row, false));
+                })?;
+                let best = &report.rows[report.best];
+                println!("best: {}", selection_line(best, true));
+                params.truncation = best.setting.truncation;
+                params.ar_order = best.setting.ar_order;
+                columns = best.setting.columns.clone();
+                selection = Some(report);
             }
-            let model = train(&runs, &params)?;
+            let sub = |rs: &[Run]| -> anyhow::Result<Vec<Run>> {
+                Ok(rs
+                    .iter()
+                    .map(|r| r.with_columns(&columns))
+                    .collect::<Result<_, _>>()?)
+            };
+            let (runs, anom) = (sub(&runs)?, sub(&anom)?);
+            let mut cv_results = None;
+            if let Some(k) = cv.filter(|_| !do_select) {
+                let mut rules = vec![params.detection()];
+                if compare {
+                    for t in [ThresholdKind::Cumulative, ThresholdKind::Latent] {
+                        for b in [Band::Gaussian, Band::Student] {
+                            for p in [0.0, persistence] {
+                                let d = Detection {
+                                    threshold: t,
+                                    band: b,
+                                    c,
+                                    persistence: p,
+                                };
+                                if !rules.contains(&d) {
+                                    rules.push(d);
+                                }
+                            }
+                        }
+                    }
+                }
+                let res = select::cross_validate(&runs, &anom, &params, k, &rules)?;
+                print_cv(&res, k, c);
+                cv_results = Some(res);
+            }
+            let mut model = train(&runs, &params)?;
+            model.selection = selection;
+            model.cv = cv_results;
             model_file::save(&out, &model)?;
             println!(
-                "trained {} skill monitor(s) on {} runs (c = {c}); unmonitored: {:?}; wrote {}",
+                "trained {} skill monitor(s) on {} runs (L = {}, r = {}, columns {}, {}); unmonitored: {:?}; wrote {}",
                 model.skills.len(),
                 runs.len(),
+                params.truncation,
+                params.ar_order,
+                columns.join(","),
+                params.detection(),
                 model.unmonitored,
                 out.display()
             );
@@ -257,9 +422,12 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             data,
             truth_column,
             all_anomalous,
+            detect,
             out,
         } => {
             let m: MonitorModel = model_file::load(&model)?;
+            let det = detect.apply(m.params.detection())?;
+            println!("detection: {det}");
             let runs = read_runs(&files, &data, &m.columns, truth_column.as_deref())?;
             let mut per_file = Vec::new();
             let (mut nominal, mut nominal_alarmed, mut anomalous, mut detected) = (0, 0, 0, 0);
@@ -269,7 +437,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                 "file", "kind", "1st alarm", "skill", "skill t"
             );
             for (run, truth) in &runs {
-                let alarms = alarms_of(&m, run)?;
+                let alarms = alarms_of(&m, run, &det)?;
                 let onset = truth
                     .iter()
                     .position(|&v| v != 0)
@@ -320,6 +488,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                 "spair_version": env!("CARGO_PKG_VERSION"),
                 "model": model,
                 "params": m.params,
+                "detection": det,
                 "nominal_runs": nominal,
                 "nominal_runs_with_alarm": nominal_alarmed,
                 "anomalous_runs": anomalous,
@@ -399,7 +568,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                     dt: period * m.params.downsample as f64,
                     mean: (0..steps).map(|t| sm.curve.at(t).0).collect(),
                     threshold: (0..steps)
-                        .map(|t| sm.curve.threshold(t, m.params.c))
+                        .map(|t| sm.curve.threshold_band(t, m.params.c, m.params.band))
                         .collect(),
                     nominal: nc,
                     anomalous: ac,
@@ -416,11 +585,26 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             listen,
             max_clients,
             trace,
+            client_timeout,
+            detect,
         } => {
+            if !(client_timeout.is_finite() && client_timeout > 0.0) {
+                bail!("--client-timeout must be a positive number of seconds");
+            }
             let m: MonitorModel = model_file::load(&model)?;
+            let det = detect.apply(m.params.detection())?;
             let out = Arc::new(Mutex::new(std::io::stdout()));
             let any_alarm = if let Some(addr) = listen {
-                serve(&m, &addr, &data, trace, max_clients, out)?
+                serve(
+                    &m,
+                    det,
+                    &addr,
+                    &data,
+                    trace,
+                    max_clients,
+                    std::time::Duration::from_secs_f64(client_timeout),
+                    out,
+                )?
             } else {
                 let input = input.unwrap_or_else(|| PathBuf::from("-"));
                 let reader: Box<dyn BufRead> = if input.as_os_str() == "-" {
@@ -431,7 +615,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                             .with_context(|| format!("opening {}", input.display()))?,
                     ))
                 };
-                let s = monitor_stream(&m, reader, &data, trace, "", &out)?;
+                let s = monitor_stream(&m, det, reader, &data, trace, "", &out)?;
                 s.alarms > 0
             };
             Ok(if any_alarm {
@@ -443,238 +627,90 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
     }
 }
 
-/// Counts of one monitored stream.
-#[derive(Debug, Default, Clone, Copy)]
-struct StreamSummary {
-    rows: u64,
-    processed: u64,
-    errors: u64,
-    alarms: u64,
+fn selection_header() -> String {
+    format!(
+        "  {:>3} {:>2} {:<28} {:>12} {:>12} {:>9}",
+        "L", "r", "columns", "false alarms", "detected", "bal. acc."
+    )
 }
 
-fn emit(out: &Mutex<std::io::Stdout>, line: String) {
-    if let Ok(mut o) = out.lock() {
-        let _ = writeln!(o, "{line}");
+fn selection_line(row: &SelectionRow, long: bool) -> String {
+    let r = &row.result;
+    let s = format!(
+        "  {:>3} {:>2} {:<28} {:>5}/{:<3} {:>4.1}% {:>5}/{:<3} {:>4.1}% {:>9.3}",
+        row.setting.truncation,
+        row.setting.ar_order,
+        row.setting.columns.join(","),
+        r.false_alarms,
+        r.nominal_runs,
+        100.0 * r.false_alarm_rate,
+        r.detected,
+        r.anomalous_runs,
+        100.0 * r.detection_rate,
+        r.balanced_accuracy
+    );
+    if long {
+        format!("{} ({})", s.trim_start(), r.detection)
+    } else {
+        s
     }
 }
 
-fn monitor_stream<R: BufRead>(
-    m: &MonitorModel,
-    mut reader: R,
-    data: &DataArgs,
-    trace: bool,
-    client: &str,
-    out: &Mutex<std::io::Stdout>,
-) -> anyhow::Result<StreamSummary> {
-    let mut header = String::new();
-    if reader.read_line(&mut header)? == 0 {
-        bail!(
-            "{}stream is empty (no header line)",
-            if client.is_empty() {
-                String::new()
-            } else {
-                format!("client {client}: ")
-            }
+/// Print the run-level cross-validation of one or more detection rules.
+fn print_cv(res: &[CvResult], k: usize, c: f64) {
+    println!("cross-validation ({k} run-level folds, c = {c}):");
+    println!(
+        "  {:<52} {:>14} {:>14} {:>9}",
+        "rule", "false alarms", "detected", "bal. acc."
+    );
+    for r in res {
+        println!(
+            "  {:<52} {:>4}/{:<3} {:>5.1}% {:>4}/{:<3} {:>5.1}% {:>9.3}",
+            r.detection.to_string(),
+            r.false_alarms,
+            r.nominal_runs,
+            100.0 * r.false_alarm_rate,
+            r.detected,
+            r.anomalous_runs,
+            100.0 * r.detection_rate,
+            r.balanced_accuracy
         );
     }
-    let mut parser = StreamParser::from_header(
-        &header,
-        &m.columns,
-        &data.time_column,
-        data.skill_column.as_deref(),
-    )
-    .map_err(|e| {
-        anyhow::anyhow!(
-            "stream header: {e}; the model needs columns {:?}",
-            m.columns
-        )
-    })?;
-    let mut runner = MonitorRunner::new(m)?;
-    let mut s = StreamSummary::default();
-    let mut line = String::new();
-    let mut line_no = 1u64;
-    loop {
-        line.clear();
-        match reader.read_line(&mut line) {
-            Ok(0) => break,
-            Ok(_) => {}
-            Err(e) => {
-                eprintln!(
-                    "{}",
-                    json!({"type": "error", "client": client, "line": line_no + 1, "reason": format!("read error: {e}")})
-                );
-                s.errors += 1;
-                break;
-            }
-        }
-        line_no += 1;
-        if line.trim().is_empty() {
+    for r in res {
+        if r.false_alarm_details.is_empty() && r.anomalous_runs == 0 {
             continue;
         }
-        s.rows += 1;
-        let row = match parser.parse(&line) {
-            Ok(r) => r,
-            Err(reason) => {
-                s.errors += 1;
-                eprintln!(
-                    "{}",
-                    json!({"type": "error", "client": client, "line": line_no, "reason": reason})
-                );
-                continue;
-            }
-        };
-        s.processed += 1;
-        let alarm = runner.observe(Observation {
-            time: row.time,
-            skill: row.skill,
-            values: row.values,
-        });
-        if trace {
-            if let Some(st) = runner.status() {
-                emit(out, json!({"type": "sample", "client": client, "t": row.time, "skill": row.skill, "loglik": st.loglik, "threshold": st.threshold}).to_string());
-            }
+        println!("  {}:", r.detection);
+        for f in &r.false_alarm_details {
+            println!(
+                "    false alarm: {} (fold {}, skill {} at {:.2} s, {:.2} s into it)",
+                f.run, f.fold, f.skill, f.time, f.skill_time
+            );
         }
-        if let Some(a) = alarm {
-            s.alarms += 1;
-            let mut v = serde_json::to_value(&a)?;
-            v["type"] = json!("anomaly");
-            v["client"] = json!(client);
-            emit(out, v.to_string());
-        }
-    }
-    emit(out, json!({"type": "summary", "client": client, "rows": s.rows, "processed": s.processed, "errors": s.errors, "alarms": s.alarms}).to_string());
-    Ok(s)
-}
-
-fn serve(
-    m: &MonitorModel,
-    addr: &str,
-    data: &DataArgs,
-    trace: bool,
-    max_clients: Option<usize>,
-    out: Arc<Mutex<std::io::Stdout>>,
-) -> anyhow::Result<bool> {
-    let sock: std::net::SocketAddr = addr
-        .parse()
-        .with_context(|| format!("--listen `{addr}`: not an address:port"))?;
-    if !sock.ip().is_loopback() {
-        bail!("--listen {addr}: only loopback addresses are allowed");
-    }
-    let listener = std::net::TcpListener::bind(sock).with_context(|| format!("binding {addr}"))?;
-    eprintln!(
-        "{}",
-        json!({"type": "listening", "address": listener.local_addr()?.to_string()})
-    );
-    let alarms = Arc::new(std::sync::atomic::AtomicU64::new(0));
-    std::thread::scope(|scope| -> anyhow::Result<()> {
-        let mut served = 0usize;
-        let mut handles = Vec::new();
-        for conn in listener.incoming() {
-            let stream = match conn {
-                Ok(s) => s,
-                Err(e) => {
-                    eprintln!(
-                        "{}",
-                        json!({"type": "error", "reason": format!("accept: {e}")})
-                    );
-                    continue;
-                }
-            };
-            let client = stream
-                .peer_addr()
-                .map(|a| a.to_string())
-                .unwrap_or_else(|_| format!("#{served}"));
-            // A stalled client must not hold its thread forever.
-            let _ = stream.set_read_timeout(Some(std::time::Duration::from_secs(30)));
-            let (out, alarms, data) = (Arc::clone(&out), Arc::clone(&alarms), data.clone());
-            handles.push(scope.spawn(move || {
-                match monitor_stream(
-                    m,
-                    std::io::BufReader::new(stream),
-                    &data,
-                    trace,
-                    &client,
-                    &out,
-                ) {
-                    Ok(s) => {
-                        alarms.fetch_add(s.alarms, std::sync::atomic::Ordering::Relaxed);
+        if r.anomalous_runs > 0 {
+            let mut by_skill: Vec<(String, usize, f64, f64)> = Vec::new();
+            for (_, a) in &r.anomalous_first_alarms {
+                let (skill, t) = a.clone().unwrap_or(("missed".into(), f64::NAN));
+                match by_skill.iter_mut().find(|x| x.0 == skill) {
+                    Some(x) => {
+                        x.1 += 1;
+                        x.2 = x.2.min(t);
+                        x.3 = x.3.max(t);
                     }
-                    Err(e) => eprintln!(
-                        "{}",
-                        json!({"type": "error", "client": client, "reason": format!("{e:#}")})
-                    ),
+                    None => by_skill.push((skill, 1, t, t)),
                 }
-            }));
-            served += 1;
-            if max_clients.is_some_and(|n| served >= n) {
-                break;
             }
+            let parts: Vec<String> = by_skill
+                .iter()
+                .map(|(s, n, lo, hi)| {
+                    if s == "missed" {
+                        format!("missed {n}")
+                    } else {
+                        format!("skill {s}: {n} ({lo:.2}–{hi:.2} s into it)")
+                    }
+                })
+                .collect();
+            println!("    first alarm on the anomalous runs: {}", parts.join("; "));
         }
-        for h in handles {
-            let _ = h.join();
-        }
-        Ok(())
-    })?;
-    let n = alarms.load(std::sync::atomic::Ordering::Relaxed);
-    emit(&out, json!({"type": "shutdown", "alarms": n}).to_string());
-    Ok(n > 0)
-}
-
-/// Run-level k-fold cross-validation of the whole training procedure.
-fn cross_validate(
-    runs: &[Run],
-    anomalous: &[Run],
-    params: &MonitorParams,
-    k: usize,
-) -> anyhow::Result<()> {
-    if k < 2 || k > runs.len() {
-        bail!("--cv {k}: need 2 ≤ k ≤ {} (the number of runs)", runs.len());
     }
-    let (mut nominal, mut false_alarms, mut anom, mut detected) = (0, 0, 0, 0);
-    println!("cross-validation ({k} folds, c = {}):", params.c);
-    for fold in 0..k {
-        let held: Vec<&Run> = runs.iter().skip(fold).step_by(k).collect();
-        let train_runs: Vec<Run> = runs
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| i % k != fold)
-            .map(|(_, r)| r.clone())
-            .collect();
-        let model = train(&train_runs, params)?;
-        let mut fa = 0;
-        let mut where_fa = Vec::new();
-        for r in &held {
-            if let Some(a) = alarms_of(&model, r)?.first() {
-                fa += 1;
-                where_fa.push(format!(
-                    "{} (skill {} at {:.2} s, {:.2} s into it)",
-                    r.name, a.skill, a.time, a.skill_time
-                ));
-            }
-        }
-        let mut det = 0;
-        for r in anomalous {
-            if !alarms_of(&model, r)?.is_empty() {
-                det += 1;
-            }
-        }
-        println!(
-            "  fold {fold}: {} held-out nominal runs, {fa} with a false alarm; {det}/{} anomalous runs detected",
-            held.len(),
-            anomalous.len()
-        );
-        for w in where_fa {
-            println!("    false alarm: {w}");
-        }
-        nominal += held.len();
-        false_alarms += fa;
-        anom += anomalous.len();
-        detected += det;
-    }
-    println!(
-        "  overall: false alarms on held-out nominal runs {false_alarms}/{nominal} ({:.1} %), detection {detected}/{anom} ({:.1} %)",
-        100.0 * false_alarms as f64 / nominal.max(1) as f64,
-        100.0 * detected as f64 / anom.max(1) as f64
-    );
-    Ok(())
 }

@@ -4,7 +4,9 @@
 //!
 //! - [`filter`]: the online forward filter (cumulative log-likelihood);
 //! - [`threshold`]: the `μ − c·σ` threshold curve over skill time;
-//! - [`monitor`]: training (cross-validated calibration) and the online runner;
+//! - [`latent`]: the latent-state variant (thresholds per most likely hidden state);
+//! - [`monitor`]: training (cross-validated calibration); [`runner`]: the online monitor;
+//! - [`select`]: run-level cross-validation and model selection over a grid;
 //! - [`diagnoser`]: one sticky HDP-VAR-HMM per anomaly type, calibrated
 //!   confidence and an `unknown` answer for types never seen;
 //! - [`baselines`]: linfa classifiers on per-window summary features;
@@ -14,11 +16,17 @@ pub mod baselines;
 pub mod cv;
 pub mod diagnoser;
 pub mod filter;
+pub mod latent;
 pub mod monitor;
+pub mod runner;
+pub mod select;
 pub mod threshold;
 
 pub use filter::ForwardFilter;
-pub use monitor::{train, MonitorModel, MonitorParams, MonitorRunner, Run, SkillMonitor};
+pub use monitor::{
+    train, Detection, MonitorModel, MonitorParams, MonitorRunner, Run, SkillMonitor, ThresholdKind,
+};
+pub use threshold::Band;
 
 /// Errors of the introspection monitor.
 #[derive(Debug, thiserror::Error)]

@@ -15,9 +15,15 @@
 //! [`ForwardFilter`] and compares `L_t` with `θ(t)`: O(L² + L·d²·r) per sample, no
 //! allocation except when an alarm is built. One alarm is raised per skill
 //! execution (the first crossing); the monitor re-arms when the skill changes.
+//!
+//! **Latent-state variant.** Every skill also gets per-hidden-state thresholds on
+//! the windowed log-likelihood increment ([`super::latent`]); which one the
+//! runner tests is a [`Detection`] choice, so one trained model serves both.
 
 use super::filter::ForwardFilter;
-use super::threshold::ThresholdCurve;
+use super::latent::{latent_trace, pooled, LatentThreshold};
+pub use super::runner::{MonitorRunner, MonitorStatus};
+use super::threshold::{Band, ThresholdCurve};
 use super::IntrospectError;
 use crate::anomaly::{Anomaly, Detector, Observation};
 use crate::hmm::{fit, Design, HdpVarHmm, HdpVarHmmParams};
@@ -52,6 +58,101 @@ pub struct MonitorParams {
     pub seed: u64,
     /// Samples of recent history an alarm carries (at the input rate).
     pub window: usize,
+    /// Which threshold the runner tests against (both are always trained).
+    #[serde(default)]
+    pub threshold: ThresholdKind,
+    /// Band width rule for c ([`Band`]).
+    #[serde(default)]
+    pub band: Band,
+    /// Window W (modelled steps) of the latent-state score ([`super::latent`]).
+    #[serde(default = "default_latent_window")]
+    pub latent_window: usize,
+    /// Seconds the score must stay below the threshold before an alarm (0: the
+    /// first crossing alarms, as in the IMP papers).
+    #[serde(default)]
+    pub persistence: f64,
+}
+
+fn default_latent_window() -> usize {
+    10
+}
+
+/// The threshold a monitor tests.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ThresholdKind {
+    /// Cumulative log-likelihood against `μ(t) − c·σ(t)` over skill time ([`ThresholdCurve`]).
+    #[default]
+    Cumulative,
+    /// Windowed log-likelihood increments against per-hidden-state thresholds ([`LatentThreshold`]).
+    Latent,
+}
+
+impl std::str::FromStr for ThresholdKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "cumulative" => Ok(Self::Cumulative),
+            "latent" => Ok(Self::Latent),
+            _ => Err(format!(
+                "threshold `{s}`: expected `cumulative` or `latent`"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for ThresholdKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Cumulative => "cumulative",
+            Self::Latent => "latent",
+        })
+    }
+}
+
+/// How a trained monitor decides (everything that needs no refit): threshold
+/// kind, c, band and persistence.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Detection {
+    /// Threshold kind.
+    pub threshold: ThresholdKind,
+    /// Band width c.
+    pub c: f64,
+    /// Band rule.
+    pub band: Band,
+    /// Seconds below the threshold before an alarm.
+    pub persistence: f64,
+}
+
+impl Detection {
+    /// Validate.
+    pub fn check(&self) -> Result<(), IntrospectError> {
+        if !(self.c.is_finite() && self.c >= 0.0) {
+            return Err(IntrospectError::Params("c must be finite and ≥ 0".into()));
+        }
+        if !(self.persistence.is_finite() && self.persistence >= 0.0) {
+            return Err(IntrospectError::Params(
+                "persistence must be finite and ≥ 0 s".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl std::fmt::Display for Detection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} c={} band={} persistence={}s",
+            self.threshold,
+            self.c,
+            match self.band {
+                Band::Gaussian => "gaussian",
+                Band::Student => "student",
+            },
+            self.persistence
+        )
+    }
 }
 
 impl Default for MonitorParams {
@@ -67,6 +168,10 @@ impl Default for MonitorParams {
             chains: 1,
             seed: 0,
             window: 50,
+            threshold: ThresholdKind::Cumulative,
+            band: Band::Gaussian,
+            latent_window: default_latent_window(),
+            persistence: 0.0,
         }
     }
 }
@@ -81,13 +186,24 @@ impl MonitorParams {
         if self.folds < 2 {
             return bad("folds must be ≥ 2");
         }
-        if self.downsample < 1 || self.window < 1 {
-            return bad("downsample and window must be ≥ 1");
+        if self.downsample < 1 || self.window < 1 || self.latent_window < 1 {
+            return bad("downsample, window and latent_window must be ≥ 1");
         }
+        self.detection().check()?;
         self.hmm_params(0)
             .check()
             .map_err(|e| IntrospectError::Params(e.to_string()))?;
         Ok(())
+    }
+
+    /// The detection rule these parameters ask for.
+    pub fn detection(&self) -> Detection {
+        Detection {
+            threshold: self.threshold,
+            c: self.c,
+            band: self.band,
+            persistence: self.persistence,
+        }
     }
 
     fn hmm_params(&self, salt: u64) -> HdpVarHmmParams {
@@ -125,6 +241,36 @@ impl Run {
         }
         out
     }
+
+    /// The same run restricted to `columns` (in that order).
+    pub fn with_columns(&self, columns: &[String]) -> Result<Run, IntrospectError> {
+        let idx: Vec<usize> = columns
+            .iter()
+            .map(|c| {
+                self.series
+                    .columns
+                    .iter()
+                    .position(|k| k == c)
+                    .ok_or_else(|| {
+                        IntrospectError::Data(format!("run `{}` has no column `{c}`", self.name))
+                    })
+            })
+            .collect::<Result<_, _>>()?;
+        let d = self.series.dim();
+        let mut data = Vec::with_capacity(self.series.len() * idx.len());
+        for t in 0..self.series.len() {
+            data.extend(idx.iter().map(|&i| self.series.data[t * d + i]));
+        }
+        Ok(Run {
+            name: self.name.clone(),
+            series: TimeSeries {
+                time: self.series.time.clone(),
+                columns: columns.to_vec(),
+                data,
+            },
+            skills: self.skills.clone(),
+        })
+    }
 }
 
 /// The monitor of one skill.
@@ -138,6 +284,10 @@ pub struct SkillMonitor {
     pub curve: ThresholdCurve,
     /// Nominal executions used.
     pub executions: usize,
+    /// Per-hidden-state thresholds (absent in models written before the
+    /// latent-state variant).
+    #[serde(default)]
+    pub latent: Option<LatentThreshold>,
 }
 
 /// A trained monitor: one [`SkillMonitor`] per skill with enough nominal data.
@@ -153,6 +303,36 @@ pub struct MonitorModel {
     pub skills: Vec<SkillMonitor>,
     /// Skills seen in training but not monitored, with the reason.
     pub unmonitored: Vec<(String, String)>,
+    /// Model selection table, when the setting was chosen by cross-validation.
+    #[serde(default)]
+    pub selection: Option<super::select::SelectionReport>,
+    /// Run-level cross-validation of the training procedure, when asked for.
+    #[serde(default)]
+    pub cv: Option<Vec<super::select::CvResult>>,
+}
+
+impl MonitorModel {
+    /// All alarms a [`MonitorRunner`] with `detection` raises on a recorded run.
+    pub fn alarms(&self, run: &Run, detection: &Detection) -> Result<Vec<Anomaly>, IntrospectError> {
+        let mut m = MonitorRunner::with_detection(self, *detection)?;
+        let cols = if run.series.columns == self.columns {
+            None
+        } else {
+            Some(run.with_columns(&self.columns)?)
+        };
+        let run = cols.as_ref().unwrap_or(run);
+        let mut out = Vec::new();
+        for t in 0..run.series.len() {
+            if let Some(a) = m.observe(Observation {
+                time: run.series.time[t],
+                skill: &run.skills[t],
+                values: run.series.row(t),
+            }) {
+                out.push(a);
+            }
+        }
+        Ok(out)
+    }
 }
 
 impl ModelFormat for MonitorModel {
@@ -235,6 +415,8 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
         let mut order: Vec<usize> = (0..designs.len()).collect();
         order.shuffle(&mut StdRng::seed_from_u64(params.seed ^ si as u64));
         let mut curves = Vec::new();
+        let mut optimism = Vec::new();
+        let w = params.latent_window;
         for fold in 0..params.folds {
             let held: Vec<usize> = order
                 .iter()
@@ -248,18 +430,33 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
                 .collect();
             let salt = (si * 100 + fold + 1) as u64;
             let fitted = fit(&train_set, &params.hmm_params(salt), || {})?;
+            let mut held_traces = Vec::new();
             for &i in &held {
                 curves.push(loglik_curve(&fitted.model, &designs[i], d)?);
+                held_traces.push(latent_trace(&fitted.model, &designs[i], d, w)?);
             }
+            let in_traces = train_set
+                .iter()
+                .map(|x| latent_trace(&fitted.model, x, d, w))
+                .collect::<Result<Vec<_>, _>>()?;
+            optimism.push((pooled(&in_traces), pooled(&held_traces)));
         }
         let curve = ThresholdCurve::fit(&curves)
             .map_err(|e| IntrospectError::Data(format!("skill `{skill}`: {e}")))?;
         let fitted = fit(&designs, &params.hmm_params((si * 100) as u64), || {})?;
+        let traces = designs
+            .iter()
+            .map(|x| latent_trace(&fitted.model, x, d, w))
+            .collect::<Result<Vec<_>, _>>()?;
+        let latent =
+            LatentThreshold::fit(&traces, fitted.model.num_states(), w, &optimism)
+                .map_err(|e| IntrospectError::Data(format!("skill `{skill}`: {e}")))?;
         out.push(SkillMonitor {
             skill,
             hmm: fitted.model,
             curve,
             executions: designs.len(),
+            latent: Some(latent),
         });
     }
     if out.is_empty() {
@@ -273,159 +470,8 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
         params: params.clone(),
         skills: out,
         unmonitored,
+        selection: None,
+        cv: None,
     })
 }
 
-/// The monitor's view of the latest sample.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MonitorStatus {
-    /// Index of the skill in the model.
-    pub skill: usize,
-    /// Modelled steps since the skill started.
-    pub step: usize,
-    /// Cumulative log-likelihood L_t.
-    pub loglik: f64,
-    /// θ(t).
-    pub threshold: f64,
-}
-
-/// Online monitor over a stream of observations.
-pub struct MonitorRunner<'m> {
-    model: &'m MonitorModel,
-    filters: Vec<ForwardFilter>,
-    current: Option<usize>,
-    current_label: String,
-    active: bool,
-    skill_start: f64,
-    alarmed: bool,
-    block: Vec<f64>,
-    block_n: usize,
-    row: Vec<f64>,
-    ring: Vec<f64>,
-    ring_head: usize,
-    ring_len: usize,
-    status: Option<MonitorStatus>,
-}
-
-impl<'m> MonitorRunner<'m> {
-    /// Prepare filters for every monitored skill.
-    pub fn new(model: &'m MonitorModel) -> Result<Self, IntrospectError> {
-        let d = model.columns.len();
-        Ok(Self {
-            filters: model
-                .skills
-                .iter()
-                .map(|s| ForwardFilter::new(&s.hmm))
-                .collect::<Result<_, _>>()?,
-            model,
-            current: None,
-            current_label: String::new(),
-            active: false,
-            skill_start: 0.0,
-            alarmed: false,
-            block: vec![0.0; d],
-            block_n: 0,
-            row: vec![0.0; d],
-            ring: vec![0.0; d * model.params.window],
-            ring_head: 0,
-            ring_len: 0,
-            status: None,
-        })
-    }
-
-    /// Status after the latest modelled sample of a monitored skill.
-    pub fn status(&self) -> Option<MonitorStatus> {
-        self.status
-    }
-
-    fn switch_skill(&mut self, skill: &str, time: f64) {
-        self.current_label.clear();
-        self.current_label.push_str(skill);
-        self.active = true;
-        self.current = self.model.skills.iter().position(|s| s.skill == skill);
-        if let Some(i) = self.current {
-            self.filters[i].reset();
-        }
-        self.skill_start = time;
-        self.alarmed = false;
-        self.block_n = 0;
-        self.status = None;
-    }
-
-    fn window(&self) -> Vec<Vec<f64>> {
-        let d = self.model.columns.len();
-        let w = self.model.params.window;
-        (0..self.ring_len)
-            .map(|i| {
-                let idx = (self.ring_head + w - self.ring_len + i) % w;
-                self.ring[idx * d..(idx + 1) * d].to_vec()
-            })
-            .collect()
-    }
-}
-
-impl Detector for MonitorRunner<'_> {
-    fn observe(&mut self, obs: Observation<'_>) -> Option<Anomaly> {
-        let d = self.model.columns.len();
-        if obs.values.len() != d {
-            return None;
-        }
-        if !self.active || self.current_label != obs.skill {
-            self.switch_skill(obs.skill, obs.time);
-        }
-        // Recent raw history for the diagnoser.
-        let w = self.model.params.window;
-        self.ring[self.ring_head * d..(self.ring_head + 1) * d].copy_from_slice(obs.values);
-        self.ring_head = (self.ring_head + 1) % w;
-        self.ring_len = (self.ring_len + 1).min(w);
-        let si = self.current?;
-        self.row.copy_from_slice(obs.values);
-        self.model.standardizer.apply_row(&mut self.row);
-        for (b, v) in self.block.iter_mut().zip(&self.row) {
-            *b = if self.block_n == 0 { *v } else { *b + v };
-        }
-        self.block_n += 1;
-        if self.block_n < self.model.params.downsample {
-            return None;
-        }
-        let k = self.block_n as f64;
-        self.block.iter_mut().for_each(|b| *b /= k);
-        self.block_n = 0;
-        let filter = &mut self.filters[si];
-        filter.push(&self.block)?;
-        let step = filter.steps() - 1;
-        let loglik = filter.cumulative();
-        let threshold = self.model.skills[si]
-            .curve
-            .threshold(step, self.model.params.c);
-        self.status = Some(MonitorStatus {
-            skill: si,
-            step,
-            loglik,
-            threshold,
-        });
-        if self.alarmed || loglik >= threshold {
-            return None;
-        }
-        self.alarmed = true;
-        Some(Anomaly {
-            time: obs.time,
-            skill: self.current_label.clone(),
-            skill_time: obs.time - self.skill_start,
-            score: loglik,
-            threshold,
-            margin: loglik - threshold,
-            columns: self.model.columns.clone(),
-            window: self.window(),
-            source: crate::anomaly::AnomalySource::Detector,
-        })
-    }
-
-    fn reset(&mut self) {
-        self.current = None;
-        self.active = false;
-        self.current_label.clear();
-        self.ring_len = 0;
-        self.status = None;
-    }
-}

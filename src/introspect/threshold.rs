@@ -10,8 +10,65 @@
 //! `σ(t) = σ(T)·sqrt(t/T)`: the cumulative sum of roughly independent per-sample
 //! terms. A run that stays nominal past the longest demonstration therefore keeps
 //! a threshold that moves with it instead of a frozen one.
+//!
+//! **Small-sample band ([`Band::Student`]).** μ(t) and σ(t) are estimated from the
+//! n(t) nominal curves that reach step t, often only a handful (a skill that only
+//! some protocols have, the tail of long executions). A new nominal run then falls
+//! below `μ − c·σ` more often than the normal tail `1 − Φ(c)` says. The Student
+//! band keeps that tail probability and uses the prediction bound of a new draw
+//! from a normal sample of size n (e.g. Hahn & Meeker 1991, *Statistical
+//! Intervals*, §4.4): `θ(t) = μ(t) − t_{n−1}^{-1}(Φ(c))·sqrt(1 + 1/n)·σ(t)`. For
+//! n → ∞ it is the Gaussian band; for n = 8 and c = 3 the width is 5.3·σ. It
+//! widens the band exactly where the calibration has few curves and nowhere else,
+//! so it is not a re-tuning of c.
 
 use serde::{Deserialize, Serialize};
+use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
+
+/// How the band width follows from c and the number of nominal curves.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Band {
+    /// `μ − c·σ` (the IMP papers).
+    #[default]
+    Gaussian,
+    /// Small-sample prediction bound with the same tail probability as `c` (module docs).
+    Student,
+}
+
+impl std::str::FromStr for Band {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "gaussian" => Ok(Self::Gaussian),
+            "student" => Ok(Self::Student),
+            _ => Err(format!("band `{s}`: expected `gaussian` or `student`")),
+        }
+    }
+}
+
+/// Width multiplier of the band for `n` nominal values: `c` for
+/// [`Band::Gaussian`], `t_{n−1}^{-1}(Φ(c))·sqrt(1 + 1/n)` for [`Band::Student`]
+/// (n < 2 is treated as n = 2).
+pub fn band_multiplier(band: Band, c: f64, n: usize) -> f64 {
+    match band {
+        Band::Gaussian => c,
+        Band::Student => {
+            let n = n.max(2);
+            let (Ok(normal), Ok(t)) = (
+                Normal::new(0.0, 1.0),
+                StudentsT::new(0.0, 1.0, (n - 1) as f64),
+            ) else {
+                return c;
+            };
+            let p = normal.cdf(c.max(0.0));
+            if !(p > 0.5 && p < 1.0) {
+                return c;
+            }
+            t.inverse_cdf(p) * (1.0 + 1.0 / n as f64).sqrt()
+        }
+    }
+}
 
 /// Fewest nominal curves a step needs to get its own μ and σ.
 pub const MIN_RUNS: usize = 3;
@@ -27,6 +84,10 @@ pub struct ThresholdCurve {
     pub rate: f64,
     /// Number of nominal curves.
     pub runs: usize,
+    /// Number of curves that reach each step (empty in models written before it
+    /// was stored: then every step counts `runs`).
+    #[serde(default)]
+    pub count: Vec<usize>,
 }
 
 impl ThresholdCurve {
@@ -42,7 +103,7 @@ impl ThresholdCurve {
             return Err("a nominal run has a non-finite log-likelihood".into());
         }
         let max_len = curves.iter().map(Vec::len).max().unwrap_or(0);
-        let (mut mean, mut std) = (Vec::new(), Vec::new());
+        let (mut mean, mut std, mut count) = (Vec::new(), Vec::new(), Vec::new());
         for t in 0..max_len {
             let vals: Vec<f64> = curves.iter().filter_map(|c| c.get(t).copied()).collect();
             if vals.len() < MIN_RUNS {
@@ -53,6 +114,7 @@ impl ThresholdCurve {
             let v = vals.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
             mean.push(m);
             std.push(v.sqrt());
+            count.push(vals.len());
         }
         if mean.is_empty() {
             return Err("nominal runs are too short to estimate a threshold".into());
@@ -75,6 +137,7 @@ impl ThresholdCurve {
             std,
             rate,
             runs: curves.len(),
+            count,
         })
     }
 
@@ -94,5 +157,62 @@ impl ThresholdCurve {
     pub fn threshold(&self, t: usize, c: f64) -> f64 {
         let (m, s) = self.at(t);
         m - c * s
+    }
+
+    /// Curves behind step t (past the last step: those of the last step).
+    pub fn count_at(&self, t: usize) -> usize {
+        if self.count.is_empty() {
+            return self.runs;
+        }
+        self.count[t.min(self.count.len() - 1)]
+    }
+
+    /// θ(t) with the band of `band` (module docs).
+    pub fn threshold_band(&self, t: usize, c: f64, band: Band) -> f64 {
+        let (m, s) = self.at(t);
+        m - band_multiplier(band, c, self.count_at(t)) * s
+    }
+
+    /// θ(t) for every estimated step and the extrapolation past it, computed once
+    /// so that the per-sample lookup is O(1) and allocation-free.
+    pub fn precompute(&self, c: f64, band: Band) -> PrecomputedThreshold {
+        let mut mult = vec![c; self.runs + 1];
+        for (n, m) in mult.iter_mut().enumerate() {
+            *m = band_multiplier(band, c, n);
+        }
+        let theta = (0..self.mean.len())
+            .map(|t| self.mean[t] - mult[self.count_at(t).min(self.runs)] * self.std[t])
+            .collect();
+        let last = self.mean.len() - 1;
+        PrecomputedThreshold {
+            theta,
+            last_mean: self.mean[last],
+            last_std: self.std[last],
+            last_mult: mult[self.count_at(last).min(self.runs)],
+            rate: self.rate,
+        }
+    }
+}
+
+/// θ(t) of a [`ThresholdCurve`] for one c and band ([`ThresholdCurve::precompute`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrecomputedThreshold {
+    theta: Vec<f64>,
+    last_mean: f64,
+    last_std: f64,
+    last_mult: f64,
+    rate: f64,
+}
+
+impl PrecomputedThreshold {
+    /// θ(t), extrapolated past the last estimated step as [`ThresholdCurve::at`].
+    pub fn at(&self, t: usize) -> f64 {
+        if let Some(v) = self.theta.get(t) {
+            return *v;
+        }
+        let last = self.theta.len() - 1;
+        let extra = (t - last) as f64;
+        let grow = ((t + 1) as f64 / (last + 1) as f64).sqrt();
+        self.last_mean + self.rate * extra - self.last_mult * self.last_std * grow
     }
 }

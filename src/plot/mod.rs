@@ -1,12 +1,14 @@
 //! SVG figures (plotters): segmentations as coloured state bands under the signals
 //! (like Fig. 6.7 of the IMP book), and monitor log-likelihoods against their
-//! threshold band.
+//! threshold band; 3-D end-effector trajectories in two projections (IMP Figs. 6.9/6.10).
 
 mod monitor;
 mod segmentation;
+mod trajectory;
 
 pub use monitor::{plot_monitor, MonitorPanel};
 pub use segmentation::{plot_segmentation, SegmentationPanel};
+pub use trajectory::{equal_ranges, plot_trajectories, Marker, SeriesKind, TrajectorySeries};
 
 /// Errors while drawing a figure.
 #[derive(Debug, thiserror::Error)]

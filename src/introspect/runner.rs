@@ -1,0 +1,258 @@
+//! The online monitor: one observation at a time through the current skill's
+//! forward filter, compared with its threshold ([`super::monitor`] trains the
+//! model).
+//!
+//! Per sample: standardise into a preallocated row, block-average, one filter
+//! step (O(L² + L·d²·r)), a threshold lookup (precomputed per step for the
+//! cumulative curve, per hidden state for the latent variant), and a ring of the
+//! last W increments for the latent score. Nothing is allocated after
+//! [`MonitorRunner::new`] except when an alarm is built (its window and labels)
+//! or a skill label longer than any before arrives.
+//!
+//! **Persistence.** With [`Detection::persistence`] = P > 0, an alarm is raised
+//! only once the score has stayed below its threshold for P seconds of
+//! observation time without interruption (a crossing that recovers earlier is
+//! forgotten); the alarm's time is the time it is raised.
+
+use super::filter::ForwardFilter;
+use super::monitor::{Detection, MonitorModel, ThresholdKind};
+use super::threshold::PrecomputedThreshold;
+use super::IntrospectError;
+use crate::anomaly::{Anomaly, Detector, Observation};
+
+/// The monitor's view of the latest sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MonitorStatus {
+    /// Index of the skill in the model.
+    pub skill: usize,
+    /// Modelled steps since the skill started.
+    pub step: usize,
+    /// The tested score: cumulative log-likelihood L_t, or for the latent
+    /// variant the windowed mean increment.
+    pub loglik: f64,
+    /// Its threshold.
+    pub threshold: f64,
+}
+
+/// Online monitor over a stream of observations.
+pub struct MonitorRunner<'m> {
+    model: &'m MonitorModel,
+    detection: Detection,
+    filters: Vec<ForwardFilter>,
+    curves: Vec<PrecomputedThreshold>,
+    latent: Vec<Vec<f64>>,
+    current: Option<usize>,
+    current_label: String,
+    active: bool,
+    skill_start: f64,
+    alarmed: bool,
+    below_since: Option<f64>,
+    block: Vec<f64>,
+    block_n: usize,
+    row: Vec<f64>,
+    ring: Vec<f64>,
+    ring_head: usize,
+    ring_len: usize,
+    inc: Vec<f64>,
+    status: Option<MonitorStatus>,
+}
+
+impl<'m> MonitorRunner<'m> {
+    /// Prepare filters for every monitored skill, deciding as the model's
+    /// parameters say ([`super::MonitorParams::detection`]).
+    pub fn new(model: &'m MonitorModel) -> Result<Self, IntrospectError> {
+        Self::with_detection(model, model.params.detection())
+    }
+
+    /// Prepare filters, deciding by `detection` instead of the trained rule.
+    pub fn with_detection(
+        model: &'m MonitorModel,
+        detection: Detection,
+    ) -> Result<Self, IntrospectError> {
+        detection.check()?;
+        let d = model.columns.len();
+        let latent = if detection.threshold == ThresholdKind::Latent {
+            model
+                .skills
+                .iter()
+                .map(|s| {
+                    s.latent
+                        .as_ref()
+                        .map(|l| l.thresholds(detection.c, detection.band))
+                        .ok_or_else(|| {
+                            IntrospectError::Params(format!(
+                                "skill `{}` has no latent-state thresholds (model trained before they existed); retrain it",
+                                s.skill
+                            ))
+                        })
+                })
+                .collect::<Result<_, _>>()?
+        } else {
+            Vec::new()
+        };
+        let w = model
+            .skills
+            .iter()
+            .filter_map(|s| s.latent.as_ref().map(|l| l.window))
+            .max()
+            .unwrap_or(1);
+        Ok(Self {
+            filters: model
+                .skills
+                .iter()
+                .map(|s| ForwardFilter::new(&s.hmm))
+                .collect::<Result<_, _>>()?,
+            curves: model
+                .skills
+                .iter()
+                .map(|s| s.curve.precompute(detection.c, detection.band))
+                .collect(),
+            latent,
+            detection,
+            model,
+            current: None,
+            current_label: String::new(),
+            active: false,
+            skill_start: 0.0,
+            alarmed: false,
+            below_since: None,
+            block: vec![0.0; d],
+            block_n: 0,
+            row: vec![0.0; d],
+            ring: vec![0.0; d * model.params.window],
+            ring_head: 0,
+            ring_len: 0,
+            inc: vec![0.0; w],
+            status: None,
+        })
+    }
+
+    /// The detection rule in use.
+    pub fn detection(&self) -> &Detection {
+        &self.detection
+    }
+
+    /// Status after the latest modelled sample of a monitored skill.
+    pub fn status(&self) -> Option<MonitorStatus> {
+        self.status
+    }
+
+    fn switch_skill(&mut self, skill: &str, time: f64) {
+        self.current_label.clear();
+        self.current_label.push_str(skill);
+        self.active = true;
+        self.current = self.model.skills.iter().position(|s| s.skill == skill);
+        if let Some(i) = self.current {
+            self.filters[i].reset();
+        }
+        self.skill_start = time;
+        self.alarmed = false;
+        self.below_since = None;
+        self.block_n = 0;
+        self.status = None;
+    }
+
+    fn window(&self) -> Vec<Vec<f64>> {
+        let d = self.model.columns.len();
+        let w = self.model.params.window;
+        (0..self.ring_len)
+            .map(|i| {
+                let idx = (self.ring_head + w - self.ring_len + i) % w;
+                self.ring[idx * d..(idx + 1) * d].to_vec()
+            })
+            .collect()
+    }
+
+    /// Score and threshold of the modelled step that just happened.
+    fn score(&mut self, si: usize, log_c: f64) -> (usize, f64, f64) {
+        let filter = &self.filters[si];
+        let step = filter.steps() - 1;
+        match self.detection.threshold {
+            ThresholdKind::Cumulative => (step, filter.cumulative(), self.curves[si].at(step)),
+            ThresholdKind::Latent => {
+                let lt = &self.latent[si];
+                let w = self.model.skills[si]
+                    .latent
+                    .as_ref()
+                    .map_or(1, |l| l.window)
+                    .min(self.inc.len())
+                    .max(1);
+                self.inc[step % w] = log_c;
+                let n = (step + 1).min(w);
+                let s = self.inc[..n].iter().sum::<f64>() / n as f64;
+                let z = filter.current_state().unwrap_or(0);
+                (step, s, lt.get(z).copied().unwrap_or(f64::NEG_INFINITY))
+            }
+        }
+    }
+}
+
+impl Detector for MonitorRunner<'_> {
+    fn observe(&mut self, obs: Observation<'_>) -> Option<Anomaly> {
+        let d = self.model.columns.len();
+        if obs.values.len() != d {
+            return None;
+        }
+        if !self.active || self.current_label != obs.skill {
+            self.switch_skill(obs.skill, obs.time);
+        }
+        // Recent raw history for the diagnoser.
+        let w = self.model.params.window;
+        self.ring[self.ring_head * d..(self.ring_head + 1) * d].copy_from_slice(obs.values);
+        self.ring_head = (self.ring_head + 1) % w;
+        self.ring_len = (self.ring_len + 1).min(w);
+        let si = self.current?;
+        self.row.copy_from_slice(obs.values);
+        self.model.standardizer.apply_row(&mut self.row);
+        for (b, v) in self.block.iter_mut().zip(&self.row) {
+            *b = if self.block_n == 0 { *v } else { *b + v };
+        }
+        self.block_n += 1;
+        if self.block_n < self.model.params.downsample {
+            return None;
+        }
+        let k = self.block_n as f64;
+        self.block.iter_mut().for_each(|b| *b /= k);
+        self.block_n = 0;
+        let log_c = self.filters[si].push(&self.block)?;
+        let (step, loglik, threshold) = self.score(si, log_c);
+        self.status = Some(MonitorStatus {
+            skill: si,
+            step,
+            loglik,
+            threshold,
+        });
+        if self.alarmed {
+            return None;
+        }
+        if loglik >= threshold {
+            self.below_since = None;
+            return None;
+        }
+        let since = *self.below_since.get_or_insert(obs.time);
+        if obs.time - since < self.detection.persistence {
+            return None;
+        }
+        self.alarmed = true;
+        Some(Anomaly {
+            time: obs.time,
+            skill: self.current_label.clone(),
+            skill_time: obs.time - self.skill_start,
+            score: loglik,
+            threshold,
+            margin: loglik - threshold,
+            columns: self.model.columns.clone(),
+            window: self.window(),
+            source: crate::anomaly::AnomalySource::Detector,
+        })
+    }
+
+    fn reset(&mut self) {
+        self.current = None;
+        self.active = false;
+        self.current_label.clear();
+        self.ring_len = 0;
+        self.below_since = None;
+        self.status = None;
+    }
+}
