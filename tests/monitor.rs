@@ -97,3 +97,97 @@ fn monitor_quiet_on_nominal_fires_on_anomaly() {
         );
     }
 }
+
+fn alarm_with(
+    model: &spair::introspect::MonitorModel,
+    det: spair::introspect::Detection,
+    r: &Run,
+) -> Option<f64> {
+    model
+        .alarms(r, &det)
+        .unwrap()
+        .first()
+        .map(|a| a.time)
+}
+
+#[test]
+fn latent_variant_and_persistence() {
+    use spair::introspect::ThresholdKind;
+    let train_runs: Vec<Run> = (0..9).map(|i| run(100 + i, 500, None)).collect();
+    let params = MonitorParams {
+        iterations: 30,
+        burn_in: 10,
+        ..Default::default()
+    };
+    let model = train(&train_runs, &params).unwrap();
+    assert!(model.skills.iter().all(|s| s.latent.is_some()));
+    let cumulative = model.params.detection();
+    let latent = spair::introspect::Detection {
+        threshold: ThresholdKind::Latent,
+        persistence: 0.1,
+        ..cumulative
+    };
+    // The latent-state monitor is quiet on most nominal runs and fires on the
+    // offset, after it starts.
+    let fa = (0..6)
+        .filter(|i| alarm_with(&model, latent, &run(200 + i, 500, None)).is_some())
+        .count();
+    assert!(fa <= 2, "latent: {fa} false alarms on 6 nominal runs");
+    for i in 0..4 {
+        let r = run(300 + i, 500, Some(250));
+        let t = alarm_with(&model, latent, &r).expect("latent: anomaly not detected");
+        assert!((2.5..4.0).contains(&t), "latent: detected at {t} s");
+        // Persistence P delays a sustained alarm by at least P (a cumulative
+        // curve past a large offset stays below its threshold).
+        let t0 = alarm_with(&model, cumulative, &r).unwrap();
+        let p = spair::introspect::Detection {
+            persistence: 0.2,
+            ..cumulative
+        };
+        let tp = alarm_with(&model, p, &r).expect("persistent alarm missing");
+        assert!(tp >= t0 + 0.2 - 1e-9 && tp < t0 + 0.5, "{t0} → {tp}");
+    }
+    // A model file without latent thresholds refuses the latent rule clearly.
+    let mut old = model.clone();
+    old.skills.iter_mut().for_each(|s| s.latent = None);
+    let e = MonitorRunner::with_detection(&old, latent).err().unwrap();
+    assert!(e.to_string().contains("retrain"), "{e}");
+}
+
+#[test]
+fn student_band_widens_only_for_few_curves() {
+    use spair::introspect::threshold::band_multiplier;
+    use spair::introspect::Band;
+    assert_eq!(band_multiplier(Band::Gaussian, 3.0, 5), 3.0);
+    let m: Vec<f64> = [3, 5, 8, 25, 1000]
+        .iter()
+        .map(|&n| band_multiplier(Band::Student, 3.0, n))
+        .collect();
+    assert!(m.windows(2).all(|w| w[0] > w[1]), "{m:?}");
+    // n = 8: t_7 quantile at Φ(3) = 0.99865 is 4.530 (numerical integration of
+    // the t_7 density); × sqrt(9/8) = 4.805.
+    assert!((m[2] - 4.805).abs() < 0.005, "{m:?}");
+    assert!((m[4] - 3.0).abs() < 0.02, "{m:?}");
+}
+
+#[test]
+fn selection_prefers_the_columns_that_show_the_anomaly() {
+    use spair::introspect::select::{grid, select};
+    // The anomaly is an offset in column `a` only: a monitor of `b` alone cannot see it.
+    let nominal: Vec<Run> = (0..6).map(|i| run(400 + i, 400, None)).collect();
+    let anomalous: Vec<Run> = (0..3).map(|i| run(500 + i, 400, Some(200))).collect();
+    let params = MonitorParams {
+        iterations: 20,
+        burn_in: 5,
+        ..Default::default()
+    };
+    let g = grid(&[3], &[1], &[vec!["b".into()], vec!["a".into(), "b".into()]]);
+    let report = select(&nominal, &anomalous, &params, &g, 3, |_| {}).unwrap();
+    assert_eq!(report.rows.len(), 2);
+    let (b_only, both) = (&report.rows[0].result, &report.rows[1].result);
+    assert_eq!(both.anomalous_runs, 9);
+    assert!(both.detected > b_only.detected, "{b_only:?} vs {both:?}");
+    assert_eq!(report.best, 1, "{report:?}");
+    // Without anomalous runs selection refuses (it would only see false alarms).
+    assert!(select(&nominal, &[], &params, &g, 3, |_| {}).is_err());
+}

@@ -99,8 +99,9 @@ pub enum MonitorCommand {
         /// Threshold the deployed monitor tests (both are trained): `cumulative` or `latent`.
         #[arg(long, default_value = "cumulative")]
         threshold: ThresholdKind,
-        /// Band rule: `gaussian` (μ − cσ, the IMP papers) or `student` (small-sample prediction bound).
-        #[arg(long, default_value = "gaussian")]
+        /// Band rule: `student` (small-sample prediction bound with the tail
+        /// probability of c) or `gaussian` (μ − cσ, the IMP papers).
+        #[arg(long, default_value = "student")]
         band: Band,
         /// Seconds the score must stay below the threshold before an alarm.
         #[arg(long, default_value_t = 0.0)]
@@ -109,9 +110,12 @@ pub enum MonitorCommand {
         #[arg(long, default_value_t = 10)]
         latent_window: usize,
         /// With --cv: also score, with the same fold models, every rule of
-        /// {cumulative, latent} × {gaussian, student} × {0, --persistence}.
+        /// {cumulative, latent} × {gaussian, student} × {0, --compare-persistence}.
         #[arg(long)]
         compare: bool,
+        /// The non-zero persistence (s) --compare scores.
+        #[arg(long, default_value_t = 0.5)]
+        compare_persistence: f64,
         /// With --cv and --anomalous: choose truncation, VAR order and columns from
         /// the grid by held-out balanced accuracy, then train with the best.
         #[arg(long)]
@@ -296,6 +300,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             persistence,
             latent_window,
             compare,
+            compare_persistence,
             select: do_select,
             grid_truncation,
             grid_ar,
@@ -381,7 +386,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                 if compare {
                     for t in [ThresholdKind::Cumulative, ThresholdKind::Latent] {
                         for b in [Band::Gaussian, Band::Student] {
-                            for p in [0.0, persistence] {
+                            for p in [0.0, compare_persistence] {
                                 let d = Detection {
                                     threshold: t,
                                     band: b,

@@ -61,7 +61,9 @@ pub struct MonitorParams {
     /// Which threshold the runner tests against (both are always trained).
     #[serde(default)]
     pub threshold: ThresholdKind,
-    /// Band width rule for c ([`Band`]).
+    /// Band width rule for c ([`Band`]). Default [`Band::Student`]; model files
+    /// written before the field existed read as [`Band::Gaussian`], the rule they
+    /// were used with.
     #[serde(default)]
     pub band: Band,
     /// Window W (modelled steps) of the latent-state score ([`super::latent`]).
@@ -169,7 +171,7 @@ impl Default for MonitorParams {
             seed: 0,
             window: 50,
             threshold: ThresholdKind::Cumulative,
-            band: Band::Gaussian,
+            band: Band::Student,
             latent_window: default_latent_window(),
             persistence: 0.0,
         }

@@ -18,7 +18,7 @@
 //! band keeps that tail probability and uses the prediction bound of a new draw
 //! from a normal sample of size n (e.g. Hahn & Meeker 1991, *Statistical
 //! Intervals*, §4.4): `θ(t) = μ(t) − t_{n−1}^{-1}(Φ(c))·sqrt(1 + 1/n)·σ(t)`. For
-//! n → ∞ it is the Gaussian band; for n = 8 and c = 3 the width is 5.3·σ. It
+//! n → ∞ it is the Gaussian band; for n = 8 and c = 3 the width is 4.8·σ. It
 //! widens the band exactly where the calibration has few curves and nowhere else,
 //! so it is not a re-tuning of c.
 
