@@ -103,11 +103,7 @@ fn alarm_with(
     det: spair::introspect::Detection,
     r: &Run,
 ) -> Option<f64> {
-    model
-        .alarms(r, &det)
-        .unwrap()
-        .first()
-        .map(|a| a.time)
+    model.alarms(r, &det).unwrap().first().map(|a| a.time)
 }
 
 #[test]
@@ -181,7 +177,11 @@ fn selection_prefers_the_columns_that_show_the_anomaly() {
         burn_in: 5,
         ..Default::default()
     };
-    let g = grid(&[3], &[1], &[vec!["b".into()], vec!["a".into(), "b".into()]]);
+    let g = grid(
+        &[3],
+        &[1],
+        &[vec!["b".into()], vec!["a".into(), "b".into()]],
+    );
     let report = select(&nominal, &anomalous, &params, &g, 3, |_| {}).unwrap();
     assert_eq!(report.rows.len(), 2);
     let (b_only, both) = (&report.rows[0].result, &report.rows[1].result);

@@ -93,7 +93,10 @@ fn observe_does_not_allocate() {
             modelled += usize::from(m.status().is_some());
         }
         let n = allocs() - before;
-        assert!(modelled > 1000, "{threshold}: only {modelled} modelled samples");
+        assert!(
+            modelled > 1000,
+            "{threshold}: only {modelled} modelled samples"
+        );
         assert_eq!(n, 0, "{threshold}: {n} allocations in 2000 observe() calls");
     }
 }

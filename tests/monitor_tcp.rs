@@ -34,7 +34,10 @@ fn csv(r: &Run) -> (String, Vec<String>) {
     let rows = (0..r.series.len())
         .map(|t| {
             let v = r.series.row(t);
-            format!("{:.3},{},{},{}\n", r.series.time[t], v[0], v[1], r.skills[t])
+            format!(
+                "{:.3},{},{},{}\n",
+                r.series.time[t], v[0], v[1], r.skills[t]
+            )
         })
         .collect();
     ("time,a,b,skill\n".into(), rows)
@@ -55,7 +58,11 @@ fn model_file(dir: &std::path::Path) -> std::path::PathBuf {
 
 /// Start a server; returns the child, its address and channels of its stdout and
 /// stderr lines.
-fn serve(model: &std::path::Path, clients: usize, timeout: f64) -> (Child, String, Receiver<String>, Receiver<String>) {
+fn serve(
+    model: &std::path::Path,
+    clients: usize,
+    timeout: f64,
+) -> (Child, String, Receiver<String>, Receiver<String>) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_spair"))
         .args(["monitor", "run", "--model"])
         .arg(model)
@@ -159,11 +166,15 @@ fn stalled_and_disconnecting_clients_do_not_affect_others() {
         .iter()
         .any(|v: &Value| v["type"] == "summary" && v["client"] == c_name.as_str())
     {
-        let l = out.recv_timeout(Duration::from_secs(120)).expect("no summary for C");
+        let l = out
+            .recv_timeout(Duration::from_secs(120))
+            .expect("no summary for C");
         seen.push(serde_json::from_str(&l).unwrap());
     }
     assert!(
-        !seen.iter().any(|v| v["type"] == "summary" && v["client"] == a_name.as_str()),
+        !seen
+            .iter()
+            .any(|v| v["type"] == "summary" && v["client"] == a_name.as_str()),
         "the stalled client finished before the others: {seen:?}"
     );
     drop(a);
@@ -191,7 +202,9 @@ fn stalled_and_disconnecting_clients_do_not_affect_others() {
     let tb = alarm(&b_name).expect("B's anomaly (before it disconnected) not reported");
     assert!((1.5..3.0).contains(&tb), "B alarm at {tb} s");
     assert!(
-        errors.iter().any(|e| e["client"] == b_name.as_str() && e["line"] == 302),
+        errors
+            .iter()
+            .any(|e| e["client"] == b_name.as_str() && e["line"] == 302),
         "{errors:?}"
     );
 
@@ -230,7 +243,9 @@ fn a_stalled_client_is_dropped_after_the_timeout_keeping_its_rows() {
     let errors = json_lines(&err);
     assert!(
         errors.iter().any(|e| e["client"] == a_name.as_str()
-            && e["reason"].as_str().is_some_and(|r| r.contains("read error"))),
+            && e["reason"]
+                .as_str()
+                .is_some_and(|r| r.contains("read error"))),
         "{errors:?}"
     );
     assert_eq!(status.code(), Some(0), "no alarm on a nominal prefix");

@@ -1,13 +1,11 @@
 //! `spair monitor train | run | eval`: the IMP log-likelihood anomaly monitor.
 
+use super::monitor_stream::{monitor_stream, serve};
 use crate::anomaly::Anomaly;
 use crate::introspect::select::{self, CvResult, SelectionRow};
-use crate::introspect::{
-    train, Band, Detection, MonitorModel, MonitorParams, Run, ThresholdKind,
-};
+use crate::introspect::{train, Band, Detection, MonitorModel, MonitorParams, Run, ThresholdKind};
 use crate::model_file;
 use crate::signal::{read_csv, CsvSpec};
-use super::monitor_stream::{monitor_stream, serve};
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use serde_json::json;
@@ -715,7 +713,10 @@ fn print_cv(res: &[CvResult], k: usize, c: f64) {
                     }
                 })
                 .collect();
-            println!("    first alarm on the anomalous runs: {}", parts.join("; "));
+            println!(
+                "    first alarm on the anomalous runs: {}",
+                parts.join("; ")
+            );
         }
     }
 }

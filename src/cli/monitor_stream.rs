@@ -204,4 +204,3 @@ pub(super) fn serve(
     emit(&out, json!({"type": "shutdown", "alarms": n}).to_string());
     Ok(n > 0)
 }
-

@@ -315,7 +315,11 @@ pub struct MonitorModel {
 
 impl MonitorModel {
     /// All alarms a [`MonitorRunner`] with `detection` raises on a recorded run.
-    pub fn alarms(&self, run: &Run, detection: &Detection) -> Result<Vec<Anomaly>, IntrospectError> {
+    pub fn alarms(
+        &self,
+        run: &Run,
+        detection: &Detection,
+    ) -> Result<Vec<Anomaly>, IntrospectError> {
         let mut m = MonitorRunner::with_detection(self, *detection)?;
         let cols = if run.series.columns == self.columns {
             None
@@ -450,9 +454,8 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
             .iter()
             .map(|x| latent_trace(&fitted.model, x, d, w))
             .collect::<Result<Vec<_>, _>>()?;
-        let latent =
-            LatentThreshold::fit(&traces, fitted.model.num_states(), w, &optimism)
-                .map_err(|e| IntrospectError::Data(format!("skill `{skill}`: {e}")))?;
+        let latent = LatentThreshold::fit(&traces, fitted.model.num_states(), w, &optimism)
+            .map_err(|e| IntrospectError::Data(format!("skill `{skill}`: {e}")))?;
         out.push(SkillMonitor {
             skill,
             hmm: fitted.model,
@@ -476,4 +479,3 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
         cv: None,
     })
 }
-

@@ -170,7 +170,11 @@ pub struct SelectionReport {
 
 /// The full grid `truncations × ar_orders × column_sets`, in that nesting order
 /// (columns innermost).
-pub fn grid(truncations: &[usize], ar_orders: &[usize], column_sets: &[Vec<String>]) -> Vec<Setting> {
+pub fn grid(
+    truncations: &[usize],
+    ar_orders: &[usize],
+    column_sets: &[Vec<String>],
+) -> Vec<Setting> {
     let mut out = Vec::new();
     for &truncation in truncations {
         for &ar_order in ar_orders {

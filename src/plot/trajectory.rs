@@ -118,21 +118,29 @@ pub fn plot_trajectories(
         .flat_map(|s| s.points.iter().copied())
         .chain(markers.iter().map(|m| m.at))
         .collect();
-    let (pw, ph) = root.dim_in_pixel();
-    let panel_w = pw / 2;
-    let plot_w = panel_w.saturating_sub(2 * MARGIN + Y_LABELS);
-    let plot_h = ph.saturating_sub(2 * MARGIN + X_LABELS + 20);
-    let ranges = equal_ranges(&all, plot_w, plot_h);
-    let (left, right) = root.split_horizontally(panel_w);
-    panel(&left, "top view (x–y)", 1, "y (m)", ranges, series, markers, true).map_err(err)?;
-    panel(&right, "side view (x–z)", 2, "z (m)", ranges, series, markers, false).map_err(err)?;
+    let (pw, _) = root.dim_in_pixel();
+    let (left, right) = root.split_horizontally(pw / 2);
+    let left = left
+        .titled("top view (x–y)", ("sans-serif", 13))
+        .map_err(|e| err(e.to_string()))?;
+    let right = right
+        .titled("side view (x–z)", ("sans-serif", 13))
+        .map_err(|e| err(e.to_string()))?;
+    // The chart's plotting area is the panel minus the margins and label areas,
+    // so the scale can be fixed before the charts are built.
+    let (w, h) = left.dim_in_pixel();
+    let ranges = equal_ranges(
+        &all,
+        w.saturating_sub(2 * MARGIN + Y_LABELS),
+        h.saturating_sub(2 * MARGIN + X_LABELS),
+    );
+    panel(&left, 1, "y (m)", ranges, series, markers, true).map_err(err)?;
+    panel(&right, 2, "z (m)", ranges, series, markers, false).map_err(err)?;
     root.present().map_err(|e| err(e.to_string()))
 }
 
-#[allow(clippy::too_many_arguments)]
 fn panel(
     area: &DrawingArea<SVGBackend<'_>, Shift>,
-    caption: &str,
     axis: usize,
     y_desc: &str,
     ranges: [(f64, f64); 3],
@@ -141,20 +149,21 @@ fn panel(
     legend: bool,
 ) -> Result<(), String> {
     let e = |x: &dyn std::fmt::Display| x.to_string();
-    let area = area.titled(caption, ("sans-serif", 13)).map_err(|x| e(&x))?;
     let (xr, yr) = (ranges[0], ranges[axis]);
-    let mut chart = ChartBuilder::on(&area)
+    let mut chart = ChartBuilder::on(area)
         .margin(MARGIN)
         .x_label_area_size(X_LABELS)
         .y_label_area_size(Y_LABELS)
-        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1).map_err(|x| e(&x))?;
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+        .map_err(|x| e(&x))?;
     chart
         .configure_mesh()
         .x_desc("x (m)")
         .y_desc(y_desc)
         .label_style(("sans-serif", 10))
         .light_line_style(RGBColor(235, 235, 235))
-        .draw().map_err(|x| e(&x))?;
+        .draw()
+        .map_err(|x| e(&x))?;
     let mut named: Vec<&str> = Vec::new();
     for s in series {
         let (color, width, dashed) = style(s.kind);
@@ -166,9 +175,13 @@ fn panel(
             .collect();
         let st = color.stroke_width(width);
         let anno = if dashed {
-            chart.draw_series(DashedLineSeries::new(pts, 6, 4, st)).map_err(|x| e(&x))?
+            chart
+                .draw_series(DashedLineSeries::new(pts, 6, 4, st))
+                .map_err(|x| e(&x))?
         } else {
-            chart.draw_series(LineSeries::new(pts, st)).map_err(|x| e(&x))?
+            chart
+                .draw_series(LineSeries::new(pts, st))
+                .map_err(|x| e(&x))?
         };
         if legend && !named.contains(&s.name.as_str()) {
             named.push(&s.name);
@@ -179,12 +192,16 @@ fn panel(
     }
     for m in markers {
         let p = (m.at[0], m.at[axis]);
-        chart.draw_series(std::iter::once(Cross::new(p, 6, BLACK.stroke_width(2)))).map_err(|x| e(&x))?;
-        chart.draw_series(std::iter::once(Text::new(
-            m.label.clone(),
-            p,
-            ("sans-serif", 11).into_font().color(&BLACK),
-        ))).map_err(|x| e(&x))?;
+        chart
+            .draw_series(std::iter::once(Cross::new(p, 6, BLACK.stroke_width(2))))
+            .map_err(|x| e(&x))?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                m.label.clone(),
+                p,
+                ("sans-serif", 11).into_font().color(&BLACK),
+            )))
+            .map_err(|x| e(&x))?;
     }
     if legend && !named.is_empty() {
         chart
@@ -193,7 +210,8 @@ fn panel(
             .border_style(RGBColor(180, 180, 180))
             .label_font(("sans-serif", 10))
             .position(SeriesLabelPosition::UpperRight)
-            .draw().map_err(|x| e(&x))?;
+            .draw()
+            .map_err(|x| e(&x))?;
     }
     Ok(())
 }
@@ -212,7 +230,11 @@ mod tests {
         assert!((mpp(0, w) - mpp(2, h)).abs() < 1e-12);
         for p in pts {
             for k in 0..3 {
-                assert!(r[k].0 <= p[k] && p[k] <= r[k].1, "axis {k}: {:?} vs {p:?}", r[k]);
+                assert!(
+                    r[k].0 <= p[k] && p[k] <= r[k].1,
+                    "axis {k}: {:?} vs {p:?}",
+                    r[k]
+                );
             }
         }
         // The widest span (x, 0.6 m × 1.05) sets the scale.
@@ -223,16 +245,42 @@ mod tests {
     fn draws_series_markers_and_legend() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.svg");
-        let line = |dz: f64| (0..20).map(|i| [i as f64 * 0.02, 0.1, 0.9 + dz * i as f64]).collect();
+        let line = |dz: f64| {
+            (0..20)
+                .map(|i| [i as f64 * 0.02, 0.1, 0.9 + dz * i as f64])
+                .collect()
+        };
         let series = vec![
-            TrajectorySeries { name: "nominal".into(), points: line(0.0), kind: SeriesKind::Nominal },
-            TrajectorySeries { name: "anomaly".into(), points: line(0.001), kind: SeriesKind::Anomaly },
-            TrajectorySeries { name: "recovery".into(), points: line(-0.002), kind: SeriesKind::Recovery },
+            TrajectorySeries {
+                name: "nominal".into(),
+                points: line(0.0),
+                kind: SeriesKind::Nominal,
+            },
+            TrajectorySeries {
+                name: "anomaly".into(),
+                points: line(0.001),
+                kind: SeriesKind::Anomaly,
+            },
+            TrajectorySeries {
+                name: "recovery".into(),
+                points: line(-0.002),
+                kind: SeriesKind::Recovery,
+            },
         ];
-        let markers = [Marker { at: [0.2, 0.1, 0.91], label: "slip detected".into() }];
+        let markers = [Marker {
+            at: [0.2, 0.1, 0.91],
+            label: "slip detected".into(),
+        }];
         plot_trajectories(&path, "test", &series, &markers).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
-        for s in ["nominal", "anomaly", "recovery", "slip detected", "top view", "side view"] {
+        for s in [
+            "nominal",
+            "anomaly",
+            "recovery",
+            "slip detected",
+            "top view",
+            "side view",
+        ] {
             assert!(svg.contains(s), "{s} missing");
         }
         assert!(svg.contains("stroke-dasharray") || svg.matches("<polyline").count() > 3);
