@@ -36,6 +36,17 @@ fn allocs() -> usize {
 }
 
 #[test]
+fn the_counter_counts() {
+    let before = allocs();
+    let v = std::hint::black_box(vec![1u8; 16]);
+    assert!(
+        allocs() > before,
+        "allocation of {} bytes not counted",
+        v.len()
+    );
+}
+
+#[test]
 fn observe_does_not_allocate() {
     let runs: Vec<Run> = (0..6)
         .map(|i| {

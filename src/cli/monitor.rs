@@ -329,6 +329,15 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                 ..Default::default()
             };
             params.check()?;
+            if compare && cv.is_none() {
+                bail!("--compare scores rules in the cross-validation: add --cv k");
+            }
+            if compare && do_select {
+                bail!("--compare and --select do not combine: select first, then compare with the chosen setting");
+            }
+            if grid_columns.is_some() && !do_select {
+                bail!("--grid-columns is only used with --select");
+            }
             let column_sets = match &grid_columns {
                 Some(g) if do_select => parse_column_sets(g)?,
                 _ => vec![data.columns.clone()],
