@@ -9,6 +9,7 @@ mod diagnose;
 mod kitting;
 mod kitting_plot;
 mod monitor;
+mod monitor_eval;
 mod monitor_stream;
 mod robot;
 mod segment;

@@ -1,14 +1,13 @@
 //! `spair monitor train | run | eval`: the IMP log-likelihood anomaly monitor.
 
+use super::monitor_eval::{eval, plot, print_cv, selection_header, selection_line};
 use super::monitor_stream::{monitor_stream, serve};
-use crate::anomaly::Anomaly;
-use crate::introspect::select::{self, CvResult, SelectionRow};
+use crate::introspect::select;
 use crate::introspect::{train, Band, Detection, MonitorModel, MonitorParams, Run, ThresholdKind};
 use crate::model_file;
 use crate::signal::{read_csv, CsvSpec};
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
-use serde_json::json;
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -53,7 +52,7 @@ pub struct DetectArgs {
 }
 
 impl DetectArgs {
-    fn apply(&self, mut d: Detection) -> anyhow::Result<Detection> {
+    pub(super) fn apply(&self, mut d: Detection) -> anyhow::Result<Detection> {
         if let Some(t) = self.threshold {
             d.threshold = t;
         }
@@ -213,7 +212,7 @@ pub enum MonitorCommand {
     },
 }
 
-fn read_runs(
+pub(super) fn read_runs(
     files: &[PathBuf],
     data: &DataArgs,
     columns: &[String],
@@ -254,11 +253,6 @@ fn stem(p: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// All alarms of one recorded run.
-fn alarms_of(model: &MonitorModel, run: &Run, det: &Detection) -> anyhow::Result<Vec<Anomaly>> {
-    Ok(model.alarms(run, det)?)
-}
-
 /// Column sets of `--grid-columns` (`a,b;c,d`).
 fn parse_column_sets(s: &str) -> anyhow::Result<Vec<Vec<String>>> {
     let sets: Vec<Vec<String>> = s
@@ -276,7 +270,7 @@ fn parse_column_sets(s: &str) -> anyhow::Result<Vec<Vec<String>>> {
     Ok(sets)
 }
 
-fn skill_starts(run: &Run) -> Vec<(String, f64)> {
+pub(super) fn skill_starts(run: &Run) -> Vec<(String, f64)> {
     run.executions()
         .into_iter()
         .map(|(s, a, _)| (s, run.series.time[a]))
@@ -436,160 +430,14 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             all_anomalous,
             detect,
             out,
-        } => {
-            let m: MonitorModel = model_file::load(&model)?;
-            let det = detect.apply(m.params.detection())?;
-            println!("detection: {det}");
-            let runs = read_runs(&files, &data, &m.columns, truth_column.as_deref())?;
-            let mut per_file = Vec::new();
-            let (mut nominal, mut nominal_alarmed, mut anomalous, mut detected) = (0, 0, 0, 0);
-            let mut latencies = Vec::new();
-            println!(
-                "{:<44} {:>7} {:>9} {:>7} {:>9}  alarms (skill@time)",
-                "file", "kind", "1st alarm", "skill", "skill t"
-            );
-            for (run, truth) in &runs {
-                let alarms = alarms_of(&m, run, &det)?;
-                let onset = truth
-                    .iter()
-                    .position(|&v| v != 0)
-                    .map(|i| run.series.time[i]);
-                let is_anom = all_anomalous || onset.is_some();
-                let first = alarms.first();
-                if is_anom {
-                    anomalous += 1;
-                    let hit = alarms.iter().find(|a| onset.is_none_or(|o| a.time >= o));
-                    if let Some(a) = hit {
-                        detected += 1;
-                        if let Some(o) = onset {
-                            latencies.push(a.time - o);
-                        }
-                    }
-                } else {
-                    nominal += 1;
-                    if first.is_some() {
-                        nominal_alarmed += 1;
-                    }
-                }
-                println!(
-                    "{:<44} {:>7} {:>9} {:>7} {:>9}  {}",
-                    run.name,
-                    if is_anom { "anomal." } else { "nominal" },
-                    first
-                        .map(|a| format!("{:.2}", a.time))
-                        .unwrap_or_else(|| "-".into()),
-                    first.map(|a| a.skill.clone()).unwrap_or_else(|| "-".into()),
-                    first
-                        .map(|a| format!("{:.2}", a.skill_time))
-                        .unwrap_or_else(|| "-".into()),
-                    alarms
-                        .iter()
-                        .map(|a| format!("{}@{:.2}", a.skill, a.time))
-                        .collect::<Vec<_>>()
-                        .join(" ")
-                );
-                per_file.push(json!({
-                    "file": run.name,
-                    "anomalous": is_anom,
-                    "onset": onset,
-                    "skill_starts": skill_starts(run),
-                    "alarms": alarms.iter().map(|a| json!({"time": a.time, "skill": a.skill, "skill_time": a.skill_time, "loglik": a.score, "threshold": a.threshold, "margin": a.margin})).collect::<Vec<_>>(),
-                }));
-            }
-            let summary = json!({
-                "spair_version": env!("CARGO_PKG_VERSION"),
-                "model": model,
-                "params": m.params,
-                "detection": det,
-                "nominal_runs": nominal,
-                "nominal_runs_with_alarm": nominal_alarmed,
-                "anomalous_runs": anomalous,
-                "anomalous_runs_detected": detected,
-                "detection_latency_s": latencies,
-                "per_file": per_file,
-            });
-            println!(
-                "nominal runs with a false alarm: {nominal_alarmed}/{nominal}; anomalous runs detected: {detected}/{anomalous}"
-            );
-            if let Some(o) = out {
-                model_file::write_atomic(&o, &serde_json::to_vec_pretty(&summary)?)?;
-            }
-            Ok(std::process::ExitCode::SUCCESS)
-        }
+        } => eval(model, files, data, truth_column, all_anomalous, detect, out),
         MonitorCommand::Plot {
             model,
             nominal,
             anomalous,
             data,
             out,
-        } => {
-            let m: MonitorModel = model_file::load(&model)?;
-            let nom: Vec<Run> = read_runs(&nominal, &data, &m.columns, None)?
-                .into_iter()
-                .map(|r| r.0)
-                .collect();
-            let anom: Vec<Run> = read_runs(&anomalous, &data, &m.columns, None)?
-                .into_iter()
-                .map(|r| r.0)
-                .collect();
-            let d = m.columns.len();
-            let mut panels = Vec::new();
-            for sm in &m.skills {
-                let curves = |runs: &[Run]| -> anyhow::Result<Vec<Vec<f64>>> {
-                    let mut out = Vec::new();
-                    for r in runs {
-                        for (skill, a, b) in r.executions() {
-                            if skill != sm.skill
-                                || b - a < (m.params.ar_order + 2) * m.params.downsample
-                            {
-                                continue;
-                            }
-                            let s = crate::signal::TimeSeries {
-                                time: r.series.time[a..b].to_vec(),
-                                columns: r.series.columns.clone(),
-                                data: r.series.data[a * d..b * d].to_vec(),
-                            };
-                            let design = crate::introspect::monitor::design_of(
-                                &m.standardizer,
-                                &s,
-                                &m.params,
-                            )
-                            .map_err(|e| anyhow::anyhow!("{}: {e}", r.name))?;
-                            out.push(crate::introspect::monitor::loglik_curve(
-                                &sm.hmm, &design, d,
-                            )?);
-                        }
-                    }
-                    Ok(out)
-                };
-                let (nc, ac) = (curves(&nom)?, curves(&anom)?);
-                let steps = nc
-                    .iter()
-                    .chain(&ac)
-                    .map(Vec::len)
-                    .max()
-                    .unwrap_or(0)
-                    .max(sm.curve.mean.len());
-                let period = nom
-                    .first()
-                    .or(anom.first())
-                    .map(|r| r.series.sample_period())
-                    .unwrap_or(0.01);
-                panels.push(crate::plot::MonitorPanel {
-                    skill: sm.skill.clone(),
-                    dt: period * m.params.downsample as f64,
-                    mean: (0..steps).map(|t| sm.curve.at(t).0).collect(),
-                    threshold: (0..steps)
-                        .map(|t| sm.curve.threshold_band(t, m.params.c, m.params.band))
-                        .collect(),
-                    nominal: nc,
-                    anomalous: ac,
-                });
-            }
-            crate::plot::plot_monitor(&out, &panels)?;
-            println!("wrote {}", out.display());
-            Ok(std::process::ExitCode::SUCCESS)
-        }
+        } => plot(model, nominal, anomalous, data, out),
         MonitorCommand::Run {
             model,
             input,
@@ -635,97 +483,6 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             } else {
                 std::process::ExitCode::SUCCESS
             })
-        }
-    }
-}
-
-fn selection_header() -> String {
-    format!(
-        "  {:>3} {:>2} {:<28} {:>12} {:>12} {:>9}",
-        "L", "r", "columns", "false alarms", "detected", "bal. acc."
-    )
-}
-
-fn selection_line(row: &SelectionRow, long: bool) -> String {
-    let r = &row.result;
-    let s = format!(
-        "  {:>3} {:>2} {:<28} {:>5}/{:<3} {:>4.1}% {:>5}/{:<3} {:>4.1}% {:>9.3}",
-        row.setting.truncation,
-        row.setting.ar_order,
-        row.setting.columns.join(","),
-        r.false_alarms,
-        r.nominal_runs,
-        100.0 * r.false_alarm_rate,
-        r.detected,
-        r.anomalous_runs,
-        100.0 * r.detection_rate,
-        r.balanced_accuracy
-    );
-    if long {
-        format!("{} ({})", s.trim_start(), r.detection)
-    } else {
-        s
-    }
-}
-
-/// Print the run-level cross-validation of one or more detection rules.
-fn print_cv(res: &[CvResult], k: usize, c: f64) {
-    println!("cross-validation ({k} run-level folds, c = {c}):");
-    println!(
-        "  {:<52} {:>14} {:>14} {:>9}",
-        "rule", "false alarms", "detected", "bal. acc."
-    );
-    for r in res {
-        println!(
-            "  {:<52} {:>4}/{:<3} {:>5.1}% {:>4}/{:<3} {:>5.1}% {:>9.3}",
-            r.detection.to_string(),
-            r.false_alarms,
-            r.nominal_runs,
-            100.0 * r.false_alarm_rate,
-            r.detected,
-            r.anomalous_runs,
-            100.0 * r.detection_rate,
-            r.balanced_accuracy
-        );
-    }
-    for r in res {
-        if r.false_alarm_details.is_empty() && r.anomalous_runs == 0 {
-            continue;
-        }
-        println!("  {}:", r.detection);
-        for f in &r.false_alarm_details {
-            println!(
-                "    false alarm: {} (fold {}, skill {} at {:.2} s, {:.2} s into it)",
-                f.run, f.fold, f.skill, f.time, f.skill_time
-            );
-        }
-        if r.anomalous_runs > 0 {
-            let mut by_skill: Vec<(String, usize, f64, f64)> = Vec::new();
-            for (_, a) in &r.anomalous_first_alarms {
-                let (skill, t) = a.clone().unwrap_or(("missed".into(), f64::NAN));
-                match by_skill.iter_mut().find(|x| x.0 == skill) {
-                    Some(x) => {
-                        x.1 += 1;
-                        x.2 = x.2.min(t);
-                        x.3 = x.3.max(t);
-                    }
-                    None => by_skill.push((skill, 1, t, t)),
-                }
-            }
-            let parts: Vec<String> = by_skill
-                .iter()
-                .map(|(s, n, lo, hi)| {
-                    if s == "missed" {
-                        format!("missed {n}")
-                    } else {
-                        format!("skill {s}: {n} ({lo:.2}–{hi:.2} s into it)")
-                    }
-                })
-                .collect();
-            println!(
-                "    first alarm on the anomalous runs: {}",
-                parts.join("; ")
-            );
         }
     }
 }
