@@ -54,12 +54,15 @@ pub enum KittingCommand {
     /// train monitor and diagnoser → evaluation trials with injected anomalies,
     /// detection, diagnosis and recovery → `DIR/report.json`, SVG plots.
     Run(super::kitting_run::KittingRunArgs),
+    /// Draw recorded end-effector trajectories: top (x–y) and side (x–z) views, SVG.
+    Plot(super::kitting_plot::PlotArgs),
 }
 
 /// Run `spair kitting`.
 pub fn run(args: KittingArgs) -> anyhow::Result<std::process::ExitCode> {
     match args.what {
         KittingCommand::Run(a) => super::kitting_run::run(a),
+        KittingCommand::Plot(p) => super::kitting_plot::run(p),
         what => record(what),
     }
 }

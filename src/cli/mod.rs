@@ -7,8 +7,11 @@ use clap::{Parser, Subcommand};
 mod demo;
 mod diagnose;
 mod kitting;
+mod kitting_plot;
 mod kitting_run;
 mod monitor;
+mod monitor_eval;
+mod monitor_stream;
 mod robot;
 mod segment;
 
