@@ -4,7 +4,7 @@
 use crate::kitting::evaluate::{human_table, reverse_table, summarise, Summary, TrialRecord};
 use crate::kitting::{run_pipeline, KittingRunParams, PipelineOutput};
 use crate::model_file::write_atomic;
-use crate::plot::{plot_alarms, AlarmPanel};
+use crate::plot::{plot_alarms, plot_trajectories, AlarmPanel, Marker, SeriesKind, TrajectorySeries};
 use crate::sim::baxter::AnomalyRates;
 use anyhow::Context;
 use clap::Args;
@@ -69,6 +69,7 @@ pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
     let summary = summarise(&out.trials);
     print_table(&summary, &out);
     write_plots(&a.out, &out.trials)?;
+    write_trajectories(&a.out.join("trajectories"), &out.trials)?;
     write_trial_csvs(&a.out.join("trials"), &out.trials)?;
     let graph_svg = crate::task::svg::to_svg(&out.knowledge.graph)?;
     write_atomic(&a.out.join("task_graph.svg"), graph_svg.as_bytes())?;
@@ -241,6 +242,72 @@ fn write_trial_csvs(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> {
             }
         }
         write_atomic(&dir.join(format!("trial_{:02}.csv", tr.index)), csv.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// 3-D end-effector paths of the cycles with an alarm, top and side views,
+/// with the recovery motions (reversals, learned branches) drawn apart and the
+/// alarms marked (IMP book Figs. 6.9 and 6.10).
+fn write_trajectories(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    for tr in trials {
+        for cycle in 0..tr.placed.len() {
+            let alarms: Vec<_> = tr
+                .outcomes
+                .iter()
+                .filter(|o| {
+                    tr.log
+                        .iter()
+                        .rev()
+                        .find(|r| r.t <= o.anomaly.time + 1e-9)
+                        .is_some_and(|r| r.cycle == cycle)
+                })
+                .collect();
+            if alarms.is_empty() {
+                continue;
+            }
+            let rows: Vec<_> = tr.log.iter().filter(|r| r.cycle == cycle).collect();
+            let mut series: Vec<TrajectorySeries> = Vec::new();
+            for r in &rows {
+                let (name, kind) = if r.label == crate::sim::baxter::kitting::REVERSE_LABEL {
+                    ("reverse execution".to_string(), SeriesKind::Recovery)
+                } else if r.label.contains('~') {
+                    (format!("branch {}", r.label), SeriesKind::Recovery)
+                } else if r.anomaly {
+                    ("during an injected anomaly".to_string(), SeriesKind::Anomaly)
+                } else {
+                    ("nominal".to_string(), SeriesKind::Nominal)
+                };
+                match series.last_mut() {
+                    Some(s) if s.name == name => s.points.push(r.ee),
+                    _ => {
+                        // Start each piece where the previous one ended, so the path is unbroken.
+                        let mut points: Vec<[f64; 3]> =
+                            series.last().and_then(|s| s.points.last().copied()).into_iter().collect();
+                        points.push(r.ee);
+                        series.push(TrajectorySeries { name, points, kind });
+                    }
+                }
+            }
+            let markers: Vec<Marker> = alarms
+                .iter()
+                .filter_map(|o| {
+                    let r = rows.iter().rev().find(|r| r.t <= o.anomaly.time + 1e-9)?;
+                    Some(Marker {
+                        at: r.ee,
+                        label: format!("{} → {}", o.diagnosis.label, if o.resolved { "recovered" } else { "not recovered" }),
+                    })
+                })
+                .collect();
+            let title = format!("trial {} object {}: end-effector path with recoveries", tr.index, cycle);
+            plot_trajectories(
+                &dir.join(format!("trial_{:02}_object_{cycle}.svg", tr.index)),
+                &title,
+                &series,
+                &markers,
+            )?;
+        }
     }
     Ok(())
 }
