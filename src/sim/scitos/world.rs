@@ -1,0 +1,685 @@
+//! [`ScitosWorld`]: the Scitos G5 driving a route of topological edges with a
+//! `move_base`-like stack, as an [`anomaly::World`](crate::anomaly::World).
+//!
+//! Every control period (10 Hz):
+//! 1. the front laser scans the **true** map from the true pose; its points are
+//!    placed in the world with the robot's **believed** (odometry) pose and marked
+//!    in a rolling-window local costmap (the last `persistence` scans; no static
+//!    layer, as in STRANDS' local costmap), inflated with the footprint radius
+//!    plus `footprint_padding`;
+//! 2. the global path (A* on the static map's costmap, inflated with the
+//!    footprint radius, planned at the start of every edge and after every
+//!    recovery behaviour) gives a local goal `lookahead` metres ahead;
+//! 3. the DWA picks `(v, ω)`; within `xy_goal_tolerance` of the edge's goal the
+//!    robot stops and turns to the goal's yaw (`LatchedStopRotateController`);
+//! 4. `move_base`'s recovery: when no admissible command was found for
+//!    `controller_patience` seconds, or the robot did not translate
+//!    `oscillation_distance` in `oscillation_timeout` seconds, it runs the rotate
+//!    recovery (a full turn in place) and replans.
+//!
+//! How the paper's failures arise. A doorway of 0.80–0.85 m leaves a 0.6 m robot
+//! 10–12 cm on each side; the local costmap's padded inscribed radius leaves the
+//! robot's centre a strip of only 10–15 cm, and the laser's range noise and mixed
+//! pixels at the door jambs, kept for `persistence` scans, close that strip: the
+//! DWA sees a potential collision that does not exist and the robot stops in
+//! front of the door (then spins in recovery). A goal 0.35 m from two walls lies
+//! in the padded inscribed zone of noisy wall points: the DWA cannot reach the
+//! goal tolerance and the robot turns in place near the goal, or cannot leave it.
+//! How often this happens is measured, not set (`spair navigate experiment`).
+
+use super::dwa::{Dwa, DwaParams};
+use super::laser::{FrontLaser, LaserParams};
+use super::planner::plan_path;
+use super::{ScitosBase, ScitosError};
+use crate::anomaly::{Sample, World};
+use crate::nav::costmap::Costmap;
+use crate::nav::map::OccupancyGrid;
+use crate::nav::{InflationParams, TopoMap, VirtualLaser};
+use crate::sim::diff_drive::{wrap_angle, DiffDrive, OdometryNoise};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+/// Configuration of the simulated navigation stack.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ScitosConfig {
+    /// Front laser.
+    pub laser: LaserParams,
+    /// Global costmap inflation (inscribed radius = footprint radius).
+    pub global_inflation: InflationParams,
+    /// Padding added to the footprint radius in the local costmap, m (default 0.05).
+    pub footprint_padding: f64,
+    /// Local costmap inflation radius, m (default 0.6).
+    pub local_inflation_radius: f64,
+    /// Local costmap cost scaling factor (default 10).
+    pub local_cost_scaling: f64,
+    /// Side of the rolling local costmap, m (default 6).
+    pub local_window: f64,
+    /// Laser scans kept in the local obstacle layer (default 5).
+    pub persistence: usize,
+    /// Local planner.
+    pub dwa: DwaParams,
+    /// Control period, s (default 0.1: 10 Hz).
+    pub dt: f64,
+    /// Goal position tolerance, m (default 0.1, `base_local_planner`'s).
+    pub xy_goal_tolerance: f64,
+    /// Goal yaw tolerance, rad (default 0.15).
+    pub yaw_goal_tolerance: f64,
+    /// Distance along the global path to the local goal, m (default 1.5).
+    pub lookahead: f64,
+    /// Seconds without an admissible command before recovery (default 3).
+    pub controller_patience: f64,
+    /// Seconds without translating `oscillation_distance` before recovery (default 8).
+    pub oscillation_timeout: f64,
+    /// See `oscillation_timeout`, m (default 0.2).
+    pub oscillation_distance: f64,
+    /// Rotate-recovery speed, rad/s (default 0.6).
+    pub rotate_recovery_speed: f64,
+    /// Virtual 360° laser of the features (30 rays, 3 m).
+    pub virtual_laser: VirtualLaser,
+    /// Virtual scans kept for feature windows (default 20).
+    pub feature_history: usize,
+    /// Odometry noise of the base.
+    pub odometry_noise: OdometryNoise,
+    /// Time limit per edge, s (default 60).
+    pub leg_timeout: f64,
+    /// Start pose noise σ (m, rad) around the first waypoint (default 0.05, 0.05).
+    pub start_noise: (f64, f64),
+}
+
+impl Default for ScitosConfig {
+    fn default() -> Self {
+        Self {
+            laser: LaserParams::default(),
+            global_inflation: InflationParams::default(),
+            footprint_padding: 0.05,
+            local_inflation_radius: 0.6,
+            local_cost_scaling: 10.0,
+            local_window: 6.0,
+            persistence: 5,
+            dwa: DwaParams::default(),
+            dt: 0.1,
+            xy_goal_tolerance: 0.1,
+            yaw_goal_tolerance: 0.15,
+            lookahead: 1.5,
+            controller_patience: 3.0,
+            oscillation_timeout: 8.0,
+            oscillation_distance: 0.2,
+            rotate_recovery_speed: 0.6,
+            virtual_laser: VirtualLaser::default(),
+            feature_history: 20,
+            odometry_noise: OdometryNoise::default(),
+            leg_timeout: 60.0,
+            start_noise: (0.05, 0.05),
+        }
+    }
+}
+
+/// The map, costmaps and robot shared by many worlds (cheap to clone).
+#[derive(Debug, Clone)]
+pub struct NavEnv {
+    /// True occupancy grid.
+    pub grid: Arc<OccupancyGrid>,
+    /// Global costmap.
+    pub global: Arc<Costmap>,
+    /// Topological map.
+    pub topo: Arc<TopoMap>,
+    /// The base.
+    pub base: ScitosBase,
+    /// Stack configuration.
+    pub cfg: ScitosConfig,
+}
+
+impl NavEnv {
+    /// Build the global costmap; the global inflation's inscribed radius is set
+    /// to the footprint radius.
+    pub fn new(
+        grid: OccupancyGrid,
+        topo: TopoMap,
+        base: ScitosBase,
+        mut cfg: ScitosConfig,
+    ) -> Result<Self, ScitosError> {
+        cfg.laser.check().map_err(ScitosError::Config)?;
+        cfg.dwa.check().map_err(ScitosError::Config)?;
+        if !(cfg.dt > 0.0 && cfg.persistence >= 1 && cfg.feature_history >= 1) {
+            return Err(ScitosError::Config(
+                "dt > 0, persistence ≥ 1 and feature_history ≥ 1 required".into(),
+            ));
+        }
+        cfg.global_inflation.inscribed_radius = base.drive.radius;
+        cfg.global_inflation.inflation_radius = cfg
+            .global_inflation
+            .inflation_radius
+            .max(base.drive.radius);
+        let global = Costmap::from_grid(&grid, cfg.global_inflation)?;
+        Ok(Self {
+            grid: Arc::new(grid),
+            global: Arc::new(global),
+            topo: Arc::new(topo),
+            base,
+            cfg,
+        })
+    }
+
+    /// The local costmap's inflation.
+    pub fn local_inflation(&self) -> InflationParams {
+        let r = self.base.drive.radius + self.cfg.footprint_padding;
+        InflationParams {
+            inscribed_radius: r,
+            inflation_radius: self.cfg.local_inflation_radius.max(r),
+            cost_scaling_factor: self.cfg.local_cost_scaling,
+            unknown_is_lethal: false,
+        }
+    }
+}
+
+/// Who commanded a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Driver {
+    /// The navigation stack.
+    Nominal,
+    /// A learned recovery policy.
+    Recovery,
+    /// The human operator (teleoperation).
+    Teleop,
+}
+
+/// One step of the true trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TracePoint {
+    /// Time, s.
+    pub t: f64,
+    /// True pose.
+    pub x: f64,
+    /// True pose.
+    pub y: f64,
+    /// True heading.
+    pub theta: f64,
+    /// Who drove.
+    pub driver: Driver,
+    /// Edge index in the route.
+    pub leg: usize,
+}
+
+/// State of the navigation stack.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum NavMode {
+    /// Following the global path with the DWA.
+    Following,
+    /// Within the goal tolerance: turning to the goal's yaw.
+    RotateToGoal,
+    /// `move_base`'s rotate recovery; angle left to turn (rad).
+    RotateRecovery(f64),
+    /// Another controller drives (recovery policy, teleoperation).
+    External,
+    /// Route finished or timed out.
+    Done,
+}
+
+/// A teleoperated demonstration: the robot's features before each command and
+/// the command, with the true path (for figures).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NavDemonstration {
+    /// Edge (skill) it was given on.
+    pub skill: String,
+    /// Stacked virtual-scan window before each command (oldest scan first).
+    pub features: Vec<Vec<f64>>,
+    /// Commands `(v, ω)`.
+    pub commands: Vec<[f64; 2]>,
+    /// True positions along the demonstration.
+    pub path: Vec<(f64, f64)>,
+    /// Whether the demonstration reached the edge's goal.
+    pub reached: bool,
+}
+
+/// The simulated Scitos world.
+#[derive(Debug, Clone)]
+pub struct ScitosWorld {
+    env: NavEnv,
+    /// The base (true state, odometry).
+    pub base: DiffDrive,
+    laser: FrontLaser,
+    dwa: Dwa,
+    seed: u64,
+    draws: u64,
+    route: Vec<String>,
+    leg: usize,
+    path: Vec<(f64, f64)>,
+    path_idx: usize,
+    marks: VecDeque<Vec<(f64, f64)>>,
+    local: Costmap,
+    vscans: VecDeque<Vec<f64>>,
+    time: f64,
+    leg_start: f64,
+    mode: NavMode,
+    no_plan_since: Option<f64>,
+    osc_ref: (f64, f64, f64),
+    /// The true trajectory.
+    pub trace: Vec<TracePoint>,
+    finished: bool,
+    succeeded: bool,
+    /// Steps the bumper stopped the base.
+    pub collisions: usize,
+    /// Rotate recoveries run by the stack.
+    pub recoveries_run: usize,
+    onset: Option<f64>,
+}
+
+impl ScitosWorld {
+    /// A world driving `route` (node names, at least two) from near its first
+    /// node; `seed` drives every noise source.
+    pub fn new(env: &NavEnv, route: &[String], seed: u64) -> Result<Self, ScitosError> {
+        if route.len() < 2 {
+            return Err(ScitosError::Config("a route needs two nodes".into()));
+        }
+        for w in route.windows(2) {
+            let full = env.topo.route(&w[0], &w[1])?;
+            if full.len() != 2 {
+                return Err(ScitosError::Config(format!(
+                    "no edge {} -> {} in the topological map",
+                    w[0], w[1]
+                )));
+            }
+        }
+        let mut rng = StdRng::seed_from_u64(seed);
+        let start = env.topo.node(&route[0])?;
+        let (sp, sa) = env.cfg.start_noise;
+        let nrm = |s: f64, rng: &mut StdRng| {
+            Normal::new(0.0, s.max(1e-12))
+                .map(|d| d.sample(rng))
+                .unwrap_or(0.0)
+        };
+        let x = start.x + nrm(sp, &mut rng);
+        let y = start.y + nrm(sp, &mut rng);
+        let th = start.yaw + nrm(sa, &mut rng);
+        let mut base = DiffDrive::new(env.base.drive, x, y, th).map_err(ScitosError::Config)?;
+        base.noise = env.cfg.odometry_noise;
+        let cfg = env.cfg;
+        let local = Costmap::from_grid(
+            &OccupancyGrid::new(1, 1, env.grid.geometry.resolution, [0.0; 3], 0),
+            env.local_inflation(),
+        )?;
+        let mut w = Self {
+            env: env.clone(),
+            base,
+            laser: FrontLaser {
+                params: cfg.laser,
+                offset: env.base.laser_offset,
+            },
+            dwa: Dwa {
+                params: cfg.dwa,
+                limits: env.base.drive,
+            },
+            seed,
+            draws: 0,
+            route: route.to_vec(),
+            leg: 0,
+            path: Vec::new(),
+            path_idx: 0,
+            marks: VecDeque::new(),
+            local,
+            vscans: VecDeque::new(),
+            time: 0.0,
+            leg_start: 0.0,
+            mode: NavMode::Following,
+            no_plan_since: None,
+            osc_ref: (x, y, 0.0),
+            trace: Vec::new(),
+            finished: false,
+            succeeded: false,
+            collisions: 0,
+            recoveries_run: 0,
+            onset: None,
+        };
+        w.sense()?;
+        w.replan();
+        Ok(w)
+    }
+
+    /// The shared environment.
+    pub fn env(&self) -> &NavEnv {
+        &self.env
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Time since the current edge started, s.
+    pub fn leg_time(&self) -> f64 {
+        self.time - self.leg_start
+    }
+
+    /// Index of the current edge.
+    pub fn leg(&self) -> usize {
+        self.leg
+    }
+
+    /// Whether the route ended (reached or timed out).
+    pub fn finished(&self) -> bool {
+        self.finished
+    }
+
+    /// Current edge label `from->to`.
+    pub fn skill(&self) -> String {
+        let i = self.leg.min(self.route.len() - 2);
+        format!("{}->{}", self.route[i], self.route[i + 1])
+    }
+
+    /// Goal pose `(x, y, yaw)` of the current edge.
+    pub fn leg_goal(&self) -> (f64, f64, f64) {
+        let i = (self.leg + 1).min(self.route.len() - 1);
+        match self.env.topo.node(&self.route[i]) {
+            Ok(n) => (n.x, n.y, n.yaw),
+            Err(_) => (self.base.state.x, self.base.state.y, self.base.state.theta),
+        }
+    }
+
+    /// True pose.
+    pub fn true_pose(&self) -> (f64, f64, f64) {
+        let s = self.base.state;
+        (s.x, s.y, s.theta)
+    }
+
+    /// Believed (odometry) pose.
+    pub fn believed_pose(&self) -> (f64, f64, f64) {
+        self.base.odometry
+    }
+
+    /// The navigation stack's mode.
+    pub fn mode(&self) -> NavMode {
+        self.mode
+    }
+
+    /// The local costmap.
+    pub fn local_costmap(&self) -> &Costmap {
+        &self.local
+    }
+
+    /// The current global path.
+    pub fn global_path(&self) -> &[(f64, f64)] {
+        &self.path
+    }
+
+    /// Number of virtual scans per feature row.
+    pub fn n_rays(&self) -> usize {
+        self.env.cfg.virtual_laser.n_rays
+    }
+
+    /// The last `window` virtual scans stacked (oldest first); `None` until
+    /// `window` scans exist.
+    pub fn features(&self, window: usize) -> Option<Vec<f64>> {
+        if window == 0 || self.vscans.len() < window {
+            return None;
+        }
+        let skip = self.vscans.len() - window;
+        Some(self.vscans.iter().skip(skip).flatten().copied().collect())
+    }
+
+    /// Ground truth for evaluations: is the navigation stack failing now (in its
+    /// rotate recovery, without an admissible command for a second, or not
+    /// translating for four seconds away from the goal)?
+    pub fn failing(&self) -> bool {
+        match self.mode {
+            NavMode::RotateRecovery(_) => true,
+            NavMode::Following => {
+                self.no_plan_since.is_some_and(|t| self.time - t >= 1.0)
+                    || self.time - self.osc_ref.2 >= 4.0
+            }
+            _ => false,
+        }
+    }
+
+    /// Ground truth: when the stack first failed on the current edge (`None`:
+    /// not yet). A failure stays until the edge is done.
+    pub fn failure_onset(&self) -> Option<f64> {
+        self.onset
+    }
+
+    /// Drive one step with an external command (recovery policy or operator).
+    pub fn drive(&mut self, v: f64, w: f64, driver: Driver) -> Option<Sample> {
+        if self.finished {
+            return None;
+        }
+        self.mode = NavMode::External;
+        self.apply(v, w, driver)
+    }
+
+    /// Hand control back to the navigation stack (replans from here).
+    pub fn resume(&mut self) {
+        if !self.finished {
+            self.mode = NavMode::Following;
+            self.no_plan_since = None;
+            let (x, y, _) = self.believed_pose();
+            self.osc_ref = (x, y, self.time);
+            self.replan();
+        }
+    }
+
+    /// A fresh generator for the next draw (the world stays `Clone`: rand's
+    /// `StdRng` is not, so every draw reseeds from `(seed, counter)`).
+    fn step_rng(&mut self) -> StdRng {
+        self.draws += 1;
+        StdRng::seed_from_u64(splitmix64(self.seed ^ splitmix64(self.draws)))
+    }
+
+    fn replan(&mut self) {
+        let (x, y, _) = self.believed_pose();
+        let (gx, gy, _) = self.leg_goal();
+        self.path = plan_path(&self.env.global, (x, y), (gx, gy)).unwrap_or_default();
+        self.path_idx = 0;
+    }
+
+    fn sense(&mut self) -> Result<(), ScitosError> {
+        let (tx, ty, tt) = self.true_pose();
+        let mut rng = self.step_rng();
+        let ranges = self.laser.scan(&self.env.grid, tx, ty, tt, &mut rng);
+        let (bx, by, bt) = self.believed_pose();
+        let pts = self.laser.points(&ranges, bx, by, bt);
+        self.marks.push_back(pts);
+        while self.marks.len() > self.env.cfg.persistence {
+            self.marks.pop_front();
+        }
+        // Rolling window aligned with the global grid.
+        let g = self.env.grid.geometry;
+        let n = ((self.env.cfg.local_window / g.resolution).round() as usize).max(2);
+        let ox = ((bx - g.origin[0]) / g.resolution).floor() - (n / 2) as f64;
+        let oy = ((by - g.origin[1]) / g.resolution).floor() - (n / 2) as f64;
+        let origin = [
+            g.origin[0] + ox * g.resolution,
+            g.origin[1] + oy * g.resolution,
+            0.0,
+        ];
+        let mut og = OccupancyGrid::new(n, n, g.resolution, origin, 0);
+        for scan in &self.marks {
+            for &(px, py) in scan {
+                if let Some((ix, iy)) = og.geometry.world_to_cell(px, py) {
+                    og.set(ix, iy, 100);
+                }
+            }
+        }
+        self.local = Costmap::from_grid(&og, self.env.local_inflation())?;
+        let vs = self.env.cfg.virtual_laser.scan(&self.local, bx, by, bt);
+        self.vscans.push_back(vs);
+        while self.vscans.len() > self.env.cfg.feature_history {
+            self.vscans.pop_front();
+        }
+        Ok(())
+    }
+
+    fn apply(&mut self, v: f64, w: f64, driver: Driver) -> Option<Sample> {
+        let dt = self.env.cfg.dt;
+        let mut rng = self.step_rng();
+        let r = self.base.step(&self.env.grid, v, w, dt, &mut rng);
+        if r.collided {
+            self.collisions += 1;
+        }
+        self.time += dt;
+        if self.sense().is_err() {
+            self.finished = true;
+            return None;
+        }
+        let (x, y, theta) = self.true_pose();
+        self.trace.push(TracePoint {
+            t: self.time,
+            x,
+            y,
+            theta,
+            driver,
+            leg: self.leg,
+        });
+        if self.onset.is_none() && self.failing() {
+            self.onset = Some(self.time);
+        }
+        let skill = self.skill();
+        // Edge done?
+        let (bx, by, bt) = self.believed_pose();
+        let (gx, gy, gyaw) = self.leg_goal();
+        let c = &self.env.cfg;
+        if (bx - gx).hypot(by - gy) <= c.xy_goal_tolerance
+            && wrap_angle(gyaw - bt).abs() <= c.yaw_goal_tolerance
+        {
+            self.next_leg();
+        } else if self.leg_time() > c.leg_timeout {
+            self.finished = true;
+            self.mode = NavMode::Done;
+        }
+        Some(Sample {
+            time: self.time,
+            skill,
+            values: self.vscans.back().cloned().unwrap_or_default(),
+        })
+    }
+
+    fn next_leg(&mut self) {
+        self.leg += 1;
+        if self.leg + 1 >= self.route.len() {
+            self.finished = true;
+            self.succeeded = true;
+            self.mode = NavMode::Done;
+            return;
+        }
+        // Localisation at the waypoint: odometry is reset to the true pose.
+        self.base.odometry = self.true_pose();
+        self.leg_start = self.time;
+        self.onset = None;
+        self.resume();
+    }
+
+    /// The stack's command for this step (and its mode transitions).
+    fn nominal_command(&mut self) -> (f64, f64) {
+        let c = self.env.cfg;
+        if self.mode == NavMode::External {
+            self.resume();
+        }
+        let (x, y, th) = self.believed_pose();
+        let (gx, gy, gyaw) = self.leg_goal();
+        if let NavMode::RotateRecovery(left) = self.mode {
+            let left = left - self.base.state.w.abs() * c.dt;
+            if left <= 0.0 {
+                self.resume();
+            } else {
+                self.mode = NavMode::RotateRecovery(left);
+                return (0.0, c.rotate_recovery_speed);
+            }
+        }
+        if self.mode == NavMode::Following && (x - gx).hypot(y - gy) <= c.xy_goal_tolerance {
+            self.mode = NavMode::RotateToGoal;
+        }
+        if self.mode == NavMode::RotateToGoal {
+            let err = wrap_angle(gyaw - th);
+            let wmax = self.env.base.drive.w_max;
+            let w = (1.5 * err).clamp(-wmax, wmax);
+            let w = if w.abs() < 0.3 { 0.3 * err.signum() } else { w };
+            return (0.0, w);
+        }
+        // Oscillation bookkeeping.
+        if (x - self.osc_ref.0).hypot(y - self.osc_ref.1) >= c.oscillation_distance {
+            self.osc_ref = (x, y, self.time);
+        }
+        if self.path.is_empty() {
+            self.replan();
+        }
+        let cmd = if self.path.is_empty() {
+            None
+        } else {
+            let (local_goal, near) = self.local_goal(x, y);
+            self.dwa
+                .plan(&self.local, (x, y, th), (self.base.state.v, self.base.state.w), &near, local_goal)
+                .command
+        };
+        let cmd = match cmd {
+            Some(c) => {
+                self.no_plan_since = None;
+                c
+            }
+            None => {
+                self.no_plan_since.get_or_insert(self.time);
+                (0.0, 0.0)
+            }
+        };
+        let patience = self
+            .no_plan_since
+            .is_some_and(|t| self.time - t >= c.controller_patience);
+        if patience || self.time - self.osc_ref.2 >= c.oscillation_timeout {
+            self.recoveries_run += 1;
+            self.mode = NavMode::RotateRecovery(std::f64::consts::TAU);
+            self.no_plan_since = None;
+            self.osc_ref = (x, y, self.time);
+        }
+        cmd
+    }
+
+    /// The local goal `lookahead` ahead along the path and the path points near
+    /// the robot (for the path-distance term).
+    fn local_goal(&mut self, x: f64, y: f64) -> ((f64, f64), Vec<(f64, f64)>) {
+        let p = &self.path;
+        // Closest point, searched forward from the last one (no going back).
+        let mut best = self.path_idx;
+        let mut bd = f64::INFINITY;
+        for (i, q) in p.iter().enumerate().skip(self.path_idx).take(80) {
+            let d = (q.0 - x).hypot(q.1 - y);
+            if d < bd {
+                bd = d;
+                best = i;
+            }
+        }
+        self.path_idx = best;
+        let mut len = 0.0;
+        let mut j = best;
+        while j + 1 < p.len() && len < self.env.cfg.lookahead {
+            len += (p[j + 1].0 - p[j].0).hypot(p[j + 1].1 - p[j].1);
+            j += 1;
+        }
+        (p[j], p[best..=j].to_vec())
+    }
+}
+
+/// SplitMix64 finaliser (Steele, Lea & Flood 2014), to decorrelate seeds.
+pub fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+impl World for ScitosWorld {
+    type Demonstration = NavDemonstration;
+
+    fn step(&mut self) -> Option<Sample> {
+        if self.finished {
+            return None;
+        }
+        let (v, w) = self.nominal_command();
+        self.apply(v, w, Driver::Nominal)
+    }
+
+    fn succeeded(&self) -> bool {
+        self.succeeded
+    }
+}
