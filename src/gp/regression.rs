@@ -616,6 +616,17 @@ impl<K: Kernel> GpRegression<K> {
         }
     }
 
+    /// Leave-one-out latent variances at the training inputs, normalised scale:
+    /// `1 / [K_y⁻¹]_ii − σ_n²` (GPML Eq. 5.12: the LOO predictive variance of
+    /// `y_i` is `1 / [K_y⁻¹]_ii`), from the stored factorisation.
+    pub fn loo_variances(&self) -> Vec<f64> {
+        let inv = self.chol.inverse();
+        let s2 = self.params.noise_std * self.params.noise_std;
+        (0..inv.nrows())
+            .map(|i| (1.0 / inv[(i, i)] - s2).max(0.0))
+            .collect()
+    }
+
     /// Whether a normalised latent variance is below the threshold τ.
     pub fn is_confident(&self, variance: f64) -> bool {
         variance < self.params.variance_threshold

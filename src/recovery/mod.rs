@@ -15,6 +15,7 @@
 //! world that offers it.
 
 pub mod human;
+pub mod nav_gp;
 pub mod reverse;
 
 pub use human::{HumanInteraction, Teachable};

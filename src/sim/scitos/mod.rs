@@ -23,6 +23,7 @@
 //! paper come out of the stack (see [`world`] for the mechanism).
 
 pub mod dwa;
+pub mod experiment;
 pub mod laser;
 pub mod operator;
 pub mod planner;

@@ -1,0 +1,674 @@
+//! Navigation recovery learned from demonstrations (Del Duchetto, Kucukyilmaz,
+//! Iocchi & Hanheide, RA-L 2018) behind the shared anomaly interface:
+//!
+//! * [`GpFailureDetector`] — a [`Detector`]: binary GP classification (Laplace,
+//!   linear kernel, [`crate::gp::GpClassifier`]) of the stacked virtual-scan
+//!   window; it fires when the predicted failure probability exceeds 0.78 (the
+//!   authors' threshold). Every failure the operator signals adds positive
+//!   windows (at the signal and up to `positive_span` before it) and negative
+//!   windows from the nominal part of the edge (`negative_gap` or more before
+//!   it); every rejected detection adds a negative ([`Detector::learn`]).
+//!   Inputs are standardised with the training set's mean and deviation; the
+//!   kernel is `1 + s² x·x'/D` with `s` chosen from {0.3, 1, 3, 10} by the
+//!   Laplace evidence (GPML Eq. 3.32).
+//! * [`NavGpRecovery`] — a [`RecoveryPolicy`] over [`ScitosWorld`]: per place
+//!   (topological edge), GP regression with a squared-exponential kernel from
+//!   the window to `(v, ω)`, length-scale, signal and noise by maximising the
+//!   marginal likelihood ([`crate::gp::GpRegression`]). It drives step by step
+//!   while the normalised predictive variance stays below τ (0.03); when it rises
+//!   above τ before the robot made progress, it asks the operator for a
+//!   demonstration ([`Human::demonstrate`]), which joins the training set (or
+//!   escalates when asking is off). After progress it hands control back to the
+//!   navigation stack.
+//! * [`PlaceDiagnoser`] — one failure kind per place: the label is the place
+//!   ([`place_of`] the edge: both directions of a door are one place).
+
+use crate::anomaly::{
+    Anomaly, AnomalySource, Attempt, Detector, Diagnoser, Diagnosis, Human, Nature, Observation,
+    Outcome, RecoveryPolicy,
+};
+use crate::gp::{GpClassifier, GpClassifierParams, GpError, GpRegression, GpRegressionParams, Linear, SquaredExponential};
+use crate::sim::scitos::{Driver, NavDemonstration, ScitosWorld};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, VecDeque};
+
+/// Parameters of the failure detector.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DetectorParams {
+    /// Scans per window (paper: 10 for doors, 20 for corners).
+    pub window: usize,
+    /// Probability threshold (0.78).
+    pub threshold: f64,
+    /// Positive windows are taken up to this long before a signalled failure, s (1.5).
+    pub positive_span: f64,
+    /// Spacing of positive windows, s (0.5).
+    pub positive_every: f64,
+    /// Negative windows end this long before a signalled failure, s (4.5: the
+    /// operator's 3 s window plus the longest reaction time and a margin).
+    pub negative_gap: f64,
+    /// Spacing of negative windows, s (0.5).
+    pub negative_every: f64,
+    /// Minimum time between two alarms, s (1).
+    pub cooldown: f64,
+}
+
+impl Default for DetectorParams {
+    fn default() -> Self {
+        Self {
+            window: 10,
+            threshold: 0.78,
+            positive_span: 1.5,
+            positive_every: 0.5,
+            negative_gap: 4.5,
+            negative_every: 0.5,
+            cooldown: 1.0,
+        }
+    }
+}
+
+impl DetectorParams {
+    /// Validate.
+    pub fn check(&self) -> Result<(), GpError> {
+        let bad = |name, value, reason| Err(GpError::InvalidParam { name, value, reason });
+        if self.window == 0 {
+            return bad("window", 0.0, "must be >= 1");
+        }
+        if !(self.threshold > 0.0 && self.threshold < 1.0) {
+            return bad("threshold", self.threshold, "must be in (0, 1)");
+        }
+        if !(self.positive_every > 0.0 && self.negative_every > 0.0) {
+            return bad("positive_every", self.positive_every, "spacings must be > 0");
+        }
+        Ok(())
+    }
+}
+
+/// A fitted classifier with its input standardisation.
+#[derive(Debug, Clone)]
+struct FittedClassifier {
+    clf: GpClassifier<Linear>,
+    mean: Vec<f64>,
+    std: Vec<f64>,
+}
+
+impl FittedClassifier {
+    fn proba(&self, x: &[f64]) -> Option<f64> {
+        let z: Vec<f64> = x
+            .iter()
+            .zip(&self.mean)
+            .zip(&self.std)
+            .map(|((v, m), s)| (v - m) / s)
+            .collect();
+        self.clf.predict_proba(&[z]).ok()?.first().copied()
+    }
+}
+
+/// The GP failure detector.
+#[derive(Debug, Clone)]
+pub struct GpFailureDetector {
+    /// Parameters.
+    pub params: DetectorParams,
+    history: VecDeque<(f64, String, Vec<f64>)>,
+    positives: Vec<Vec<f64>>,
+    negatives: Vec<Vec<f64>>,
+    model: Option<FittedClassifier>,
+    last_alarm: f64,
+    /// Failure observations learned (signalled or confirmed failures).
+    pub failures_learned: usize,
+}
+
+impl GpFailureDetector {
+    /// An untrained detector (it never fires until it has both classes).
+    pub fn new(params: DetectorParams) -> Result<Self, GpError> {
+        params.check()?;
+        Ok(Self {
+            params,
+            history: VecDeque::new(),
+            positives: Vec::new(),
+            negatives: Vec::new(),
+            model: None,
+            last_alarm: f64::NEG_INFINITY,
+            failures_learned: 0,
+        })
+    }
+
+    /// Positive and negative training windows.
+    pub fn training_counts(&self) -> (usize, usize) {
+        (self.positives.len(), self.negatives.len())
+    }
+
+    /// Stacked window ending at history index `end` (inclusive), same skill.
+    fn window_at(hist: &[(f64, &str, &[f64])], end: usize, w: usize) -> Option<Vec<f64>> {
+        if end + 1 < w {
+            return None;
+        }
+        let skill = hist[end].1;
+        let rows = &hist[end + 1 - w..=end];
+        if rows.iter().any(|r| r.1 != skill) {
+            return None;
+        }
+        Some(rows.iter().flat_map(|r| r.2.iter().copied()).collect())
+    }
+
+    /// Add the windows of one edge execution `(time, skill, scan)` in which a
+    /// failure was signalled at `failure_time` (or none: `None`, a nominal run).
+    /// Does not refit; call [`fit`](Self::fit).
+    pub fn add_execution(&mut self, hist: &[(f64, &str, &[f64])], failure_time: Option<f64>) {
+        let p = self.params;
+        let w = p.window;
+        let mut next_neg = f64::NEG_INFINITY;
+        let neg_end = failure_time.map_or(f64::INFINITY, |t| t - p.negative_gap);
+        for i in 0..hist.len() {
+            let t = hist[i].0;
+            if t <= neg_end && t >= next_neg {
+                if let Some(f) = Self::window_at(hist, i, w) {
+                    self.negatives.push(f);
+                    next_neg = t + p.negative_every - 1e-9;
+                }
+            }
+        }
+        if let Some(tf) = failure_time {
+            self.failures_learned += 1;
+            let mut k = 0.0;
+            while k <= p.positive_span + 1e-9 {
+                let target = tf - k;
+                if let Some(i) = hist.iter().rposition(|h| h.0 <= target + 1e-9) {
+                    if let Some(f) = Self::window_at(hist, i, w) {
+                        self.positives.push(f);
+                    }
+                }
+                k += p.positive_every;
+            }
+        }
+    }
+
+    /// Add one labelled window.
+    pub fn add_window(&mut self, features: Vec<f64>, failure: bool) {
+        if failure {
+            self.positives.push(features);
+        } else {
+            self.negatives.push(features);
+        }
+    }
+
+    /// Refit the classifier on every window learned (needs both classes).
+    pub fn fit(&mut self) -> Result<bool, GpError> {
+        if self.positives.is_empty() || self.negatives.is_empty() {
+            self.model = None;
+            return Ok(false);
+        }
+        let x: Vec<&Vec<f64>> = self.positives.iter().chain(&self.negatives).collect();
+        let y: Vec<bool> = (0..x.len()).map(|i| i < self.positives.len()).collect();
+        let d = x[0].len();
+        let n = x.len() as f64;
+        let mut mean = vec![0.0; d];
+        for r in &x {
+            for (m, v) in mean.iter_mut().zip(r.iter()) {
+                *m += v / n;
+            }
+        }
+        let mut std = vec![0.0; d];
+        for r in &x {
+            for j in 0..d {
+                std[j] += (r[j] - mean[j]).powi(2) / n;
+            }
+        }
+        for s in &mut std {
+            *s = if s.sqrt() > 1e-6 { s.sqrt() } else { 1.0 };
+        }
+        let z: Vec<Vec<f64>> = x
+            .iter()
+            .map(|r| (0..d).map(|j| (r[j] - mean[j]) / std[j]).collect())
+            .collect();
+        // Kernel scale by type-II maximum likelihood over a grid (GPML Eq. 3.32,
+        // the Laplace approximation's evidence).
+        let mut best: Option<GpClassifier<Linear>> = None;
+        for scale in [0.3, 1.0, 3.0, 10.0] {
+            let kernel = Linear::new(1.0, scale / (d as f64).sqrt());
+            let clf = GpClassifierParams::new(kernel)
+                .threshold(self.params.threshold)
+                .fit(&z, &y)?;
+            if best
+                .as_ref()
+                .is_none_or(|b| clf.log_marginal_likelihood() > b.log_marginal_likelihood())
+            {
+                best = Some(clf);
+            }
+        }
+        let clf = best.ok_or_else(|| GpError::InvalidData("no classifier fitted".into()))?;
+        self.model = Some(FittedClassifier { clf, mean, std });
+        Ok(true)
+    }
+
+    /// Failure probability of a window (`None` while untrained).
+    pub fn probability(&self, features: &[f64]) -> Option<f64> {
+        self.model.as_ref()?.proba(features)
+    }
+
+    fn current_window(&self) -> Option<Vec<f64>> {
+        let h: Vec<(f64, &str, &[f64])> = self
+            .history
+            .iter()
+            .map(|(t, s, v)| (*t, s.as_str(), v.as_slice()))
+            .collect();
+        Self::window_at(&h, h.len().checked_sub(1)?, self.params.window)
+    }
+}
+
+impl Detector for GpFailureDetector {
+    fn observe(&mut self, obs: Observation<'_>) -> Option<Anomaly> {
+        // Keep the current edge's history (for the windows the operator labels).
+        if self.history.back().is_some_and(|h| h.1 != obs.skill) {
+            self.history.clear();
+        }
+        self.history
+            .push_back((obs.time, obs.skill.to_string(), obs.values.to_vec()));
+        while self.history.len() > 1200 {
+            self.history.pop_front();
+        }
+        let f = self.current_window()?;
+        let p = self.probability(&f)?;
+        let thr = self.params.threshold;
+        if p <= thr || obs.time - self.last_alarm < self.params.cooldown {
+            return None;
+        }
+        self.last_alarm = obs.time;
+        let w = self.params.window;
+        let skill_start = self.history.front().map_or(obs.time, |h| h.0);
+        Some(Anomaly {
+            time: obs.time,
+            skill: obs.skill.to_string(),
+            skill_time: obs.time - skill_start,
+            score: p,
+            threshold: thr,
+            margin: thr - p,
+            columns: (0..obs.values.len()).map(|i| format!("ray{i}")).collect(),
+            window: self
+                .history
+                .iter()
+                .skip(self.history.len() - w)
+                .map(|h| h.2.clone())
+                .collect(),
+            source: AnomalySource::Detector,
+        })
+    }
+
+    fn reset(&mut self) {
+        self.history.clear();
+        self.last_alarm = f64::NEG_INFINITY;
+    }
+
+    fn learn(&mut self, anomaly: &Anomaly, real: bool) {
+        if real {
+            let history = std::mem::take(&mut self.history);
+            let h: Vec<(f64, &str, &[f64])> = history
+                .iter()
+                .map(|(t, s, v)| (*t, s.as_str(), v.as_slice()))
+                .collect();
+            self.add_execution(&h, Some(anomaly.time));
+            drop(h);
+            self.history = history;
+        } else if anomaly.window.len() == self.params.window {
+            self.add_window(anomaly.window.concat(), false);
+        }
+        // A failed refit keeps the previous model; the next example retries.
+        let _ = self.fit();
+    }
+}
+
+/// One failure kind per place: the diagnosis is the edge (persistent: the
+/// robot must change its motion there).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PlaceDiagnoser;
+
+impl Diagnoser for PlaceDiagnoser {
+    fn diagnose(&self, anomaly: &Anomaly) -> Diagnosis {
+        Diagnosis::new(place_of(&anomaly.skill), 1.0, Nature::Persistent)
+    }
+}
+
+/// The place of an edge `a->b`: its two ends, sorted, `a-b` (both directions
+/// of a door are one place; the scans tell the directions apart).
+pub fn place_of(skill: &str) -> String {
+    let mut ends: Vec<&str> = skill.split("->").collect();
+    ends.sort_unstable();
+    ends.join("-")
+}
+
+/// Parameters of the GP recovery policy.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NavGpParams {
+    /// Scans per window (10 doors, 20 corners).
+    pub window: usize,
+    /// Variance threshold τ on normalised outputs (0.03).
+    pub tau: f64,
+    /// Keep every `stride`-th step of a demonstration for training (3).
+    pub stride: usize,
+    /// Longest autonomous recovery, steps (400 = 40 s).
+    pub max_steps: usize,
+    /// Steps of near-zero command after which the recovery hands back (10).
+    pub settle_steps: usize,
+    /// Distance driven before a variance rise hands back instead of asking, m (0.3).
+    pub min_progress: f64,
+    /// Ask the operator for a demonstration when unsure (else escalate).
+    pub ask_human: bool,
+    /// L-BFGS iterations of the marginal-likelihood maximisation (60).
+    pub max_iters: u64,
+    /// Quantile of the leave-one-out variances for [`effective_tau`] (0.95).
+    pub tau_quantile: f64,
+}
+
+impl Default for NavGpParams {
+    fn default() -> Self {
+        Self {
+            window: 10,
+            tau: 0.03,
+            stride: 3,
+            max_steps: 400,
+            settle_steps: 10,
+            min_progress: 0.3,
+            ask_human: true,
+            max_iters: 60,
+            tau_quantile: 0.95,
+        }
+    }
+}
+
+/// Demonstrations and the fitted regressor of one place.
+#[derive(Debug, Clone, Default)]
+pub struct PlaceModel {
+    /// Demonstrations, in the order given.
+    pub demonstrations: Vec<NavDemonstration>,
+    /// The regressor (fitted on all demonstrations).
+    pub gp: Option<GpRegression<SquaredExponential>>,
+    /// Variance threshold in force for this place (see [`effective_tau`]).
+    pub tau: f64,
+}
+
+/// The variance threshold of a fitted regressor: the paper's τ, raised to the
+/// `tau_quantile` quantile of the regressor's leave-one-out latent variances at
+/// its own training inputs ([`GpRegression::loo_variances`]) when that is
+/// larger. With a human's command noise the evidence puts σ_n high, and the
+/// variance even at demonstrated states exceeds τ = 0.03; the threshold then
+/// means "as familiar as a demonstrated state would be, were it not in the
+/// training set". Computed from the training data only.
+pub fn effective_tau(gp: &GpRegression<SquaredExponential>, tau: f64, tau_quantile: f64) -> f64 {
+    let mut v = gp.loo_variances();
+    if v.is_empty() {
+        return tau;
+    }
+    v.sort_by(f64::total_cmp);
+    let i = ((v.len() - 1) as f64 * tau_quantile.clamp(0.0, 1.0)).round() as usize;
+    tau.max(v[i])
+}
+
+/// What the policy did, for reports.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct NavGpStats {
+    /// Autonomous recoveries started.
+    pub recoveries: usize,
+    /// Steps driven by the GP.
+    pub gp_steps: usize,
+    /// Demonstrations asked for.
+    pub demonstrations_asked: usize,
+    /// Escalations (variance above τ, not allowed to ask).
+    pub escalations: usize,
+    /// Paths driven by the GP (true positions), with their place.
+    pub recovered_paths: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+/// The GP recovery policy.
+#[derive(Debug, Clone, Default)]
+pub struct NavGpRecovery {
+    /// Parameters.
+    pub params: NavGpParams,
+    /// Per-place models.
+    pub places: BTreeMap<String, PlaceModel>,
+    /// Statistics.
+    pub stats: NavGpStats,
+}
+
+/// Median pairwise distance of (at most 200) rows: the starting length-scale.
+fn median_distance(x: &[Vec<f64>]) -> f64 {
+    let step = (x.len() / 200).max(1);
+    let rows: Vec<&Vec<f64>> = x.iter().step_by(step).collect();
+    let mut d = Vec::new();
+    for i in 0..rows.len() {
+        for j in i + 1..rows.len() {
+            let s: f64 = rows[i].iter().zip(rows[j]).map(|(a, b)| (a - b).powi(2)).sum();
+            d.push(s.sqrt());
+        }
+    }
+    if d.is_empty() {
+        return 1.0;
+    }
+    d.sort_by(f64::total_cmp);
+    d[d.len() / 2].max(1e-3)
+}
+
+impl NavGpRecovery {
+    /// Name in reports.
+    pub const NAME: &'static str = "nav_gp";
+
+    /// A policy without demonstrations.
+    pub fn new(params: NavGpParams) -> Self {
+        Self {
+            params,
+            ..Self::default()
+        }
+    }
+
+    /// Training rows of a set of demonstrations: the last `window` scans of each
+    /// recorded window, every `stride`-th step.
+    pub fn training_set(
+        demos: &[NavDemonstration],
+        window: usize,
+        stride: usize,
+        n_rays: usize,
+    ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        let mut x = Vec::new();
+        let mut y = Vec::new();
+        let take = window * n_rays;
+        for d in demos {
+            for (f, c) in d.features.iter().zip(&d.commands).step_by(stride.max(1)) {
+                if f.len() >= take {
+                    x.push(f[f.len() - take..].to_vec());
+                    y.push(c.to_vec());
+                }
+            }
+        }
+        (x, y)
+    }
+
+    /// Fit a regressor on demonstrations (ML-II from the median-distance
+    /// length-scale, σ_f = 1, σ_n = 0.1 on normalised outputs); returns it with
+    /// its [`effective_tau`].
+    pub fn fit_demonstrations(
+        &self,
+        demos: &[NavDemonstration],
+        n_rays: usize,
+    ) -> Result<(GpRegression<SquaredExponential>, f64), GpError> {
+        let (x, y) = Self::training_set(demos, self.params.window, self.params.stride, n_rays);
+        if x.len() < 2 {
+            return Err(GpError::InvalidData("fewer than two demonstration samples".into()));
+        }
+        let gp = GpRegressionParams::squared_exponential()
+            .length_scale(median_distance(&x))
+            .signal_std(1.0)
+            .noise_std(0.1)
+            .variance_threshold(self.params.tau)
+            .max_iters(self.params.max_iters)
+            .fit(&x, &y)?;
+        let tau = effective_tau(&gp, self.params.tau, self.params.tau_quantile);
+        Ok((gp, tau))
+    }
+
+    /// Add a demonstration for its place and refit that place's regressor.
+    pub fn add_demonstration(&mut self, demo: NavDemonstration, n_rays: usize) -> Result<(), GpError> {
+        let skill = place_of(&demo.skill);
+        let mut demos = self
+            .places
+            .get(&skill)
+            .map(|p| p.demonstrations.clone())
+            .unwrap_or_default();
+        demos.push(demo);
+        let (gp, tau) = self.fit_demonstrations(&demos, n_rays)?;
+        self.places.insert(
+            skill,
+            PlaceModel {
+                demonstrations: demos,
+                gp: Some(gp),
+                tau,
+            },
+        );
+        Ok(())
+    }
+
+    /// Replace a place's demonstrations and regressor.
+    pub fn set_place(
+        &mut self,
+        place: &str,
+        demos: Vec<NavDemonstration>,
+        gp: GpRegression<SquaredExponential>,
+        tau: f64,
+    ) {
+        self.places.insert(
+            place.to_string(),
+            PlaceModel {
+                demonstrations: demos,
+                gp: Some(gp),
+                tau,
+            },
+        );
+    }
+
+    fn ask(
+        &mut self,
+        world: &mut ScitosWorld,
+        human: &mut dyn Human<ScitosWorld>,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        why: String,
+    ) -> Attempt {
+        if !self.params.ask_human {
+            self.stats.escalations += 1;
+            return Attempt::Escalate { reason: why };
+        }
+        self.stats.demonstrations_asked += 1;
+        let n_rays = world.n_rays();
+        match human.demonstrate(world, anomaly, diagnosis) {
+            Some(demo) => {
+                let reached = demo.reached;
+                let steps = demo.commands.len();
+                if let Err(e) = self.add_demonstration(demo, n_rays) {
+                    return Attempt::Failed {
+                        action: format!("demonstration not learned: {e}"),
+                    };
+                }
+                world.resume();
+                if reached {
+                    Attempt::Resolved {
+                        action: format!("demonstration ({steps} steps; {why})"),
+                    }
+                } else {
+                    Attempt::Failed {
+                        action: format!("demonstration did not reach the goal ({why})"),
+                    }
+                }
+            }
+            None => Attempt::Escalate {
+                reason: format!("{why}; no demonstration given"),
+            },
+        }
+    }
+}
+
+impl RecoveryPolicy<ScitosWorld> for NavGpRecovery {
+    fn name(&self) -> &str {
+        Self::NAME
+    }
+
+    fn handles(&self, _diagnosis: &Diagnosis) -> bool {
+        true
+    }
+
+    fn recover(
+        &mut self,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        world: &mut ScitosWorld,
+        human: &mut dyn Human<ScitosWorld>,
+        _detector: &mut dyn Detector,
+    ) -> Attempt {
+        let p = self.params;
+        let place = diagnosis.label.clone();
+        let Some((gp, tau)) = self
+            .places
+            .get(&place)
+            .and_then(|m| m.gp.clone().map(|g| (g, m.tau)))
+        else {
+            return self.ask(world, human, anomaly, diagnosis, format!("no model for {place}"));
+        };
+        self.stats.recoveries += 1;
+        let leg = world.leg();
+        let (x0, y0, _) = world.true_pose();
+        let mut path = vec![(x0, y0)];
+        let mut driven = 0.0;
+        let mut settled = 0;
+        let mut result = None;
+        for step in 0..p.max_steps {
+            let Some(f) = world.features(p.window) else {
+                result = Some(Err("no feature window".to_string()));
+                break;
+            };
+            let Ok((mean, var)) = gp.predict_one(&f) else {
+                result = Some(Err("prediction failed".to_string()));
+                break;
+            };
+            if var >= tau {
+                result = Some(Err(format!(
+                    "variance {var:.3} > τ = {tau:.3} after {step} steps"
+                )));
+                break;
+            }
+            let (v, w) = (mean[0], mean[1]);
+            let before = world.true_pose();
+            world.drive(v, w, Driver::Recovery);
+            self.stats.gp_steps += 1;
+            let now = world.true_pose();
+            driven += (now.0 - before.0).hypot(now.1 - before.1);
+            path.push((now.0, now.1));
+            if world.leg() != leg || world.finished() {
+                result = Some(Ok(format!("GP reached the goal of {place} in {} steps", step + 1)));
+                break;
+            }
+            settled = if v.abs() < 0.03 && w.abs() < 0.05 { settled + 1 } else { 0 };
+            if settled >= p.settle_steps {
+                result = Some(Ok(format!("GP settled after {} steps; navigation resumes", step + 1)));
+                break;
+            }
+        }
+        self.stats.recovered_paths.push((place.clone(), path));
+        match result {
+            Some(Ok(action)) => {
+                world.resume();
+                Attempt::Resolved { action }
+            }
+            Some(Err(why)) if driven >= p.min_progress => {
+                world.resume();
+                Attempt::Resolved {
+                    action: format!("GP drove {driven:.2} m, then {why}; navigation resumes"),
+                }
+            }
+            Some(Err(why)) => self.ask(world, human, anomaly, diagnosis, why),
+            None => {
+                world.resume();
+                Attempt::Failed {
+                    action: format!("GP drove {} steps without finishing", p.max_steps),
+                }
+            }
+        }
+    }
+
+    fn learn(&mut self, _outcome: &Outcome) {}
+}

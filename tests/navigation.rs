@@ -1,0 +1,200 @@
+//! Navigation recovery on the simulated Scitos G5: the base from its URDF, the
+//! DWA's dynamic window and admissible velocities, the GP failure detector and
+//! seeded smoke runs of the door and corner scenarios through the supervisor.
+
+use spair::anomaly::{Anomaly, AnomalySource, Detector, Observation};
+use spair::nav::{Costmap, InflationParams, OccupancyGrid, TopoMap};
+use spair::recovery::nav_gp::{place_of, DetectorParams, GpFailureDetector};
+use spair::sim::diff_drive::DiffDriveParams;
+use spair::sim::scitos::dwa::{admissible, distance_to_collision, dynamic_window};
+use spair::sim::scitos::experiment::{learn_online, record_run, run_pair, ExperimentConfig, Scenario};
+use spair::anomaly::World;
+use spair::sim::scitos::{Dwa, DwaParams, NavEnv, NavLimits, ScitosBase, ScitosConfig};
+use std::path::PathBuf;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn lab_env() -> NavEnv {
+    let grid = OccupancyGrid::load(&repo().join("demos/maps/lab.yaml")).unwrap();
+    let topo = TopoMap::load(&repo().join("demos/maps/lab_topo.yaml")).unwrap();
+    let base = ScitosBase::from_urdf(&repo().join("robots/scitos.urdf"), NavLimits::default()).unwrap();
+    NavEnv::new(grid, topo, base, ScitosConfig::default()).unwrap()
+}
+
+#[test]
+fn base_limits_come_from_the_urdf() {
+    let b = ScitosBase::from_urdf(&repo().join("robots/scitos.urdf"), NavLimits::default()).unwrap();
+    assert!((b.wheel_radius - 0.095).abs() < 1e-12);
+    assert!((b.wheel_separation - 0.46).abs() < 1e-12);
+    assert!((b.drive.radius - 0.3).abs() < 1e-12);
+    assert_eq!(b.laser_offset, [0.26, 0.0]);
+    // 0.55 m/s navigation cap < 10.53 rad/s × 0.095 m wheel speed.
+    assert!((b.drive.v_range[1] - 0.55).abs() < 1e-12);
+    // A lower wheel limit caps the speed: 1 m/s navigation cap, wheel 10.53 × 0.095.
+    let fast = NavLimits { max_vel_x: 5.0, max_rot_vel: 50.0, ..NavLimits::default() };
+    let b = ScitosBase::from_urdf(&repo().join("robots/scitos.urdf"), fast).unwrap();
+    assert!((b.drive.v_range[1] - 10.53 * 0.095).abs() < 1e-9);
+    assert!((b.drive.w_max - 2.0 * 10.53 * 0.095 / 0.46).abs() < 1e-9);
+    // A URDF without wheels is refused with the file named.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("nowheels.urdf");
+    std::fs::write(&p, r#"<robot name="r"><link name="base_link"/></robot>"#).unwrap();
+    let e = ScitosBase::from_urdf(&p, NavLimits::default()).unwrap_err().to_string();
+    assert!(e.contains("nowheels.urdf") && e.contains("left_wheel_joint"), "{e}");
+}
+
+fn limits() -> DiffDriveParams {
+    DiffDriveParams { v_range: [-0.1, 0.55], w_max: 1.0, a_v: 1.0, a_w: 2.0, radius: 0.3 }
+}
+
+#[test]
+fn dynamic_window_respects_speed_and_acceleration_limits() {
+    let l = limits();
+    let (v, w) = dynamic_window(&l, 0.0, 0.3, 0.2, 0.1);
+    assert!((v[0] - 0.2).abs() < 1e-12 && (v[1] - 0.4).abs() < 1e-12, "{v:?}");
+    assert!((w[0] - 0.0).abs() < 1e-12 && (w[1] - 0.4).abs() < 1e-12, "{w:?}");
+    let (v, w) = dynamic_window(&l, 0.0, 0.5, 0.95, 0.1);
+    assert!((v[1] - 0.55).abs() < 1e-12 && (w[1] - 1.0).abs() < 1e-12);
+    let (v, _) = dynamic_window(&l, 0.0, 0.05, 0.0, 0.1);
+    assert_eq!(v[0], 0.0, "no reversing below min_vel_x = 0");
+    // Fox Eq. 14: v ≤ √(2 · dist · a).
+    assert!(admissible(0.4, 0.0, 0.08, 0.0, 1.0, 2.0)); // √0.16 = 0.4
+    assert!(!admissible(0.41, 0.0, 0.08, 0.0, 1.0, 2.0));
+    assert!(!admissible(0.0, 0.5, 0.0, 0.05, 1.0, 2.0)); // √0.2 < 0.5
+}
+
+/// A free 10 m × 4 m corridor with a wall across it at x = `wall`.
+fn wall_costmap(wall: f64) -> Costmap {
+    let mut g = OccupancyGrid::new(200, 80, 0.05, [0.0, 0.0, 0.0], 0);
+    let ix = (wall / 0.05) as usize;
+    for iy in 0..80 {
+        g.set(ix, iy, 100);
+        g.set(ix + 1, iy, 100);
+    }
+    let inf = InflationParams { inscribed_radius: 0.35, inflation_radius: 0.6, cost_scaling_factor: 10.0, unknown_is_lethal: false };
+    Costmap::from_grid(&g, inf).unwrap()
+}
+
+#[test]
+fn dwa_chooses_only_admissible_velocities() {
+    let dwa = Dwa { params: DwaParams::default(), limits: limits() };
+    let goal = (9.0, 2.0);
+    let path: Vec<(f64, f64)> = (0..90).map(|i| (1.0 + 0.1 * i as f64, 2.0)).collect();
+    for &(wall, x, v0) in &[(5.0, 1.0, 0.5), (5.0, 4.2, 0.4), (5.0, 4.5, 0.2), (5.0, 4.6, 0.0)] {
+        let cm = wall_costmap(wall);
+        let r = dwa.plan(&cm, (x, 2.0, 0.0), (v0, 0.0), &path, goal);
+        if let Some((v, w)) = r.command {
+            let (vr, wr) = dynamic_window(&limits(), 0.0, v0, 0.0, 0.1);
+            assert!(v >= vr[0] - 1e-12 && v <= vr[1] + 1e-12 && w >= wr[0] - 1e-12 && w <= wr[1] + 1e-12);
+            if let Some((d, a)) = distance_to_collision(&cm, (x, 2.0, 0.0), v, w, 1.7, 0.1) {
+                assert!(admissible(v, w, d, a, 1.0, 2.0), "wall {wall} x {x}: ({v}, {w}) at dist {d}");
+            }
+        }
+        assert!(r.admissible <= r.samples);
+    }
+    // Far from the wall the robot drives forward towards the goal.
+    let r = dwa.plan(&wall_costmap(8.0), (1.0, 2.0, 0.0), (0.3, 0.0), &path, goal);
+    let (v, _) = r.command.unwrap();
+    assert!(v > 0.3 && r.can_translate);
+    // Starting inside the inscribed zone (0.3 m from the wall face) nothing moves.
+    let r = dwa.plan(&wall_costmap(5.0), (4.7, 2.0, 0.0), (0.0, 0.0), &path, goal);
+    assert!(r.command.is_none() && !r.can_translate, "{r:?}");
+}
+
+#[test]
+fn detector_learns_from_failures_and_rejections() {
+    let params = DetectorParams { window: 3, ..DetectorParams::default() };
+    let mut det = GpFailureDetector::new(params).unwrap();
+    assert!(GpFailureDetector::new(DetectorParams { threshold: 1.5, ..params }).is_err());
+    // Nominal: scans change (the robot moves); failure: the scan freezes near a door.
+    let moving = |t: f64| vec![3.0 - 0.2 * (t % 5.0), 2.0, 1.0 + 0.1 * (t % 5.0)];
+    let stuck = vec![0.6, 2.0, 1.5];
+    let mut hist: Vec<(f64, String, Vec<f64>)> = Vec::new();
+    for i in 0..100 {
+        let t = i as f64 * 0.1;
+        hist.push((t, "a->b".into(), if t < 6.0 { moving(t) } else { stuck.clone() }));
+    }
+    let h: Vec<(f64, &str, &[f64])> = hist.iter().map(|(t, s, v)| (*t, s.as_str(), v.as_slice())).collect();
+    det.add_execution(&h, Some(9.9));
+    assert!(det.fit().unwrap());
+    let (pos, neg) = det.training_counts();
+    assert!(pos >= 3 && neg >= 5, "{pos} {neg}");
+    let fires = |det: &mut GpFailureDetector, scans: &[Vec<f64>]| {
+        det.reset();
+        let mut fired = false;
+        for (i, s) in scans.iter().enumerate() {
+            fired |= det.observe(Observation { time: i as f64 * 0.1, skill: "a->b", values: s }).is_some();
+        }
+        fired
+    };
+    assert!(fires(&mut det, &vec![stuck.clone(); 5]));
+    assert!(!fires(&mut det, &(0..20).map(|i| moving(i as f64 * 0.1)).collect::<Vec<_>>()));
+    // A rejected detection becomes a negative example.
+    let before = det.training_counts().1;
+    let a = Anomaly {
+        time: 1.0,
+        skill: "a->b".into(),
+        skill_time: 1.0,
+        score: 0.9,
+        threshold: 0.78,
+        margin: -0.12,
+        columns: vec![],
+        window: vec![vec![1.0, 1.0, 1.0]; 3],
+        source: AnomalySource::Detector,
+    };
+    det.learn(&a, false);
+    assert_eq!(det.training_counts().1, before + 1);
+    assert_eq!(place_of("w2->w1"), "w1-w2");
+}
+
+#[test]
+fn door_and_corner_failures_come_out_of_the_stack() {
+    let env = lab_env();
+    // Door w3 -> w4: the robot stops before the 0.8 m door and the operator signals it.
+    let a = record_run(&env, "w3", "w4", 0).unwrap();
+    let b = record_run(&env, "w3", "w4", 0).unwrap();
+    assert_eq!(a.notice, b.notice, "seeded runs are reproducible");
+    let t = a.notice.expect("the door run fails");
+    let w = a.snapshot.as_ref().unwrap();
+    let (_, y, _) = w.true_pose();
+    assert!(y < 9.6 && !a.succeeded, "stuck at the door, y = {y}, t = {t}");
+    // Corner w6 -> w5: starting 0.35 m from two walls the robot turns in place.
+    let c = record_run(&env, "w6", "w5", 0).unwrap();
+    let w = c.snapshot.as_ref().expect("the corner run fails");
+    assert!(w.recoveries_run >= 1, "rotate recovery ran");
+    let (x, y, _) = w.true_pose();
+    assert!((x - 0.5).hypot(y - 14.5) < 0.3, "still in the corner: ({x}, {y})");
+    // A plain edge succeeds.
+    let n = record_run(&env, "w2", "w3", 0).unwrap();
+    assert!(n.succeeded && n.notice.is_none());
+}
+
+#[test]
+fn smoke_experiment_and_online_learning() {
+    let env = lab_env();
+    let cfg = ExperimentConfig {
+        runs: 2,
+        train_sizes: vec![2],
+        demo_sizes: vec![2],
+        baseline: false,
+        max_run_factor: 4,
+        ..ExperimentConfig::paper(Scenario::Door, 3)
+    };
+    let pair = ("w3".to_string(), "w4".to_string());
+    let rep = run_pair(&env, &cfg, &pair, 1).unwrap();
+    assert_eq!(rep.test_failures, 2);
+    assert_eq!(rep.detection.len(), 1);
+    let d = &rep.detection[0];
+    assert!((0.0..=1.0).contains(&d.sensitivity) && (0.0..=1.0).contains(&d.precision));
+    assert_eq!(d.tp + d.missed, 2);
+    assert_eq!(rep.recovery.len(), 1);
+    assert!(rep.demonstrations_reached >= 1);
+    // The whole loop through the supervisor: the operator signals, the policy
+    // asks for a demonstration, the route completes.
+    let route: Vec<String> = vec!["w3".into(), "w4".into()];
+    let (laps, last) = learn_online(&env, &route, 1, 10, 5).unwrap();
+    assert!(laps[0].demonstrations >= 1, "{laps:?}");
+    assert!(laps[0].succeeded && last.succeeded(), "{laps:?}");
+}
