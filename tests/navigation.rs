@@ -2,13 +2,15 @@
 //! DWA's dynamic window and admissible velocities, the GP failure detector and
 //! seeded smoke runs of the door and corner scenarios through the supervisor.
 
+use spair::anomaly::World;
 use spair::anomaly::{Anomaly, AnomalySource, Detector, Observation};
 use spair::nav::{Costmap, InflationParams, OccupancyGrid, TopoMap};
 use spair::recovery::nav_gp::{place_of, DetectorParams, GpFailureDetector};
 use spair::sim::diff_drive::DiffDriveParams;
 use spair::sim::scitos::dwa::{admissible, distance_to_collision, dynamic_window};
-use spair::sim::scitos::experiment::{learn_online, record_run, run_pair, ExperimentConfig, Scenario};
-use spair::anomaly::World;
+use spair::sim::scitos::experiment::{
+    learn_online, record_run, run_pair, ExperimentConfig, Scenario,
+};
 use spair::sim::scitos::{Dwa, DwaParams, NavEnv, NavLimits, ScitosBase, ScitosConfig};
 use std::path::PathBuf;
 
@@ -19,13 +21,15 @@ fn repo() -> PathBuf {
 fn lab_env() -> NavEnv {
     let grid = OccupancyGrid::load(&repo().join("demos/maps/lab.yaml")).unwrap();
     let topo = TopoMap::load(&repo().join("demos/maps/lab_topo.yaml")).unwrap();
-    let base = ScitosBase::from_urdf(&repo().join("robots/scitos.urdf"), NavLimits::default()).unwrap();
+    let base =
+        ScitosBase::from_urdf(&repo().join("robots/scitos.urdf"), NavLimits::default()).unwrap();
     NavEnv::new(grid, topo, base, ScitosConfig::default()).unwrap()
 }
 
 #[test]
 fn base_limits_come_from_the_urdf() {
-    let b = ScitosBase::from_urdf(&repo().join("robots/scitos.urdf"), NavLimits::default()).unwrap();
+    let b =
+        ScitosBase::from_urdf(&repo().join("robots/scitos.urdf"), NavLimits::default()).unwrap();
     assert!((b.wheel_radius - 0.095).abs() < 1e-12);
     assert!((b.wheel_separation - 0.46).abs() < 1e-12);
     assert!((b.drive.radius - 0.3).abs() < 1e-12);
@@ -33,7 +37,11 @@ fn base_limits_come_from_the_urdf() {
     // 0.55 m/s navigation cap < 10.53 rad/s × 0.095 m wheel speed.
     assert!((b.drive.v_range[1] - 0.55).abs() < 1e-12);
     // A lower wheel limit caps the speed: 1 m/s navigation cap, wheel 10.53 × 0.095.
-    let fast = NavLimits { max_vel_x: 5.0, max_rot_vel: 50.0, ..NavLimits::default() };
+    let fast = NavLimits {
+        max_vel_x: 5.0,
+        max_rot_vel: 50.0,
+        ..NavLimits::default()
+    };
     let b = ScitosBase::from_urdf(&repo().join("robots/scitos.urdf"), fast).unwrap();
     assert!((b.drive.v_range[1] - 10.53 * 0.095).abs() < 1e-9);
     assert!((b.drive.w_max - 2.0 * 10.53 * 0.095 / 0.46).abs() < 1e-9);
@@ -41,20 +49,37 @@ fn base_limits_come_from_the_urdf() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("nowheels.urdf");
     std::fs::write(&p, r#"<robot name="r"><link name="base_link"/></robot>"#).unwrap();
-    let e = ScitosBase::from_urdf(&p, NavLimits::default()).unwrap_err().to_string();
-    assert!(e.contains("nowheels.urdf") && e.contains("left_wheel_joint"), "{e}");
+    let e = ScitosBase::from_urdf(&p, NavLimits::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("nowheels.urdf") && e.contains("left_wheel_joint"),
+        "{e}"
+    );
 }
 
 fn limits() -> DiffDriveParams {
-    DiffDriveParams { v_range: [-0.1, 0.55], w_max: 1.0, a_v: 1.0, a_w: 2.0, radius: 0.3 }
+    DiffDriveParams {
+        v_range: [-0.1, 0.55],
+        w_max: 1.0,
+        a_v: 1.0,
+        a_w: 2.0,
+        radius: 0.3,
+    }
 }
 
 #[test]
 fn dynamic_window_respects_speed_and_acceleration_limits() {
     let l = limits();
     let (v, w) = dynamic_window(&l, 0.0, 0.3, 0.2, 0.1);
-    assert!((v[0] - 0.2).abs() < 1e-12 && (v[1] - 0.4).abs() < 1e-12, "{v:?}");
-    assert!((w[0] - 0.0).abs() < 1e-12 && (w[1] - 0.4).abs() < 1e-12, "{w:?}");
+    assert!(
+        (v[0] - 0.2).abs() < 1e-12 && (v[1] - 0.4).abs() < 1e-12,
+        "{v:?}"
+    );
+    assert!(
+        (w[0] - 0.0).abs() < 1e-12 && (w[1] - 0.4).abs() < 1e-12,
+        "{w:?}"
+    );
     let (v, w) = dynamic_window(&l, 0.0, 0.5, 0.95, 0.1);
     assert!((v[1] - 0.55).abs() < 1e-12 && (w[1] - 1.0).abs() < 1e-12);
     let (v, _) = dynamic_window(&l, 0.0, 0.05, 0.0, 0.1);
@@ -73,23 +98,44 @@ fn wall_costmap(wall: f64) -> Costmap {
         g.set(ix, iy, 100);
         g.set(ix + 1, iy, 100);
     }
-    let inf = InflationParams { inscribed_radius: 0.35, inflation_radius: 0.6, cost_scaling_factor: 10.0, unknown_is_lethal: false };
+    let inf = InflationParams {
+        inscribed_radius: 0.35,
+        inflation_radius: 0.6,
+        cost_scaling_factor: 10.0,
+        unknown_is_lethal: false,
+    };
     Costmap::from_grid(&g, inf).unwrap()
 }
 
 #[test]
 fn dwa_chooses_only_admissible_velocities() {
-    let dwa = Dwa { params: DwaParams::default(), limits: limits() };
+    let dwa = Dwa {
+        params: DwaParams::default(),
+        limits: limits(),
+    };
     let goal = (9.0, 2.0);
     let path: Vec<(f64, f64)> = (0..90).map(|i| (1.0 + 0.1 * i as f64, 2.0)).collect();
-    for &(wall, x, v0) in &[(5.0, 1.0, 0.5), (5.0, 4.2, 0.4), (5.0, 4.5, 0.2), (5.0, 4.6, 0.0)] {
+    for &(wall, x, v0) in &[
+        (5.0, 1.0, 0.5),
+        (5.0, 4.2, 0.4),
+        (5.0, 4.5, 0.2),
+        (5.0, 4.6, 0.0),
+    ] {
         let cm = wall_costmap(wall);
         let r = dwa.plan(&cm, (x, 2.0, 0.0), (v0, 0.0), &path, goal);
         if let Some((v, w)) = r.command {
             let (vr, wr) = dynamic_window(&limits(), 0.0, v0, 0.0, 0.1);
-            assert!(v >= vr[0] - 1e-12 && v <= vr[1] + 1e-12 && w >= wr[0] - 1e-12 && w <= wr[1] + 1e-12);
+            assert!(
+                v >= vr[0] - 1e-12
+                    && v <= vr[1] + 1e-12
+                    && w >= wr[0] - 1e-12
+                    && w <= wr[1] + 1e-12
+            );
             if let Some((d, a)) = distance_to_collision(&cm, (x, 2.0, 0.0), v, w, 1.7, 0.1) {
-                assert!(admissible(v, w, d, a, 1.0, 2.0), "wall {wall} x {x}: ({v}, {w}) at dist {d}");
+                assert!(
+                    admissible(v, w, d, a, 1.0, 2.0),
+                    "wall {wall} x {x}: ({v}, {w}) at dist {d}"
+                );
             }
         }
         assert!(r.admissible <= r.samples);
@@ -105,18 +151,32 @@ fn dwa_chooses_only_admissible_velocities() {
 
 #[test]
 fn detector_learns_from_failures_and_rejections() {
-    let params = DetectorParams { window: 3, ..DetectorParams::default() };
+    let params = DetectorParams {
+        window: 3,
+        ..DetectorParams::default()
+    };
     let mut det = GpFailureDetector::new(params).unwrap();
-    assert!(GpFailureDetector::new(DetectorParams { threshold: 1.5, ..params }).is_err());
+    assert!(GpFailureDetector::new(DetectorParams {
+        threshold: 1.5,
+        ..params
+    })
+    .is_err());
     // Nominal: scans change (the robot moves); failure: the scan freezes near a door.
     let moving = |t: f64| vec![3.0 - 0.2 * (t % 5.0), 2.0, 1.0 + 0.1 * (t % 5.0)];
     let stuck = vec![0.6, 2.0, 1.5];
     let mut hist: Vec<(f64, String, Vec<f64>)> = Vec::new();
     for i in 0..100 {
         let t = i as f64 * 0.1;
-        hist.push((t, "a->b".into(), if t < 6.0 { moving(t) } else { stuck.clone() }));
+        hist.push((
+            t,
+            "a->b".into(),
+            if t < 6.0 { moving(t) } else { stuck.clone() },
+        ));
     }
-    let h: Vec<(f64, &str, &[f64])> = hist.iter().map(|(t, s, v)| (*t, s.as_str(), v.as_slice())).collect();
+    let h: Vec<(f64, &str, &[f64])> = hist
+        .iter()
+        .map(|(t, s, v)| (*t, s.as_str(), v.as_slice()))
+        .collect();
     det.add_execution(&h, Some(9.9));
     assert!(det.fit().unwrap());
     let (pos, neg) = det.training_counts();
@@ -125,12 +185,21 @@ fn detector_learns_from_failures_and_rejections() {
         det.reset();
         let mut fired = false;
         for (i, s) in scans.iter().enumerate() {
-            fired |= det.observe(Observation { time: i as f64 * 0.1, skill: "a->b", values: s }).is_some();
+            fired |= det
+                .observe(Observation {
+                    time: i as f64 * 0.1,
+                    skill: "a->b",
+                    values: s,
+                })
+                .is_some();
         }
         fired
     };
     assert!(fires(&mut det, &vec![stuck.clone(); 5]));
-    assert!(!fires(&mut det, &(0..20).map(|i| moving(i as f64 * 0.1)).collect::<Vec<_>>()));
+    assert!(!fires(
+        &mut det,
+        &(0..20).map(|i| moving(i as f64 * 0.1)).collect::<Vec<_>>()
+    ));
     // A rejected detection becomes a negative example.
     let before = det.training_counts().1;
     let a = Anomaly {
@@ -159,13 +228,19 @@ fn door_and_corner_failures_come_out_of_the_stack() {
     let t = a.notice.expect("the door run fails");
     let w = a.snapshot.as_ref().unwrap();
     let (_, y, _) = w.true_pose();
-    assert!(y < 9.6 && !a.succeeded, "stuck at the door, y = {y}, t = {t}");
+    assert!(
+        y < 9.6 && !a.succeeded,
+        "stuck at the door, y = {y}, t = {t}"
+    );
     // Corner w6 -> w5: starting 0.35 m from two walls the robot turns in place.
     let c = record_run(&env, "w6", "w5", 0).unwrap();
     let w = c.snapshot.as_ref().expect("the corner run fails");
     assert!(w.recoveries_run >= 1, "rotate recovery ran");
     let (x, y, _) = w.true_pose();
-    assert!((x - 0.5).hypot(y - 14.5) < 0.3, "still in the corner: ({x}, {y})");
+    assert!(
+        (x - 0.5).hypot(y - 14.5) < 0.3,
+        "still in the corner: ({x}, {y})"
+    );
     // A plain edge succeeds.
     let n = record_run(&env, "w2", "w3", 0).unwrap();
     assert!(n.succeeded && n.notice.is_none());
@@ -197,4 +272,44 @@ fn smoke_experiment_and_online_learning() {
     let (laps, last) = learn_online(&env, &route, 1, 10, 5).unwrap();
     assert!(laps[0].demonstrations >= 1, "{laps:?}");
     assert!(laps[0].succeeded && last.succeeded(), "{laps:?}");
+}
+
+#[test]
+fn loo_variances_match_refits_without_the_point() {
+    use spair::gp::GpRegressionParams;
+    let x: Vec<Vec<f64>> = (0..12)
+        .map(|i| vec![(i as f64 * 0.37).sin() * 2.0, i as f64 * 0.1])
+        .collect();
+    let y: Vec<Vec<f64>> = x
+        .iter()
+        .map(|r| vec![r[0].cos() + r[1], r[1] * 0.5])
+        .collect();
+    let params = GpRegressionParams::squared_exponential()
+        .length_scale(0.8)
+        .noise_std(0.2)
+        .optimize(false)
+        .normalize_y(false);
+    let gp = params.fit(&x, &y).unwrap();
+    let loo = gp.loo_variances();
+    for i in [0, 5, 11] {
+        let xs: Vec<Vec<f64>> = x
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, r)| r.clone())
+            .collect();
+        let ys: Vec<Vec<f64>> = y
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, r)| r.clone())
+            .collect();
+        let refit = params.fit(&xs, &ys).unwrap();
+        let (_, var) = refit.predict_one(&x[i]).unwrap();
+        assert!(
+            (var - loo[i]).abs() < 1e-6,
+            "point {i}: {var} vs {}",
+            loo[i]
+        );
+    }
 }

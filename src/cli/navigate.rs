@@ -10,7 +10,9 @@
 use crate::model_file::write_atomic;
 use crate::nav::plot::{plot_curves, plot_trajectories, Curve, PathLayer};
 use crate::nav::{OccupancyGrid, TopoMap};
-use crate::sim::scitos::experiment::{learn_online, run_pair, ExperimentConfig, PairReport, Scenario};
+use crate::sim::scitos::experiment::{
+    learn_online, run_pair, ExperimentConfig, PairReport, Scenario,
+};
 use crate::sim::scitos::{Driver, NavEnv, NavLimits, ScitosBase, ScitosConfig};
 use anyhow::Context;
 use clap::{Args, Subcommand, ValueEnum};
@@ -113,14 +115,22 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> anyhow::Result<()> 
 
 /// Bounding box of the pair's waypoints, grown by `margin`.
 fn region(env: &NavEnv, names: &[&str], margin: f64) -> [f64; 4] {
-    let mut r = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+    let mut r = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
     for n in names {
         if let Ok(n) = env.topo.node(n) {
             r = [r[0].min(n.x), r[1].max(n.x), r[2].min(n.y), r[3].max(n.y)];
         }
     }
     let g = env.grid.geometry;
-    let (w, h) = (g.width as f64 * g.resolution, g.height as f64 * g.resolution);
+    let (w, h) = (
+        g.width as f64 * g.resolution,
+        g.height as f64 * g.resolution,
+    );
     [
         (r[0] - margin).max(g.origin[0]),
         (r[1] + margin).min(g.origin[0] + w),
@@ -132,7 +142,10 @@ fn region(env: &NavEnv, names: &[&str], margin: f64) -> [f64; 4] {
 fn print_pair(p: &PairReport) {
     println!("pair {} (window {})", p.pair, p.window);
     for f in &p.frequency {
-        println!("  failures of the nominal stack on {}: {}/{} runs", f.edge, f.failures, f.runs);
+        println!(
+            "  failures of the nominal stack on {}: {}/{} runs",
+            f.edge, f.failures, f.runs
+        );
     }
     println!(
         "  training failures {}, test failure runs {}, test runs without failure {}",
@@ -142,7 +155,16 @@ fn print_pair(p: &PairReport) {
     for d in &p.detection {
         println!(
             "    {:>3}  {:>4}/{:<4}  {:.3}  {:.3}  ({} {} {})  {:.2}  {:.3}",
-            d.train_failures, d.positives, d.negatives, d.sensitivity, d.precision, d.tp, d.fp, d.missed, d.mean_lead, d.fit_seconds
+            d.train_failures,
+            d.positives,
+            d.negatives,
+            d.sensitivity,
+            d.precision,
+            d.tp,
+            d.fp,
+            d.missed,
+            d.mean_lead,
+            d.fit_seconds
         );
     }
     println!(
@@ -153,7 +175,14 @@ fn print_pair(p: &PairReport) {
     for r in &p.recovery {
         println!(
             "    {:>3}  {:>4}  {:.3}  ({}/{})  {:.3}  {:.2}  {:.3}",
-            r.demonstrations, r.training_points, r.success, r.successes, r.runs, r.fit_seconds, r.length_scale, r.noise_std
+            r.demonstrations,
+            r.training_points,
+            r.success,
+            r.successes,
+            r.runs,
+            r.fit_seconds,
+            r.length_scale,
+            r.noise_std
         );
     }
     if let Some(b) = p.baseline_success {
@@ -197,13 +226,28 @@ pub fn run(args: NavigateArgs) -> anyhow::Result<std::process::ExitCode> {
                 let file = out.join(format!("trajectories-{}.svg", rep.pair));
                 plot_trajectories(
                     &file,
-                    &format!("{}: nominal until the failure, demonstrations, GP recoveries", rep.pair),
+                    &format!(
+                        "{}: nominal until the failure, demonstrations, GP recoveries",
+                        rep.pair
+                    ),
                     &env.grid,
                     region(&env, &names, 1.0),
                     &[
-                        PathLayer { label: "nominal (test failures)".into(), colour: 7, paths: rep.failure_paths.clone() },
-                        PathLayer { label: "demonstrated".into(), colour: 0, paths: rep.demo_paths.clone() },
-                        PathLayer { label: "recovered (GP)".into(), colour: 2, paths: rep.recovered_paths.clone() },
+                        PathLayer {
+                            label: "nominal (test failures)".into(),
+                            colour: 7,
+                            paths: rep.failure_paths.clone(),
+                        },
+                        PathLayer {
+                            label: "demonstrated".into(),
+                            colour: 0,
+                            paths: rep.demo_paths.clone(),
+                        },
+                        PathLayer {
+                            label: "recovered (GP)".into(),
+                            colour: 2,
+                            paths: rep.recovered_paths.clone(),
+                        },
                     ],
                     &names
                         .iter()
@@ -216,17 +260,48 @@ pub fn run(args: NavigateArgs) -> anyhow::Result<std::process::ExitCode> {
                 .iter()
                 .flat_map(|p| {
                     [
-                        Curve { label: format!("{} sensitivity", p.pair), points: p.detection.iter().map(|d| (d.train_failures as f64, d.sensitivity)).collect() },
-                        Curve { label: format!("{} precision", p.pair), points: p.detection.iter().map(|d| (d.train_failures as f64, d.precision)).collect() },
+                        Curve {
+                            label: format!("{} sensitivity", p.pair),
+                            points: p
+                                .detection
+                                .iter()
+                                .map(|d| (d.train_failures as f64, d.sensitivity))
+                                .collect(),
+                        },
+                        Curve {
+                            label: format!("{} precision", p.pair),
+                            points: p
+                                .detection
+                                .iter()
+                                .map(|d| (d.train_failures as f64, d.precision))
+                                .collect(),
+                        },
                     ]
                 })
                 .collect();
-            plot_curves(&out.join("detection.svg"), "GP failure detection", "failure observations", &det_curves)?;
+            plot_curves(
+                &out.join("detection.svg"),
+                "GP failure detection",
+                "failure observations",
+                &det_curves,
+            )?;
             let rec_curves: Vec<Curve> = pairs
                 .iter()
-                .map(|p| Curve { label: format!("{} success", p.pair), points: p.recovery.iter().map(|r| (r.demonstrations as f64, r.success)).collect() })
+                .map(|p| Curve {
+                    label: format!("{} success", p.pair),
+                    points: p
+                        .recovery
+                        .iter()
+                        .map(|r| (r.demonstrations as f64, r.success))
+                        .collect(),
+                })
                 .collect();
-            plot_curves(&out.join("recovery.svg"), "GP recovery", "demonstrations", &rec_curves)?;
+            plot_curves(
+                &out.join("recovery.svg"),
+                "GP recovery",
+                "demonstrations",
+                &rec_curves,
+            )?;
             let report = serde_json::json!({
                 "scenario": scenario,
                 "config": cfg,
@@ -234,7 +309,11 @@ pub fn run(args: NavigateArgs) -> anyhow::Result<std::process::ExitCode> {
                 "wall_seconds": wall.elapsed().as_secs_f64(),
             });
             write_json(&out.join("report.json"), &report)?;
-            println!("wrote {} ({:.1} s)", out.join("report.json").display(), wall.elapsed().as_secs_f64());
+            println!(
+                "wrote {} ({:.1} s)",
+                out.join("report.json").display(),
+                wall.elapsed().as_secs_f64()
+            );
             Ok(std::process::ExitCode::SUCCESS)
         }
         NavigateCommand::Run {
@@ -253,7 +332,15 @@ pub fn run(args: NavigateArgs) -> anyhow::Result<std::process::ExitCode> {
             for r in &reports {
                 println!(
                     "{:>3}  {:<9}  {:>6.1}  {:>9}  {:>18}  {:>13}/{:<13}  {:>14}  {:>13}",
-                    r.lap, r.succeeded, r.time, r.anomalies, r.noticed_by_operator, r.detected_confirmed, r.detected_rejected, r.demonstrations, r.gp_recoveries
+                    r.lap,
+                    r.succeeded,
+                    r.time,
+                    r.anomalies,
+                    r.noticed_by_operator,
+                    r.detected_confirmed,
+                    r.detected_rejected,
+                    r.demonstrations,
+                    r.gp_recoveries
                 );
             }
             let seg = |d: Driver| -> Vec<Vec<(f64, f64)>> {
@@ -279,16 +366,31 @@ pub fn run(args: NavigateArgs) -> anyhow::Result<std::process::ExitCode> {
                 &env.grid,
                 region(&env, &names, 1.0),
                 &[
-                    PathLayer { label: "nominal".into(), colour: 7, paths: seg(Driver::Nominal) },
-                    PathLayer { label: "teleoperated".into(), colour: 0, paths: seg(Driver::Teleop) },
-                    PathLayer { label: "recovered (GP)".into(), colour: 2, paths: seg(Driver::Recovery) },
+                    PathLayer {
+                        label: "nominal".into(),
+                        colour: 7,
+                        paths: seg(Driver::Nominal),
+                    },
+                    PathLayer {
+                        label: "teleoperated".into(),
+                        colour: 0,
+                        paths: seg(Driver::Teleop),
+                    },
+                    PathLayer {
+                        label: "recovered (GP)".into(),
+                        colour: 2,
+                        paths: seg(Driver::Recovery),
+                    },
                 ],
                 &names
                     .iter()
                     .filter_map(|n| env.topo.node(n).ok().map(|t| (t.name.clone(), t.x, t.y)))
                     .collect::<Vec<_>>(),
             )?;
-            write_json(&out.join("run.json"), &serde_json::json!({ "route": route, "seed": seed, "window": window, "laps": reports }))?;
+            write_json(
+                &out.join("run.json"),
+                &serde_json::json!({ "route": route, "seed": seed, "window": window, "laps": reports }),
+            )?;
             println!("wrote {}", out.join("run.json").display());
             Ok(std::process::ExitCode::SUCCESS)
         }

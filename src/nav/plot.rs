@@ -16,7 +16,12 @@ pub struct Curve {
 }
 
 /// Curves with values in [0, 1] against a training size.
-pub fn plot_curves(path: &Path, title: &str, x_label: &str, curves: &[Curve]) -> Result<(), PlotError> {
+pub fn plot_curves(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    curves: &[Curve],
+) -> Result<(), PlotError> {
     let err = |e: String| PlotError {
         path: path.to_path_buf(),
         reason: e,
@@ -44,7 +49,10 @@ pub fn plot_curves(path: &Path, title: &str, x_label: &str, curves: &[Curve]) ->
         let (r, g, b) = PALETTE[i % PALETTE.len()];
         let col = RGBColor(r, g, b);
         chart
-            .draw_series(LineSeries::new(c.points.iter().copied(), col.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                c.points.iter().copied(),
+                col.stroke_width(2),
+            ))
             .map_err(|e| err(e.to_string()))?
             .label(c.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
@@ -115,7 +123,10 @@ pub fn plot_trajectories(
                 continue;
             }
             cells.push(Rectangle::new(
-                [(cx - res / 2.0, cy - res / 2.0), (cx + res / 2.0, cy + res / 2.0)],
+                [
+                    (cx - res / 2.0, cy - res / 2.0),
+                    (cx + res / 2.0, cy + res / 2.0),
+                ],
                 RGBColor(60, 60, 60).filled(),
             ));
         }
@@ -127,11 +138,15 @@ pub fn plot_trajectories(
         let mut first = true;
         for p in layer.paths.iter().filter(|p| p.len() >= 2) {
             let s = chart
-                .draw_series(LineSeries::new(p.iter().copied(), col.mix(0.7).stroke_width(1)))
+                .draw_series(LineSeries::new(
+                    p.iter().copied(),
+                    col.mix(0.7).stroke_width(1),
+                ))
                 .map_err(|e| err(e.to_string()))?;
             if first {
-                s.label(layer.label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+                s.label(layer.label.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2))
+                });
                 first = false;
             }
         }

@@ -27,7 +27,10 @@ use crate::anomaly::{
     Anomaly, AnomalySource, Attempt, Detector, Diagnoser, Diagnosis, Human, Nature, Observation,
     Outcome, RecoveryPolicy,
 };
-use crate::gp::{GpClassifier, GpClassifierParams, GpError, GpRegression, GpRegressionParams, Linear, SquaredExponential};
+use crate::gp::{
+    GpClassifier, GpClassifierParams, GpError, GpRegression, GpRegressionParams, Linear,
+    SquaredExponential,
+};
 use crate::sim::scitos::{Driver, NavDemonstration, ScitosWorld};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, VecDeque};
@@ -69,7 +72,13 @@ impl Default for DetectorParams {
 impl DetectorParams {
     /// Validate.
     pub fn check(&self) -> Result<(), GpError> {
-        let bad = |name, value, reason| Err(GpError::InvalidParam { name, value, reason });
+        let bad = |name, value, reason| {
+            Err(GpError::InvalidParam {
+                name,
+                value,
+                reason,
+            })
+        };
         if self.window == 0 {
             return bad("window", 0.0, "must be >= 1");
         }
@@ -77,7 +86,11 @@ impl DetectorParams {
             return bad("threshold", self.threshold, "must be in (0, 1)");
         }
         if !(self.positive_every > 0.0 && self.negative_every > 0.0) {
-            return bad("positive_every", self.positive_every, "spacings must be > 0");
+            return bad(
+                "positive_every",
+                self.positive_every,
+                "spacings must be > 0",
+            );
         }
         Ok(())
     }
@@ -344,6 +357,9 @@ pub struct NavGpParams {
     pub tau: f64,
     /// Keep every `stride`-th step of a demonstration for training (3).
     pub stride: usize,
+    /// At most this many training samples: beyond it the rows are thinned
+    /// evenly (400; keeps the ML-II fit on 35 demonstrations under a second).
+    pub max_points: usize,
     /// Longest autonomous recovery, steps (400 = 40 s).
     pub max_steps: usize,
     /// Steps of near-zero command after which the recovery hands back (10).
@@ -364,6 +380,7 @@ impl Default for NavGpParams {
             window: 10,
             tau: 0.03,
             stride: 3,
+            max_points: 400,
             max_steps: 400,
             settle_steps: 10,
             min_progress: 0.3,
@@ -435,7 +452,11 @@ fn median_distance(x: &[Vec<f64>]) -> f64 {
     let mut d = Vec::new();
     for i in 0..rows.len() {
         for j in i + 1..rows.len() {
-            let s: f64 = rows[i].iter().zip(rows[j]).map(|(a, b)| (a - b).powi(2)).sum();
+            let s: f64 = rows[i]
+                .iter()
+                .zip(rows[j])
+                .map(|(a, b)| (a - b).powi(2))
+                .sum();
             d.push(s.sqrt());
         }
     }
@@ -459,11 +480,12 @@ impl NavGpRecovery {
     }
 
     /// Training rows of a set of demonstrations: the last `window` scans of each
-    /// recorded window, every `stride`-th step.
+    /// recorded window, every `stride`-th step, thinned evenly to `max_points`.
     pub fn training_set(
         demos: &[NavDemonstration],
         window: usize,
         stride: usize,
+        max_points: usize,
         n_rays: usize,
     ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
         let mut x = Vec::new();
@@ -477,6 +499,12 @@ impl NavGpRecovery {
                 }
             }
         }
+        if max_points > 0 && x.len() > max_points {
+            let n = x.len();
+            let keep: Vec<usize> = (0..max_points).map(|i| i * n / max_points).collect();
+            x = keep.iter().map(|&i| x[i].clone()).collect();
+            y = keep.iter().map(|&i| y[i].clone()).collect();
+        }
         (x, y)
     }
 
@@ -488,9 +516,12 @@ impl NavGpRecovery {
         demos: &[NavDemonstration],
         n_rays: usize,
     ) -> Result<(GpRegression<SquaredExponential>, f64), GpError> {
-        let (x, y) = Self::training_set(demos, self.params.window, self.params.stride, n_rays);
+        let p = &self.params;
+        let (x, y) = Self::training_set(demos, p.window, p.stride, p.max_points, n_rays);
         if x.len() < 2 {
-            return Err(GpError::InvalidData("fewer than two demonstration samples".into()));
+            return Err(GpError::InvalidData(
+                "fewer than two demonstration samples".into(),
+            ));
         }
         let gp = GpRegressionParams::squared_exponential()
             .length_scale(median_distance(&x))
@@ -504,7 +535,11 @@ impl NavGpRecovery {
     }
 
     /// Add a demonstration for its place and refit that place's regressor.
-    pub fn add_demonstration(&mut self, demo: NavDemonstration, n_rays: usize) -> Result<(), GpError> {
+    pub fn add_demonstration(
+        &mut self,
+        demo: NavDemonstration,
+        n_rays: usize,
+    ) -> Result<(), GpError> {
         let skill = place_of(&demo.skill);
         let mut demos = self
             .places
@@ -607,7 +642,13 @@ impl RecoveryPolicy<ScitosWorld> for NavGpRecovery {
             .get(&place)
             .and_then(|m| m.gp.clone().map(|g| (g, m.tau)))
         else {
-            return self.ask(world, human, anomaly, diagnosis, format!("no model for {place}"));
+            return self.ask(
+                world,
+                human,
+                anomaly,
+                diagnosis,
+                format!("no model for {place}"),
+            );
         };
         self.stats.recoveries += 1;
         let leg = world.leg();
@@ -639,12 +680,22 @@ impl RecoveryPolicy<ScitosWorld> for NavGpRecovery {
             driven += (now.0 - before.0).hypot(now.1 - before.1);
             path.push((now.0, now.1));
             if world.leg() != leg || world.finished() {
-                result = Some(Ok(format!("GP reached the goal of {place} in {} steps", step + 1)));
+                result = Some(Ok(format!(
+                    "GP reached the goal of {place} in {} steps",
+                    step + 1
+                )));
                 break;
             }
-            settled = if v.abs() < 0.03 && w.abs() < 0.05 { settled + 1 } else { 0 };
+            settled = if v.abs() < 0.03 && w.abs() < 0.05 {
+                settled + 1
+            } else {
+                0
+            };
             if settled >= p.settle_steps {
-                result = Some(Ok(format!("GP settled after {} steps; navigation resumes", step + 1)));
+                result = Some(Ok(format!(
+                    "GP settled after {} steps; navigation resumes",
+                    step + 1
+                )));
                 break;
             }
         }

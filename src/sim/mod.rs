@@ -2,5 +2,5 @@
 //! differential-drive base shared by the mobile worlds ([`diff_drive`]).
 
 pub mod baxter;
-pub mod scitos;
 pub mod diff_drive;
+pub mod scitos;

@@ -200,7 +200,11 @@ pub fn collect_runs(
         let recs: Result<Vec<_>, _> = batch
             .par_iter()
             .map(|&i| {
-                let (a, b) = if i % 2 == 0 { (&pair.0, &pair.1) } else { (&pair.1, &pair.0) };
+                let (a, b) = if i % 2 == 0 {
+                    (&pair.0, &pair.1)
+                } else {
+                    (&pair.1, &pair.0)
+                };
                 record_run(env, a, b, seed_base + i as u64)
             })
             .collect();
@@ -376,12 +380,30 @@ pub fn run_pair(
         .copied()
         .max()
         .unwrap_or(0);
-    let train = collect_runs(env, pair, base, None, Some(need_train), need_train.max(1) * cfg.max_run_factor)?;
+    let train = collect_runs(
+        env,
+        pair,
+        base,
+        None,
+        Some(need_train),
+        need_train.max(1) * cfg.max_run_factor,
+    )?;
     let half = cfg.runs.div_ceil(2);
-    let mut test = collect_runs(env, pair, base + 500_000, Some(half), None, (half * 2).max(1) * cfg.max_run_factor)?;
+    let mut test = collect_runs(
+        env,
+        pair,
+        base + 500_000,
+        Some(half),
+        None,
+        (half * 2).max(1) * cfg.max_run_factor,
+    )?;
     let mut frequency = Vec::new();
     for d in 0..2 {
-        let (a, b) = if d == 0 { (&pair.0, &pair.1) } else { (&pair.1, &pair.0) };
+        let (a, b) = if d == 0 {
+            (&pair.0, &pair.1)
+        } else {
+            (&pair.1, &pair.0)
+        };
         let of = |runs: &[RunRecord]| -> (usize, usize) {
             let dir: Vec<&RunRecord> = runs.iter().filter(|r| &r.route[0] == a).collect();
             (dir.len(), dir.iter().filter(|r| r.notice.is_some()).count())
@@ -426,14 +448,22 @@ pub fn run_pair(
             if seen >= n {
                 break;
             }
-            let h: Vec<(f64, &str, &[f64])> = r.scans.iter().map(|(t, s, v)| (*t, s.as_str(), v.as_slice())).collect();
+            let h: Vec<(f64, &str, &[f64])> = r
+                .scans
+                .iter()
+                .map(|(t, s, v)| (*t, s.as_str(), v.as_slice()))
+                .collect();
             det.add_execution(&h, r.notice);
             seen += usize::from(r.notice.is_some());
         }
         let t0 = Instant::now();
-        det.fit().map_err(|e| ScitosError::Config(format!("detector fit: {e}")))?;
+        det.fit()
+            .map_err(|e| ScitosError::Config(format!("detector fit: {e}")))?;
         let fit_seconds = t0.elapsed().as_secs_f64();
-        let res: Vec<(usize, usize, Option<f64>)> = test.par_iter().map(|r| replay(&mut det.clone(), r)).collect();
+        let res: Vec<(usize, usize, Option<f64>)> = test
+            .par_iter()
+            .map(|r| replay(&mut det.clone(), r))
+            .collect();
         let tp: usize = res.iter().map(|r| r.0).sum();
         let fp: usize = res.iter().map(|r| r.1).sum();
         let leads: Vec<f64> = res.iter().filter_map(|r| r.2).collect();
@@ -446,8 +476,16 @@ pub fn run_pair(
             fp,
             missed: test_fail.len() - tp,
             sensitivity: tp as f64 / test_fail.len().max(1) as f64,
-            precision: if tp + fp == 0 { 1.0 } else { tp as f64 / (tp + fp) as f64 },
-            mean_lead: if leads.is_empty() { 0.0 } else { leads.iter().sum::<f64>() / leads.len() as f64 },
+            precision: if tp + fp == 0 {
+                1.0
+            } else {
+                tp as f64 / (tp + fp) as f64
+            },
+            mean_lead: if leads.is_empty() {
+                0.0
+            } else {
+                leads.iter().sum::<f64>() / leads.len() as f64
+            },
             fit_seconds,
         });
     }
@@ -584,12 +622,13 @@ pub fn learn_online(
         ..DetectorParams::default()
     })
     .map_err(|e| ScitosError::Config(e.to_string()))?;
-    let mut sup: Supervisor<'_, ScitosWorld> = Supervisor::new(Box::new(det), Box::new(PlaceDiagnoser))
-        .with_policy(Box::new(NavGpRecovery::new(NavGpParams {
-            window,
-            ..NavGpParams::default()
-        })))
-        .max_attempts(4);
+    let mut sup: Supervisor<'_, ScitosWorld> =
+        Supervisor::new(Box::new(det), Box::new(PlaceDiagnoser))
+            .with_policy(Box::new(NavGpRecovery::new(NavGpParams {
+                window,
+                ..NavGpParams::default()
+            })))
+            .max_attempts(4);
     let mut op = ScitosOperator::new(OperatorParams::default(), seed ^ 0x0b5e);
     let mut laps_out = Vec::new();
     let mut last = None;
@@ -642,16 +681,4 @@ pub struct LapReport {
     pub demonstrations: usize,
     /// Anomalies resolved by the learned GP commands.
     pub gp_recoveries: usize,
-}
-
-/// The operator trait object is used by reference here.
-#[allow(dead_code)]
-fn _assert_human(op: &mut ScitosOperator) -> &mut dyn Human<ScitosWorld> {
-    op
-}
-
-/// Unused import guard for `World` (step/succeeded are used through it).
-#[allow(dead_code)]
-fn _world(w: &mut ScitosWorld) -> bool {
-    World::succeeded(w)
 }

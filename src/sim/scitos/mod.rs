@@ -154,7 +154,10 @@ impl ScitosBase {
         }
         let v_wheel = wheel_speed * wheel_radius;
         let drive = DiffDriveParams {
-            v_range: [limits.min_vel_x.max(-v_wheel), limits.max_vel_x.min(v_wheel)],
+            v_range: [
+                limits.min_vel_x.max(-v_wheel),
+                limits.max_vel_x.min(v_wheel),
+            ],
             w_max: limits.max_rot_vel.min(2.0 * v_wheel / sep),
             a_v: limits.acc_lim_x,
             a_w: limits.acc_lim_th,

@@ -84,7 +84,8 @@ impl ScitosOperator {
     /// An operator with its own seeded randomness.
     pub fn new(params: OperatorParams, seed: u64) -> Self {
         let mut rng = StdRng::seed_from_u64(seed);
-        let reaction = rng.random_range(params.reaction.0..params.reaction.1.max(params.reaction.0 + 1e-9));
+        let reaction =
+            rng.random_range(params.reaction.0..params.reaction.1.max(params.reaction.0 + 1e-9));
         Self {
             params,
             rng,
@@ -134,7 +135,9 @@ impl ScitosOperator {
                 cost_scaling_factor: 10.0,
                 unknown_is_lethal: true,
             };
-            self.teleop_map = Costmap::from_grid(&world.env().grid, inf).ok().map(Arc::new);
+            self.teleop_map = Costmap::from_grid(&world.env().grid, inf)
+                .ok()
+                .map(Arc::new);
         }
         self.teleop_map.clone()
     }
@@ -196,7 +199,10 @@ impl ScitosOperator {
                     (v, (1.8 * a).clamp(-wmax, wmax))
                 }
             };
-            let (a, b): (f64, f64) = (StandardNormal.sample(&mut self.rng), StandardNormal.sample(&mut self.rng));
+            let (a, b): (f64, f64) = (
+                StandardNormal.sample(&mut self.rng),
+                StandardNormal.sample(&mut self.rng),
+            );
             nv = 0.8 * nv + p.teleop_noise.0 * a;
             nw = 0.8 * nw + p.teleop_noise.1 * b;
             let cmd = [if v > 0.0 { (v + nv).max(0.0) } else { v }, w + nw];

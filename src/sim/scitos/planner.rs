@@ -15,7 +15,11 @@ const FACTOR: f64 = 3.0;
 /// Shortest path (world points, start and goal included) on `costmap` from
 /// `start` to `goal`; `None` if none exists. The start and goal cells may be
 /// inscribed (the robot may start close to a wall or be sent close to one).
-pub fn plan_path(costmap: &Costmap, start: (f64, f64), goal: (f64, f64)) -> Option<Vec<(f64, f64)>> {
+pub fn plan_path(
+    costmap: &Costmap,
+    start: (f64, f64),
+    goal: (f64, f64),
+) -> Option<Vec<(f64, f64)>> {
     let s = costmap.world_to_cell(start.0, start.1)?;
     let g = costmap.world_to_cell(goal.0, goal.1)?;
     let geo = costmap.geometry;
@@ -56,7 +60,10 @@ pub fn plan_path(costmap: &Costmap, start: (f64, f64), goal: (f64, f64)) -> Opti
         },
         |&c| c == g,
     )?;
-    let mut pts: Vec<(f64, f64)> = path.iter().map(|&(x, y)| costmap.cell_to_world(x, y)).collect();
+    let mut pts: Vec<(f64, f64)> = path
+        .iter()
+        .map(|&(x, y)| costmap.cell_to_world(x, y))
+        .collect();
     if let Some(first) = pts.first_mut() {
         *first = start;
     }

@@ -150,10 +150,8 @@ impl NavEnv {
             ));
         }
         cfg.global_inflation.inscribed_radius = base.drive.radius;
-        cfg.global_inflation.inflation_radius = cfg
-            .global_inflation
-            .inflation_radius
-            .max(base.drive.radius);
+        cfg.global_inflation.inflation_radius =
+            cfg.global_inflation.inflation_radius.max(base.drive.radius);
         let global = Costmap::from_grid(&grid, cfg.global_inflation)?;
         Ok(Self {
             grid: Arc::new(grid),
@@ -610,7 +608,13 @@ impl ScitosWorld {
         } else {
             let (local_goal, near) = self.local_goal(x, y);
             self.dwa
-                .plan(&self.local, (x, y, th), (self.base.state.v, self.base.state.w), &near, local_goal)
+                .plan(
+                    &self.local,
+                    (x, y, th),
+                    (self.base.state.v, self.base.state.w),
+                    &near,
+                    local_goal,
+                )
                 .command
         };
         let cmd = match cmd {
