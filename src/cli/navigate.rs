@@ -10,9 +10,8 @@
 use crate::model_file::write_atomic;
 use crate::nav::plot::{plot_curves, plot_trajectories, Curve, PathLayer};
 use crate::nav::{OccupancyGrid, TopoMap};
-use crate::sim::scitos::experiment::{
-    learn_online, run_pair, ExperimentConfig, PairReport, Scenario,
-};
+use crate::sim::scitos::experiment::{run_pair, ExperimentConfig, PairReport, Scenario};
+use crate::sim::scitos::online::learn_online;
 use crate::sim::scitos::{Driver, NavEnv, NavLimits, ScitosBase, ScitosConfig};
 use anyhow::Context;
 use clap::{Args, Subcommand, ValueEnum};

@@ -22,9 +22,11 @@
 //! Nothing in the world scripts a failure: the door and corner failures of the
 //! paper come out of the stack (see [`world`] for the mechanism).
 
+pub mod config;
 pub mod dwa;
 pub mod experiment;
 pub mod laser;
+pub mod online;
 pub mod operator;
 pub mod planner;
 pub mod world;
