@@ -12,6 +12,7 @@ mod kitting_run;
 mod monitor;
 mod monitor_eval;
 mod monitor_stream;
+mod navigate;
 mod robot;
 mod segment;
 
@@ -43,6 +44,8 @@ pub enum Command {
     Diagnose(diagnose::DiagnoseArgs),
     /// Simulated Baxter kitting world: record demonstrations with injected anomalies.
     Kitting(kitting::KittingArgs),
+    /// Simulated Scitos G5: navigation recovery learned from demonstrations.
+    Navigate(navigate::NavigateArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -60,5 +63,6 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
         Command::Primitives(args) => primitives::run(args),
         Command::Diagnose(args) => diagnose::run(args),
         Command::Kitting(args) => kitting::run(args),
+        Command::Navigate(args) => navigate::run(args),
     }
 }

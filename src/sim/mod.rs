@@ -3,3 +3,4 @@
 
 pub mod baxter;
 pub mod diff_drive;
+pub mod scitos;

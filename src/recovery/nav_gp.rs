@@ -1,0 +1,431 @@
+//! Navigation recovery learned from demonstrations (Del Duchetto, Kucukyilmaz,
+//! Iocchi & Hanheide, RA-L 2018) behind the shared anomaly interface:
+//!
+//! * [`GpFailureDetector`] — a [`Detector`]: binary GP classification (Laplace,
+//!   linear kernel, [`crate::gp::GpClassifier`]) of the stacked virtual-scan
+//!   window; it fires when the predicted failure probability exceeds 0.78 (the
+//!   authors' threshold). Every failure the operator signals adds positive
+//!   windows (at the signal and up to `positive_span` before it) and negative
+//!   windows from the nominal part of the edge (`negative_gap` or more before
+//!   it); every rejected detection adds a negative ([`Detector::learn`]).
+//!   Inputs are standardised with the training set's mean and deviation; the
+//!   kernel is `1 + s² x·x'/D` with `s` chosen from {0.3, 1, 3, 10} by the
+//!   Laplace evidence (GPML Eq. 3.32).
+//! * [`NavGpRecovery`] — a [`RecoveryPolicy`] over [`ScitosWorld`]: per place
+//!   (topological edge), GP regression with a squared-exponential kernel from
+//!   the window to `(v, ω)`, length-scale, signal and noise by maximising the
+//!   marginal likelihood ([`crate::gp::GpRegression`]). It drives step by step
+//!   while the normalised predictive variance stays below τ (0.03); when it rises
+//!   above τ before the robot made progress, it asks the operator for a
+//!   demonstration ([`Human::demonstrate`]), which joins the training set (or
+//!   escalates when asking is off). After progress it hands control back to the
+//!   navigation stack.
+//! * [`PlaceDiagnoser`] — one failure kind per place: the label is the place
+//!   ([`place_of`] the edge: both directions of a door are one place).
+
+mod detector;
+
+pub use detector::{DetectorParams, GpFailureDetector};
+
+use crate::anomaly::{
+    Anomaly, Attempt, Detector, Diagnoser, Diagnosis, Human, Nature, Outcome, RecoveryPolicy,
+};
+use crate::gp::{GpError, GpRegression, GpRegressionParams, SquaredExponential};
+use crate::sim::scitos::{Driver, NavDemonstration, ScitosWorld};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// One failure kind per place: the diagnosis is the edge (persistent: the
+/// robot must change its motion there).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PlaceDiagnoser;
+
+impl Diagnoser for PlaceDiagnoser {
+    fn diagnose(&self, anomaly: &Anomaly) -> Diagnosis {
+        Diagnosis::new(place_of(&anomaly.skill), 1.0, Nature::Persistent)
+    }
+}
+
+/// The place of an edge `a->b`: its two ends, sorted, `a-b` (both directions
+/// of a door are one place; the scans tell the directions apart).
+pub fn place_of(skill: &str) -> String {
+    let mut ends: Vec<&str> = skill.split("->").collect();
+    ends.sort_unstable();
+    ends.join("-")
+}
+
+/// Parameters of the GP recovery policy.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NavGpParams {
+    /// Scans per window (10 doors, 20 corners).
+    pub window: usize,
+    /// Variance threshold τ on normalised outputs (0.03).
+    pub tau: f64,
+    /// Keep every `stride`-th step of a demonstration for training (3).
+    pub stride: usize,
+    /// At most this many training samples: beyond it the rows are thinned
+    /// evenly (400; keeps the ML-II fit on 35 demonstrations under a second).
+    pub max_points: usize,
+    /// Longest autonomous recovery, steps (400 = 40 s).
+    pub max_steps: usize,
+    /// Steps of near-zero command after which the recovery hands back (10).
+    pub settle_steps: usize,
+    /// Distance driven before a variance rise hands back instead of asking, m (0.3).
+    pub min_progress: f64,
+    /// Ask the operator for a demonstration when unsure (else escalate).
+    pub ask_human: bool,
+    /// L-BFGS iterations of the marginal-likelihood maximisation (60).
+    pub max_iters: u64,
+    /// Quantile of the leave-one-out variances for [`effective_tau`] (0.95).
+    pub tau_quantile: f64,
+}
+
+impl Default for NavGpParams {
+    fn default() -> Self {
+        Self {
+            window: 10,
+            tau: 0.03,
+            stride: 3,
+            max_points: 400,
+            max_steps: 400,
+            settle_steps: 10,
+            min_progress: 0.3,
+            ask_human: true,
+            max_iters: 60,
+            tau_quantile: 0.95,
+        }
+    }
+}
+
+/// Demonstrations and the fitted regressor of one place.
+#[derive(Debug, Clone, Default)]
+pub struct PlaceModel {
+    /// Demonstrations, in the order given.
+    pub demonstrations: Vec<NavDemonstration>,
+    /// The regressor (fitted on all demonstrations).
+    pub gp: Option<GpRegression<SquaredExponential>>,
+    /// Variance threshold in force for this place (see [`effective_tau`]).
+    pub tau: f64,
+}
+
+/// The variance threshold of a fitted regressor: the paper's τ, raised to the
+/// `tau_quantile` quantile of the regressor's leave-one-out latent variances at
+/// its own training inputs ([`GpRegression::loo_variances`]) when that is
+/// larger. With a human's command noise the evidence puts σ_n high, and the
+/// variance even at demonstrated states exceeds τ = 0.03; the threshold then
+/// means "as familiar as a demonstrated state would be, were it not in the
+/// training set". Computed from the training data only.
+pub fn effective_tau(gp: &GpRegression<SquaredExponential>, tau: f64, tau_quantile: f64) -> f64 {
+    let mut v = gp.loo_variances();
+    if v.is_empty() {
+        return tau;
+    }
+    v.sort_by(f64::total_cmp);
+    let i = ((v.len() - 1) as f64 * tau_quantile.clamp(0.0, 1.0)).round() as usize;
+    tau.max(v[i])
+}
+
+/// What the policy did, for reports.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct NavGpStats {
+    /// Autonomous recoveries started.
+    pub recoveries: usize,
+    /// Steps driven by the GP.
+    pub gp_steps: usize,
+    /// Demonstrations asked for.
+    pub demonstrations_asked: usize,
+    /// Escalations (variance above τ, not allowed to ask).
+    pub escalations: usize,
+    /// Paths driven by the GP (true positions), with their place.
+    pub recovered_paths: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+/// The GP recovery policy.
+#[derive(Debug, Clone, Default)]
+pub struct NavGpRecovery {
+    /// Parameters.
+    pub params: NavGpParams,
+    /// Per-place models.
+    pub places: BTreeMap<String, PlaceModel>,
+    /// Statistics.
+    pub stats: NavGpStats,
+}
+
+/// Median pairwise distance of (at most 200) rows: the starting length-scale.
+fn median_distance(x: &[Vec<f64>]) -> f64 {
+    let step = (x.len() / 200).max(1);
+    let rows: Vec<&Vec<f64>> = x.iter().step_by(step).collect();
+    let mut d = Vec::new();
+    for i in 0..rows.len() {
+        for j in i + 1..rows.len() {
+            let s: f64 = rows[i]
+                .iter()
+                .zip(rows[j])
+                .map(|(a, b)| (a - b).powi(2))
+                .sum();
+            d.push(s.sqrt());
+        }
+    }
+    if d.is_empty() {
+        return 1.0;
+    }
+    d.sort_by(f64::total_cmp);
+    d[d.len() / 2].max(1e-3)
+}
+
+impl NavGpRecovery {
+    /// Name in reports.
+    pub const NAME: &'static str = "nav_gp";
+
+    /// A policy without demonstrations.
+    pub fn new(params: NavGpParams) -> Self {
+        Self {
+            params,
+            ..Self::default()
+        }
+    }
+
+    /// Training rows of a set of demonstrations: the last `window` scans of each
+    /// recorded window, every `stride`-th step, thinned evenly to `max_points`.
+    pub fn training_set(
+        demos: &[NavDemonstration],
+        window: usize,
+        stride: usize,
+        max_points: usize,
+        n_rays: usize,
+    ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        let mut x = Vec::new();
+        let mut y = Vec::new();
+        let take = window * n_rays;
+        for d in demos {
+            for (f, c) in d.features.iter().zip(&d.commands).step_by(stride.max(1)) {
+                if f.len() >= take {
+                    x.push(f[f.len() - take..].to_vec());
+                    y.push(c.to_vec());
+                }
+            }
+        }
+        if max_points > 0 && x.len() > max_points {
+            let n = x.len();
+            let keep: Vec<usize> = (0..max_points).map(|i| i * n / max_points).collect();
+            x = keep.iter().map(|&i| x[i].clone()).collect();
+            y = keep.iter().map(|&i| y[i].clone()).collect();
+        }
+        (x, y)
+    }
+
+    /// Fit a regressor on demonstrations (ML-II from the median-distance
+    /// length-scale, σ_f = 1, σ_n = 0.1 on normalised outputs); returns it with
+    /// its [`effective_tau`].
+    pub fn fit_demonstrations(
+        &self,
+        demos: &[NavDemonstration],
+        n_rays: usize,
+    ) -> Result<(GpRegression<SquaredExponential>, f64), GpError> {
+        let p = &self.params;
+        let (x, y) = Self::training_set(demos, p.window, p.stride, p.max_points, n_rays);
+        if x.len() < 2 {
+            return Err(GpError::InvalidData(
+                "fewer than two demonstration samples".into(),
+            ));
+        }
+        let gp = GpRegressionParams::squared_exponential()
+            .length_scale(median_distance(&x))
+            .signal_std(1.0)
+            .noise_std(0.1)
+            .variance_threshold(self.params.tau)
+            .max_iters(self.params.max_iters)
+            .fit(&x, &y)?;
+        let tau = effective_tau(&gp, self.params.tau, self.params.tau_quantile);
+        Ok((gp, tau))
+    }
+
+    /// Add a demonstration for its place and refit that place's regressor.
+    pub fn add_demonstration(
+        &mut self,
+        demo: NavDemonstration,
+        n_rays: usize,
+    ) -> Result<(), GpError> {
+        let skill = place_of(&demo.skill);
+        let mut demos = self
+            .places
+            .get(&skill)
+            .map(|p| p.demonstrations.clone())
+            .unwrap_or_default();
+        demos.push(demo);
+        let (gp, tau) = self.fit_demonstrations(&demos, n_rays)?;
+        self.places.insert(
+            skill,
+            PlaceModel {
+                demonstrations: demos,
+                gp: Some(gp),
+                tau,
+            },
+        );
+        Ok(())
+    }
+
+    /// Replace a place's demonstrations and regressor.
+    pub fn set_place(
+        &mut self,
+        place: &str,
+        demos: Vec<NavDemonstration>,
+        gp: GpRegression<SquaredExponential>,
+        tau: f64,
+    ) {
+        self.places.insert(
+            place.to_string(),
+            PlaceModel {
+                demonstrations: demos,
+                gp: Some(gp),
+                tau,
+            },
+        );
+    }
+
+    fn ask(
+        &mut self,
+        world: &mut ScitosWorld,
+        human: &mut dyn Human<ScitosWorld>,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        why: String,
+    ) -> Attempt {
+        if !self.params.ask_human {
+            self.stats.escalations += 1;
+            return Attempt::Escalate { reason: why };
+        }
+        self.stats.demonstrations_asked += 1;
+        let n_rays = world.n_rays();
+        match human.demonstrate(world, anomaly, diagnosis) {
+            Some(demo) => {
+                let reached = demo.reached;
+                let steps = demo.commands.len();
+                if let Err(e) = self.add_demonstration(demo, n_rays) {
+                    return Attempt::Failed {
+                        action: format!("demonstration not learned: {e}"),
+                    };
+                }
+                world.resume();
+                if reached {
+                    Attempt::Resolved {
+                        action: format!("demonstration ({steps} steps; {why})"),
+                    }
+                } else {
+                    Attempt::Failed {
+                        action: format!("demonstration did not reach the goal ({why})"),
+                    }
+                }
+            }
+            None => Attempt::Escalate {
+                reason: format!("{why}; no demonstration given"),
+            },
+        }
+    }
+}
+
+impl RecoveryPolicy<ScitosWorld> for NavGpRecovery {
+    fn name(&self) -> &str {
+        Self::NAME
+    }
+
+    fn handles(&self, _diagnosis: &Diagnosis) -> bool {
+        true
+    }
+
+    fn recover(
+        &mut self,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        world: &mut ScitosWorld,
+        human: &mut dyn Human<ScitosWorld>,
+        _detector: &mut dyn Detector,
+    ) -> Attempt {
+        let p = self.params;
+        let place = diagnosis.label.clone();
+        let Some((gp, tau)) = self
+            .places
+            .get(&place)
+            .and_then(|m| m.gp.clone().map(|g| (g, m.tau)))
+        else {
+            return self.ask(
+                world,
+                human,
+                anomaly,
+                diagnosis,
+                format!("no model for {place}"),
+            );
+        };
+        self.stats.recoveries += 1;
+        let leg = world.leg();
+        let (x0, y0, _) = world.true_pose();
+        let mut path = vec![(x0, y0)];
+        let mut driven = 0.0;
+        let mut settled = 0;
+        let mut result = None;
+        for step in 0..p.max_steps {
+            let Some(f) = world.features(p.window) else {
+                result = Some(Err("no feature window".to_string()));
+                break;
+            };
+            let Ok((mean, var)) = gp.predict_one(&f) else {
+                result = Some(Err("prediction failed".to_string()));
+                break;
+            };
+            if var >= tau {
+                result = Some(Err(format!(
+                    "variance {var:.3} > τ = {tau:.3} after {step} steps"
+                )));
+                break;
+            }
+            let (v, w) = (mean[0], mean[1]);
+            let before = world.true_pose();
+            world.drive(v, w, Driver::Recovery);
+            self.stats.gp_steps += 1;
+            let now = world.true_pose();
+            driven += (now.0 - before.0).hypot(now.1 - before.1);
+            path.push((now.0, now.1));
+            if world.leg() != leg || world.finished() {
+                result = Some(Ok(format!(
+                    "GP reached the goal of {place} in {} steps",
+                    step + 1
+                )));
+                break;
+            }
+            settled = if v.abs() < 0.03 && w.abs() < 0.05 {
+                settled + 1
+            } else {
+                0
+            };
+            if settled >= p.settle_steps {
+                result = Some(Ok(format!(
+                    "GP settled after {} steps; navigation resumes",
+                    step + 1
+                )));
+                break;
+            }
+        }
+        self.stats.recovered_paths.push((place.clone(), path));
+        match result {
+            Some(Ok(action)) => {
+                world.resume();
+                Attempt::Resolved { action }
+            }
+            Some(Err(why)) if driven >= p.min_progress => {
+                world.resume();
+                Attempt::Resolved {
+                    action: format!("GP drove {driven:.2} m, then {why}; navigation resumes"),
+                }
+            }
+            Some(Err(why)) => self.ask(world, human, anomaly, diagnosis, why),
+            None => {
+                world.resume();
+                Attempt::Failed {
+                    action: format!("GP drove {} steps without finishing", p.max_steps),
+                }
+            }
+        }
+    }
+
+    fn learn(&mut self, _outcome: &Outcome) {}
+}
