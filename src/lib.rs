@@ -30,7 +30,9 @@
 //! * [`introspect`] — the log-likelihood monitor (a `Detector`) and the diagnoser;
 //! * [`recovery`] — recovery policies;
 //! * [`gp`] and [`nav`] — Gaussian processes and navigation maps for the
-//!   navigation recovery.
+//!   navigation recovery;
+//! * [`ms2l`] — self-supervised navigation from an imperfect sensor policy
+//!   (MS2L: DAgger with a sensor-policy supervisor and a recording policy).
 //!
 //! Robots ([`robot`]: URDF kinematics) and simulators ([`sim`]) sit beside the
 //! pipeline.
@@ -44,6 +46,7 @@ pub mod gp;
 pub mod hmm;
 pub mod introspect;
 pub mod model_file;
+pub mod ms2l;
 pub mod nav;
 pub mod plot;
 pub mod primitive;

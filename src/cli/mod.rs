@@ -8,6 +8,7 @@ mod demo;
 mod diagnose;
 mod kitting;
 mod monitor;
+mod ms2l;
 mod robot;
 mod segment;
 
@@ -39,6 +40,8 @@ pub enum Command {
     Diagnose(diagnose::DiagnoseArgs),
     /// Simulated Baxter kitting world: record demonstrations with injected anomalies.
     Kitting(kitting::KittingArgs),
+    /// MS2L self-supervised navigation: DAgger with a sensor policy and a recording policy.
+    Ms2l(ms2l::Ms2lArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -56,5 +59,6 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
         Command::Primitives(args) => primitives::run(args),
         Command::Diagnose(args) => diagnose::run(args),
         Command::Kitting(args) => kitting::run(args),
+        Command::Ms2l(args) => ms2l::run(args),
     }
 }

@@ -1,0 +1,175 @@
+//! DAgger with a sensor-policy supervisor (MS2L): samples, the error metric of
+//! Eq. 3, its binary label (Eq. 4), the recording rule and the aggregation of
+//! the datasets.
+//!
+//! * **Error (Eq. 3)**: `e = γ‖π_p(x) − π_human(x)‖² + (1 − γ)‖π_p(x) − π_sensor(x)‖²`,
+//!   in normalised units (`v/0.5`, `ω/4.5`). After the pre-training iteration
+//!   no human label exists; spair then uses the sample's own label, which is
+//!   the sensor policy's, in the human's place, so `e = ‖π_p(x) − π_sensor(x)‖²`
+//!   there (documented choice: the paper defines Eq. 3 on human-labelled data).
+//! * **Label (Eq. 4)**: `ε = [e > τ]`, the target of π_r's binary cross-entropy.
+//! * **Recording rule**: an observation is recorded only if `π_r(x) > β`; at run
+//!   time the linear velocity is scaled by `1 − π_r(x)`.
+//! * **Aggregation**: `D ← D ∪ D_k`. Iteration 1 adds every observation the human
+//!   drove through, labelled by the human; iteration `k ≥ 2` adds only the
+//!   recorded observations, labelled by the sensor policy. π_p and π_r are
+//!   retrained from scratch on the whole aggregate after every iteration.
+
+use super::net::{NavPolicy, NetParams, RecordingPolicy};
+use super::{Command, Ms2lError};
+use rand::rngs::StdRng;
+use serde::{Deserialize, Serialize};
+
+/// Who labelled a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LabelSource {
+    /// The human (pre-training iteration).
+    Human,
+    /// The sensor policy (self-supervised iterations).
+    Sensor,
+}
+
+/// One training sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Input features.
+    pub x: Vec<f32>,
+    /// The label `a` of Eq. 2.
+    pub label: Command,
+    /// The sensor policy's command at the same observation.
+    pub sensor: Command,
+    /// Who gave `label`.
+    pub source: LabelSource,
+    /// DAgger iteration (1-based) that collected it.
+    pub iteration: usize,
+}
+
+/// The aggregated dataset `D`.
+#[derive(Debug, Clone, Default)]
+pub struct Dataset {
+    /// All samples, in collection order.
+    pub samples: Vec<Sample>,
+}
+
+impl Dataset {
+    /// `D ← D ∪ new`; returns the new size.
+    pub fn aggregate(&mut self, new: Vec<Sample>) -> usize {
+        self.samples.extend(new);
+        self.samples.len()
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// Whether `D` is empty.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// Samples collected in iteration `k`.
+    pub fn count_iteration(&self, k: usize) -> usize {
+        self.samples.iter().filter(|s| s.iteration == k).count()
+    }
+}
+
+/// Squared norm of a normalised command difference.
+fn sq(a: [f32; 2], b: [f32; 2]) -> f64 {
+    let (dv, dw) = ((a[0] - b[0]) as f64, (a[1] - b[1]) as f64);
+    dv * dv + dw * dw
+}
+
+/// Eq. 3 on normalised commands: `γ‖p − h‖² + (1 − γ)‖p − s‖²`.
+pub fn imitation_error(pred: [f32; 2], human: Command, sensor: Command, gamma: f64) -> f64 {
+    gamma * sq(pred, human.normalised()) + (1.0 - gamma) * sq(pred, sensor.normalised())
+}
+
+/// Eq. 4: `ε = [e > τ]`.
+pub fn error_label(e: f64, tau: f64) -> bool {
+    e > tau
+}
+
+/// The recording rule: record when `π_r(x) > β`.
+pub fn should_record(p_r: f64, beta: f64) -> bool {
+    p_r > beta
+}
+
+/// The run-time command: π_p's command with `v` scaled by `1 − π_r(x)`.
+pub fn scaled_command(c: Command, p_r: f64) -> Command {
+    Command::new(c.v * (1.0 - p_r.clamp(0.0, 1.0)), c.w)
+}
+
+/// What training produced.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrainStats {
+    /// Samples trained on.
+    pub samples: usize,
+    /// Final imitation loss of π_p (Eq. 2, normalised units).
+    pub pi_p_loss: f64,
+    /// Fraction of samples with `ε = 1`.
+    pub positive_rate: f64,
+    /// Final binary cross-entropy of π_r.
+    pub pi_r_loss: f64,
+    /// Training accuracy of π_r at threshold 0.5.
+    pub pi_r_accuracy: f64,
+    /// Mean `e` over the samples.
+    pub mean_error: f64,
+}
+
+/// Train π_p on `D` (Eq. 2), then π_r on π_p's features against `ε` (Eqs. 3–4).
+pub fn train_policies(
+    data: &Dataset,
+    net: &NetParams,
+    gamma: f64,
+    tau: f64,
+    rng: &mut StdRng,
+) -> Result<(NavPolicy, RecordingPolicy, TrainStats), Ms2lError> {
+    if data.is_empty() {
+        return Err(Ms2lError::EmptyData("the aggregated dataset"));
+    }
+    let xs: Vec<Vec<f32>> = data.samples.iter().map(|s| s.x.clone()).collect();
+    let ys: Vec<[f32; 2]> = data.samples.iter().map(|s| s.label.normalised()).collect();
+    let (pi_p, pi_p_loss) = NavPolicy::train(net, &xs, &ys, rng)?;
+    let (pred, feats) = pi_p.predict(&xs)?;
+    let errors: Vec<f64> = data
+        .samples
+        .iter()
+        .zip(&pred)
+        .map(|(s, &p)| imitation_error(p, s.label, s.sensor, gamma))
+        .collect();
+    let eps: Vec<bool> = errors.iter().map(|&e| error_label(e, tau)).collect();
+    if std::env::var_os("MS2L_DEBUG").is_some() {
+        let mut e2 = errors.clone();
+        e2.sort_by(f64::total_cmp);
+        let q = |f: f64| e2[((e2.len() - 1) as f64 * f) as usize];
+        let straight: Vec<f64> = data.samples.iter().zip(&errors).filter(|(s, _)| s.label.w == 0.0 && s.label.v == 0.5 && s.sensor.w == 0.0 && s.sensor.v == 0.5).map(|(_, &e)| e).collect();
+        let agree = straight.len();
+        let hs = data.samples.iter().filter(|s| s.label.w == 0.0 && s.label.v == 0.5).count();
+        let ss = data.samples.iter().filter(|s| s.sensor.w == 0.0 && s.sensor.v == 0.5).count();
+        eprintln!("label (0.5,0): {hs}, sensor (0.5,0): {ss} of {}", data.len());
+        let below = straight.iter().filter(|&&e| e <= tau).count();
+        eprintln!("e quantiles 10/25/50/75/90: {:.5} {:.5} {:.5} {:.5} {:.5}; both supervisors (0.5, 0): {agree}, of which e ≤ τ: {below}", q(0.1), q(0.25), q(0.5), q(0.75), q(0.9));
+    }
+    let (pi_r, pi_r_loss) = RecordingPolicy::train(net, &feats, &eps, rng)?;
+    let probs = pi_r.prob(&feats)?;
+    let correct = probs
+        .iter()
+        .zip(&eps)
+        .filter(|(&p, &e)| (p > 0.5) == e)
+        .count();
+    let n = data.len() as f64;
+    Ok((
+        pi_p,
+        pi_r,
+        TrainStats {
+            samples: data.len(),
+            pi_p_loss,
+            positive_rate: eps.iter().filter(|&&e| e).count() as f64 / n,
+            pi_r_loss,
+            pi_r_accuracy: correct as f64 / n,
+            mean_error: errors.iter().sum::<f64>() / n,
+        },
+    ))
+}

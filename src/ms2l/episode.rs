@@ -1,0 +1,233 @@
+//! Running a policy in a world for a fixed time at the control rate (10 Hz).
+//!
+//! The measures of the paper: the distance travelled and the time before the
+//! first collision, at most the run's length (250 s by default). A run also
+//! ends when the robot **repeats the same loop**: spair reads this as no net
+//! progress along the world's route — less than `loop_progress` metres of
+//! arc length in the last `loop_window` seconds — which catches circling in
+//! place, oscillating in a corner and being wedged (documented choice).
+//!
+//! A **collection** run (DAgger data gathering) does not stop there: the robot
+//! is put back at a random route point, heading along the route, and carries on
+//! until the time is used up; only the first segment counts for the distance
+//! and time measures, every step counts as an observation seen.
+
+use super::dagger::{scaled_command, should_record, LabelSource, Sample};
+use super::features::features;
+use super::human::{HumanPolicy, Route};
+use super::net::{NavPolicy, RecordingPolicy};
+use super::sensor_policy::SensorPolicy;
+use super::{Command, Ms2lError};
+use crate::sim::ms2l::World;
+use rand::rngs::StdRng;
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+/// Who drives.
+pub enum Driver<'a> {
+    /// Algorithm 1.
+    Sensor(SensorPolicy),
+    /// The privileged human; in a collection run every observation is recorded
+    /// with the human's command as label.
+    Human(HumanPolicy),
+    /// π_p with `v` scaled by `1 − π_r(x)`; in a collection run an observation
+    /// is recorded, labelled by `sensor`, when `π_r(x) > β`.
+    Learned {
+        /// Navigation policy.
+        pi_p: &'a NavPolicy,
+        /// Recording policy.
+        pi_r: &'a RecordingPolicy,
+        /// Recording threshold β.
+        beta: f64,
+    },
+}
+
+impl Driver<'_> {
+    /// Name used in reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Sensor(_) => "sensor",
+            Self::Human(_) => "human",
+            Self::Learned { .. } => "learned",
+        }
+    }
+}
+
+/// How to run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeParams {
+    /// Length of the run, s.
+    pub seconds: f64,
+    /// Collection run (reset and continue after a collision or a loop).
+    pub collect: bool,
+    /// Loop detection window, s.
+    pub loop_window: f64,
+    /// Least route progress within the window, m.
+    pub loop_progress: f64,
+}
+
+impl EpisodeParams {
+    /// A run of `seconds` (30 s / 1 m loop detection).
+    pub fn new(seconds: f64, collect: bool) -> Self {
+        Self {
+            seconds,
+            collect,
+            loop_window: 30.0,
+            loop_progress: 1.0,
+        }
+    }
+}
+
+/// How the first segment of a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndReason {
+    /// Hit an obstacle.
+    Collision,
+    /// Repeated the same loop (no route progress).
+    Looping,
+    /// Drove for the whole run.
+    TimeLimit,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone)]
+pub struct EpisodeResult {
+    /// Distance travelled before the first collision (or loop, or the time limit), m.
+    pub distance: f64,
+    /// Time before the first collision (or loop, or the time limit), s.
+    pub time: f64,
+    /// How the first segment ended.
+    pub end: EndReason,
+    /// Observations seen (control steps) over the whole run.
+    pub seen: usize,
+    /// Collisions and loops over the whole run (collection runs).
+    pub resets: usize,
+    /// Recorded samples.
+    pub recorded: Vec<Sample>,
+    /// Path of the first segment `(x, y)`.
+    pub path: Vec<[f64; 2]>,
+    /// Mean π_r(x) over the run (learned driver), else 0.
+    pub mean_p_r: f64,
+}
+
+/// Run `driver` in `world` from `start` (`iteration` tags recorded samples).
+pub fn run_episode(
+    world: &World,
+    driver: &mut Driver<'_>,
+    sensor: &SensorPolicy,
+    start: (f64, f64, f64),
+    ep: &EpisodeParams,
+    iteration: usize,
+    rng: &mut StdRng,
+) -> Result<EpisodeResult, Ms2lError> {
+    let route = Route::new(world.maps.route.clone())?;
+    let lap = route.length();
+    let steps = (ep.seconds / world.dt).round() as usize;
+    let window = (ep.loop_window / world.dt).round().max(1.0) as usize;
+    let mut base = world.spawn(start)?;
+    let mut progress: Vec<f64> = Vec::with_capacity(steps + 1);
+    let mut s_prev = route.project(start.0, start.1).0;
+    let mut unwrapped = 0.0;
+    progress.push(0.0);
+    let mut seg_start_step = 0usize;
+    let mut first: Option<(f64, f64, EndReason)> = None;
+    let mut path = vec![[start.0, start.1]];
+    let mut recorded = Vec::new();
+    let (mut resets, mut sum_p, mut seen) = (0usize, 0.0, 0usize);
+    let cam = world.camera.params;
+    let sonar = world.sonar.params;
+    for step in 0..steps {
+        let st = base.state;
+        let pose = (st.x, st.y, st.theta);
+        let obs = world.sense(pose, rng);
+        let x = features(&obs, &cam, &sonar);
+        let cmd = match driver {
+            Driver::Sensor(p) => p.act(&obs),
+            Driver::Human(h) => {
+                let c = h.act(pose, world.dt, rng);
+                if ep.collect {
+                    recorded.push(Sample {
+                        x,
+                        label: c,
+                        sensor: sensor.act(&obs),
+                        source: LabelSource::Human,
+                        iteration,
+                    });
+                }
+                c
+            }
+            Driver::Learned { pi_p, pi_r, beta } => {
+                let (a, f) = pi_p.predict_one(&x)?;
+                let p_r = pi_r.prob_one(&f)?;
+                sum_p += p_r;
+                if ep.collect && should_record(p_r, *beta) {
+                    recorded.push(Sample {
+                        x,
+                        label: sensor.act(&obs),
+                        sensor: sensor.act(&obs),
+                        source: LabelSource::Sensor,
+                        iteration,
+                    });
+                }
+                scaled_command(Command::from_normalised(a), p_r)
+            }
+        };
+        seen += 1;
+        let collided = world.step(&mut base, cmd.v, cmd.w, rng);
+        let st = base.state;
+        let (s_now, _) = route.project(st.x, st.y);
+        let mut ds = s_now - s_prev;
+        if ds > 0.5 * lap {
+            ds -= lap;
+        } else if ds < -0.5 * lap {
+            ds += lap;
+        }
+        unwrapped += ds;
+        s_prev = s_now;
+        progress.push(unwrapped);
+        let k = progress.len() - 1;
+        let looping = k - seg_start_step >= window
+            && (progress[k] - progress[k - window]).abs() < ep.loop_progress;
+        if first.is_none() {
+            path.push([st.x, st.y]);
+        }
+        let ended = if collided {
+            Some(EndReason::Collision)
+        } else if looping {
+            Some(EndReason::Looping)
+        } else {
+            None
+        };
+        if let Some(reason) = ended {
+            if first.is_none() {
+                first = Some((base.distance, (step + 1) as f64 * world.dt, reason));
+            }
+            if !ep.collect {
+                break;
+            }
+            resets += 1;
+            let s = rng.random_range(0.0..lap);
+            let p = route.point_at(s);
+            let th = route.heading_at(s) + rng.random_range(-0.2..0.2);
+            base = world.spawn((p[0], p[1], th))?;
+            if let Driver::Human(h) = driver {
+                h.reset();
+            }
+            s_prev = s;
+            seg_start_step = k;
+        }
+    }
+    let (distance, time, end) =
+        first.unwrap_or((base.distance, steps as f64 * world.dt, EndReason::TimeLimit));
+    Ok(EpisodeResult {
+        distance,
+        time,
+        end,
+        seen,
+        resets,
+        recorded,
+        path,
+        mean_p_r: if seen > 0 { sum_p / seen as f64 } else { 0.0 },
+    })
+}

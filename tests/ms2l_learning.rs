@@ -1,0 +1,174 @@
+//! MS2L learning: Algorithm 1 on hand-made observations (every branch), the
+//! error metric and its label, the recording rule, DAgger aggregation, and a
+//! seeded smoke run of the whole experiment with one short iteration.
+
+use spair::ms2l::dagger::{
+    error_label, imitation_error, scaled_command, should_record, Dataset, LabelSource, Sample,
+};
+use spair::ms2l::sensor_policy::Branch;
+use spair::ms2l::{run_experiment, Command, Ms2lParams, SensorPolicy, SensorPolicyParams};
+use spair::sim::ms2l::{DepthImage, Observation, WorldKind};
+
+/// A 30 × 6 image whose left / middle / right thirds hold the given depths
+/// (0 = no depth).
+fn obs(left: f32, middle: f32, right: f32, sonar: [f64; 2]) -> Observation {
+    let mut image = DepthImage::filled(30, 6, 0.0);
+    for c in 0..30 {
+        let d = match c / 10 {
+            0 => left,
+            1 => middle,
+            _ => right,
+        };
+        image.set_column(c, d);
+    }
+    Observation { image, sonar }
+}
+
+fn policy() -> SensorPolicy {
+    SensorPolicy::new(SensorPolicyParams::default()).unwrap()
+}
+
+#[test]
+fn algorithm1_stereo_branches() {
+    let p = policy();
+    let sp = p.params;
+    // Everything far: forward.
+    let d = p.decide(&obs(5.0, 5.0, 5.0, [4.0, 4.0]));
+    assert_eq!(d.branch, Branch::StereoForward);
+    assert_eq!(d.command, Command::new(sp.v_fwd, 0.0));
+    assert_eq!(d.ratio, 1.0);
+    assert_eq!(d.far, [1.0, 1.0, 1.0]);
+    // Middle near, left free: turn left (+ω).
+    let d = p.decide(&obs(5.0, 0.8, 0.8, [4.0, 4.0]));
+    assert_eq!(d.branch, Branch::StereoTurn);
+    assert_eq!(d.command, Command::new(sp.v_turn, sp.w_turn));
+    // Middle near, right free: turn right.
+    let d = p.decide(&obs(0.8, 0.8, 5.0, [4.0, 4.0]));
+    assert_eq!(d.command, Command::new(sp.v_turn, -sp.w_turn));
+    // All near: rotate in place (tie: left).
+    let d = p.decide(&obs(0.8, 0.8, 0.8, [4.0, 4.0]));
+    assert_eq!(d.branch, Branch::StereoRotate);
+    assert_eq!(d.command, Command::new(0.0, sp.w_turn));
+    // Middle without depth but both sides valid and near, r = 2/3 > R: the
+    // middle counts as blocked (no far points).
+    let d = p.decide(&obs(0.8, 0.0, 3.0, [4.0, 4.0]));
+    assert!((d.ratio - 2.0 / 3.0).abs() < 1e-12);
+    assert_eq!(d.branch, Branch::StereoTurn);
+    assert_eq!(d.command.w, -sp.w_turn);
+}
+
+#[test]
+fn algorithm1_ultrasonic_branches() {
+    let p = policy();
+    let sp = p.params;
+    // Only the left third has depth: r = 1/3 ≤ R → sonar branch.
+    let d = p.decide(&obs(5.0, 0.0, 0.0, [2.0, 2.0]));
+    assert!(d.ratio <= sp.r);
+    assert_eq!(d.branch, Branch::SonarForward);
+    assert_eq!(d.command, Command::new(sp.v_fwd, 0.0));
+    // Right side near: turn left (away from it).
+    let d = p.decide(&obs(0.0, 0.0, 0.0, [2.0, 0.2]));
+    assert_eq!(d.branch, Branch::SonarTurn);
+    assert_eq!(d.command, Command::new(sp.v_turn, sp.w_turn));
+    // Left side near: turn right.
+    let d = p.decide(&obs(0.0, 0.0, 0.0, [0.2, 2.0]));
+    assert_eq!(d.command, Command::new(sp.v_turn, -sp.w_turn));
+    // The threshold R itself is not enough for the stereo branch (r > R).
+    let mut half = DepthImage::filled(30, 2, 0.0);
+    for c in 0..30 {
+        half.depth[c] = 5.0; // row 0 valid, row 1 not: r = 0.5 = R
+    }
+    let d = p.decide(&Observation {
+        image: half,
+        sonar: [3.0, 3.0],
+    });
+    assert_eq!(d.ratio, 0.5);
+    assert_eq!(d.branch, Branch::SonarForward);
+    // Bad parameters are refused.
+    assert!(SensorPolicy::new(SensorPolicyParams {
+        r: 1.5,
+        ..SensorPolicyParams::default()
+    })
+    .is_err());
+}
+
+#[test]
+fn error_metric_and_recording_rule() {
+    // Normalised units: v / 0.5, ω / 4.5.
+    let human = Command::new(0.5, 0.0); // (1, 0)
+    let sensor = Command::new(0.25, 4.5); // (0.5, 1)
+    let pred = [1.0f32, 0.0];
+    let e = imitation_error(pred, human, sensor, 0.8);
+    assert!((e - 0.2 * (0.25 + 1.0)).abs() < 1e-9, "{e}");
+    assert!((imitation_error([0.5, 1.0], human, sensor, 0.8) - 0.8 * 1.25).abs() < 1e-9);
+    assert_eq!(imitation_error(pred, human, human, 0.3), 0.0);
+    assert!(error_label(0.0003, 0.00025));
+    assert!(!error_label(0.00025, 0.00025));
+    assert!(!error_label(0.0001, 0.00025));
+    assert!(should_record(0.995, 0.99));
+    assert!(!should_record(0.99, 0.99));
+    assert!(!should_record(0.5, 0.99));
+    let c = scaled_command(Command::new(0.4, 1.0), 0.75);
+    assert!((c.v - 0.1).abs() < 1e-12 && c.w == 1.0);
+    assert_eq!(scaled_command(Command::new(0.4, 1.0), 1.0).v, 0.0);
+}
+
+#[test]
+fn dagger_aggregation_grows_as_specified() {
+    let s = |it: usize, src: LabelSource| Sample {
+        x: vec![0.0; 4],
+        label: Command::default(),
+        sensor: Command::default(),
+        source: src,
+        iteration: it,
+    };
+    let mut d = Dataset::default();
+    assert_eq!(d.aggregate((0..100).map(|_| s(1, LabelSource::Human)).collect()), 100);
+    assert_eq!(d.aggregate((0..7).map(|_| s(2, LabelSource::Sensor)).collect()), 107);
+    assert_eq!(d.aggregate(Vec::new()), 107);
+    assert_eq!(d.count_iteration(1), 100);
+    assert_eq!(d.count_iteration(2), 7);
+    assert!(d.samples[..100].iter().all(|x| x.source == LabelSource::Human));
+}
+
+#[test]
+fn seeded_smoke_run() {
+    let mut p = Ms2lParams {
+        seed: 7,
+        iterations: 2,
+        iteration_seconds: 12.0,
+        test_seconds: 8.0,
+        test_runs: 1,
+        ablation_after: 1,
+        ablation_betas: vec![0.5],
+        ..Ms2lParams::default()
+    };
+    p.net.epochs = 3;
+    let r = run_experiment(WorldKind::Hallway, &p, &mut |_| {}).unwrap();
+    assert_eq!(r.iterations.len(), 2);
+    let it1 = &r.iterations[0];
+    assert_eq!(it1.driver, "human");
+    assert_eq!(it1.seen, 120);
+    // Iteration 1 records every observation (human-labelled).
+    assert_eq!(it1.recorded, 120);
+    assert_eq!(it1.dataset_size, 120);
+    let it2 = &r.iterations[1];
+    assert_eq!(it2.driver, "learned");
+    assert_eq!(it2.seen, 120);
+    assert_eq!(it2.dataset_size, 120 + it2.recorded);
+    assert!(it2.ratio <= 1.0);
+    assert_eq!(r.beta_ablation.len(), 1);
+    assert_eq!(r.comparison.len(), 9);
+    assert!(r.comparison.iter().all(|c| c.distances.len() == 1));
+    // Reproducible for a seed.
+    let again = run_experiment(WorldKind::Hallway, &p, &mut |_| {}).unwrap();
+    assert_eq!(r.iterations[1].recorded, again.iterations[1].recorded);
+    assert_eq!(r.comparison, again.comparison);
+    // Bad parameters are refused with the parameter's name.
+    let bad = Ms2lParams {
+        gamma: 1.5,
+        ..Ms2lParams::default()
+    };
+    let e = run_experiment(WorldKind::Hallway, &bad, &mut |_| {}).unwrap_err();
+    assert!(e.to_string().contains("gamma"), "{e}");
+}
