@@ -123,12 +123,20 @@ fn dagger_aggregation_grows_as_specified() {
         iteration: it,
     };
     let mut d = Dataset::default();
-    assert_eq!(d.aggregate((0..100).map(|_| s(1, LabelSource::Human)).collect()), 100);
-    assert_eq!(d.aggregate((0..7).map(|_| s(2, LabelSource::Sensor)).collect()), 107);
+    assert_eq!(
+        d.aggregate((0..100).map(|_| s(1, LabelSource::Human)).collect()),
+        100
+    );
+    assert_eq!(
+        d.aggregate((0..7).map(|_| s(2, LabelSource::Sensor)).collect()),
+        107
+    );
     assert_eq!(d.aggregate(Vec::new()), 107);
     assert_eq!(d.count_iteration(1), 100);
     assert_eq!(d.count_iteration(2), 7);
-    assert!(d.samples[..100].iter().all(|x| x.source == LabelSource::Human));
+    assert!(d.samples[..100]
+        .iter()
+        .all(|x| x.source == LabelSource::Human));
 }
 
 #[test]

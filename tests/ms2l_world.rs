@@ -4,7 +4,9 @@
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use spair::nav::OccupancyGrid;
-use spair::sim::ms2l::{maps, write_demo_maps, StereoCamera, StereoParams, Ultrasonic, World, WorldKind};
+use spair::sim::ms2l::{
+    maps, write_demo_maps, StereoCamera, StereoParams, Ultrasonic, World, WorldKind,
+};
 use std::path::PathBuf;
 
 fn repo() -> PathBuf {
@@ -31,7 +33,10 @@ fn shipped_maps_are_reproducible() {
     ] {
         let a = std::fs::read(dir.path().join(f)).unwrap();
         let b = std::fs::read(shipped.join(f)).unwrap_or_default();
-        assert!(a == b, "demos/maps/{f} differs from the generator; regenerate it");
+        assert!(
+            a == b,
+            "demos/maps/{f} differs from the generator; regenerate it"
+        );
     }
     let g = OccupancyGrid::load(&shipped.join("hallway.yaml")).unwrap();
     assert_eq!(g, maps::hallway().grid);
@@ -97,7 +102,10 @@ fn stereo_depth_on_textured_and_plain_walls() {
     }
     let (g2, u2) = wall_world(true);
     let img = cam.render(&g2, &u2, (2.0, 5.0, 0.0), &mut rng);
-    assert!(img.depth.iter().all(|&d| d == 0.0), "plain wall gives no depth");
+    assert!(
+        img.depth.iter().all(|&d| d == 0.0),
+        "plain wall gives no depth"
+    );
     // Too near: below 0.5 m there is no depth.
     let img = cam.render(&g, &u, (4.6, 5.0, 0.0), &mut rng);
     assert!(img.depth.iter().all(|&d| d == 0.0));
@@ -108,7 +116,10 @@ fn stereo_depth_on_textured_and_plain_walls() {
         big_wall.set(590, iy, 100);
     }
     let img = cam.render(&big_wall, &big, (1.0, 2.5, 0.0), &mut rng);
-    assert!(img.at(12, 15) == 0.0 && img.at(12, 16) == 0.0, "28 m is out of range");
+    assert!(
+        img.at(12, 15) == 0.0 && img.at(12, 16) == 0.0,
+        "28 m is out of range"
+    );
 }
 
 #[test]
@@ -142,7 +153,10 @@ fn stereo_occlusion_seen_by_one_camera_only() {
             occluded += 1; // wall visible to the left camera, no depth
         }
     }
-    assert!(occluded >= 1, "some wall columns must be hidden from the right camera");
+    assert!(
+        occluded >= 1,
+        "some wall columns must be hidden from the right camera"
+    );
 }
 
 #[test]
@@ -161,7 +175,10 @@ fn sonar_ranges_and_limits() {
     assert!((r - 1.0).abs() < 0.06, "right {r}");
     assert_eq!(l, 4.0, "left sees nothing within 4 m");
     let [_, r] = s.read(&g, (4.97, 5.0, std::f64::consts::FRAC_PI_2), &mut rng);
-    assert!((0.05..0.1).contains(&r), "near reading clamped at 5 cm, got {r}");
+    assert!(
+        (0.05..0.1).contains(&r),
+        "near reading clamped at 5 cm, got {r}"
+    );
 }
 
 #[test]

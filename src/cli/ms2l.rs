@@ -81,7 +81,9 @@ pub fn run(a: Ms2lArgs) -> anyhow::Result<std::process::ExitCode> {
         a.seed,
         wall.elapsed().as_secs_f64()
     );
-    println!("iteration | driver  | distance (m) | time (s) | end        | recorded / seen | ratio");
+    println!(
+        "iteration | driver  | distance (m) | time (s) | end        | recorded / seen | ratio"
+    );
     for r in &report.iterations {
         println!(
             "{:>9} | {:<7} | {:>12.1} | {:>8.1} | {:<10} | {:>7} / {:<6} | {:>5.1} %",
@@ -108,7 +110,10 @@ pub fn run(a: Ms2lArgs) -> anyhow::Result<std::process::ExitCode> {
             );
         }
     }
-    println!("mean distance before collision (m), {} test runs:", p.test_runs);
+    println!(
+        "mean distance before collision (m), {} test runs:",
+        p.test_runs
+    );
     println!("world         | sensor | human | learned");
     for wk in WorldKind::ALL {
         let d = |pol: &str| {

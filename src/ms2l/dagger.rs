@@ -140,18 +140,6 @@ pub fn train_policies(
         .map(|(s, &p)| imitation_error(p, s.label, s.sensor, gamma))
         .collect();
     let eps: Vec<bool> = errors.iter().map(|&e| error_label(e, tau)).collect();
-    if std::env::var_os("MS2L_DEBUG").is_some() {
-        let mut e2 = errors.clone();
-        e2.sort_by(f64::total_cmp);
-        let q = |f: f64| e2[((e2.len() - 1) as f64 * f) as usize];
-        let straight: Vec<f64> = data.samples.iter().zip(&errors).filter(|(s, _)| s.label.w == 0.0 && s.label.v == 0.5 && s.sensor.w == 0.0 && s.sensor.v == 0.5).map(|(_, &e)| e).collect();
-        let agree = straight.len();
-        let hs = data.samples.iter().filter(|s| s.label.w == 0.0 && s.label.v == 0.5).count();
-        let ss = data.samples.iter().filter(|s| s.sensor.w == 0.0 && s.sensor.v == 0.5).count();
-        eprintln!("label (0.5,0): {hs}, sensor (0.5,0): {ss} of {}", data.len());
-        let below = straight.iter().filter(|&&e| e <= tau).count();
-        eprintln!("e quantiles 10/25/50/75/90: {:.5} {:.5} {:.5} {:.5} {:.5}; both supervisors (0.5, 0): {agree}, of which e ≤ τ: {below}", q(0.1), q(0.25), q(0.5), q(0.75), q(0.9));
-    }
     let (pi_r, pi_r_loss) = RecordingPolicy::train(net, &feats, &eps, rng)?;
     let probs = pi_r.prob(&feats)?;
     let correct = probs

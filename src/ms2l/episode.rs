@@ -4,8 +4,11 @@
 //! first collision, at most the run's length (250 s by default). A run also
 //! ends when the robot **repeats the same loop**: spair reads this as no net
 //! progress along the world's route — less than `loop_progress` metres of
-//! arc length in the last `loop_window` seconds — which catches circling in
-//! place, oscillating in a corner and being wedged (documented choice).
+//! arc length in the last `loop_window` seconds — while driving at least
+//! `loop_min_travel` metres in that window (circling, oscillating in a corner).
+//! With no progress and less travel the robot is **stuck** (stopped or
+//! crawling, e.g. when π_r ≈ 1 scales its speed to nothing); that ends the
+//! run too, reported separately (documented choices).
 //!
 //! A **collection** run (DAgger data gathering) does not stop there: the robot
 //! is put back at a random route point, heading along the route, and carries on
@@ -64,6 +67,8 @@ pub struct EpisodeParams {
     pub loop_window: f64,
     /// Least route progress within the window, m.
     pub loop_progress: f64,
+    /// Travel within the window above which no progress means a loop, m.
+    pub loop_min_travel: f64,
 }
 
 impl EpisodeParams {
@@ -74,6 +79,7 @@ impl EpisodeParams {
             collect,
             loop_window: 30.0,
             loop_progress: 1.0,
+            loop_min_travel: 3.0,
         }
     }
 }
@@ -84,8 +90,10 @@ impl EpisodeParams {
 pub enum EndReason {
     /// Hit an obstacle.
     Collision,
-    /// Repeated the same loop (no route progress).
+    /// Repeated the same loop (driving without route progress).
     Looping,
+    /// Stopped or crawling without route progress.
+    Stuck,
     /// Drove for the whole run.
     TimeLimit,
 }
@@ -130,6 +138,7 @@ pub fn run_episode(
     let mut s_prev = route.project(start.0, start.1).0;
     let mut unwrapped = 0.0;
     progress.push(0.0);
+    let mut travelled: Vec<f64> = vec![0.0];
     let mut seg_start_step = 0usize;
     let mut first: Option<(f64, f64, EndReason)> = None;
     let mut path = vec![[start.0, start.1]];
@@ -186,16 +195,20 @@ pub fn run_episode(
         unwrapped += ds;
         s_prev = s_now;
         progress.push(unwrapped);
+        travelled.push(travelled[travelled.len() - 1] + (st.x - pose.0).hypot(st.y - pose.1));
         let k = progress.len() - 1;
-        let looping = k - seg_start_step >= window
+        let no_progress = k - seg_start_step >= window
             && (progress[k] - progress[k - window]).abs() < ep.loop_progress;
+        let moved = travelled[k] - travelled[k.saturating_sub(window)];
         if first.is_none() {
             path.push([st.x, st.y]);
         }
         let ended = if collided {
             Some(EndReason::Collision)
-        } else if looping {
+        } else if no_progress && moved >= ep.loop_min_travel {
             Some(EndReason::Looping)
+        } else if no_progress {
+            Some(EndReason::Stuck)
         } else {
             None
         };

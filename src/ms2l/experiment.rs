@@ -137,7 +137,11 @@ impl Histogram {
         let n = counts.len();
         for v in values {
             let f = ((v - lo) / (hi - lo) * n as f64).floor();
-            let i = if f.is_nan() { 0 } else { (f.max(0.0) as usize).min(n - 1) };
+            let i = if f.is_nan() {
+                0
+            } else {
+                (f.max(0.0) as usize).min(n - 1)
+            };
             counts[i] += 1;
         }
         Self { lo, hi, counts }
@@ -317,7 +321,15 @@ fn test_runs<'a>(
     for r in 0..p.test_runs {
         let mut rng = stream(p.seed, 1000 + 10 * world_tag(world.kind) + r as u64);
         let mut d = make()?;
-        out.push(run_episode(world, &mut d, sensor, world.maps.start, &ep, 0, &mut rng)?);
+        out.push(run_episode(
+            world,
+            &mut d,
+            sensor,
+            world.maps.start,
+            &ep,
+            0,
+            &mut rng,
+        )?);
     }
     Ok(out)
 }
@@ -341,7 +353,15 @@ pub fn run_experiment(
     let mut rng = stream(p.seed, 1);
     let mut human = Driver::Human(HumanPolicy::new(p.human, route.clone())?);
     let ep = EpisodeParams::new(p.iteration_seconds, true);
-    let res = run_episode(&world, &mut human, &sensor, world.maps.start, &ep, 1, &mut rng)?;
+    let res = run_episode(
+        &world,
+        &mut human,
+        &sensor,
+        world.maps.start,
+        &ep,
+        1,
+        &mut rng,
+    )?;
     let mut last = res;
     let mut models: Option<(NavPolicy, RecordingPolicy)> = None;
     for it in 1..=p.iterations {
@@ -470,7 +490,10 @@ pub fn run_experiment(
                 policy,
                 row.mean_distance,
                 row.mean_time,
-                row.distances.iter().map(|d| (d * 10.0).round() / 10.0).collect::<Vec<_>>()
+                row.distances
+                    .iter()
+                    .map(|d| (d * 10.0).round() / 10.0)
+                    .collect::<Vec<_>>()
             ));
             comparison.push(row);
             if wk == kind {

@@ -88,7 +88,11 @@ impl Route {
         let i = (0..n).rfind(|&i| self.cum[i] <= s).unwrap_or(0);
         let (a, b) = (self.points[i], self.points[(i + 1) % n]);
         let seg = self.cum[i + 1] - self.cum[i];
-        let t = if seg > 0.0 { (s - self.cum[i]) / seg } else { 0.0 };
+        let t = if seg > 0.0 {
+            (s - self.cum[i]) / seg
+        } else {
+            0.0
+        };
         [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
     }
 
@@ -239,9 +243,19 @@ impl HumanPolicy {
             let late = self.seen.front().copied().unwrap_or(pose);
             let c = self.ideal(late);
             let nv: f64 = StandardNormal.sample(rng);
-            let q = |x: f64, step: f64| if step > 0.0 { (x / step).round() * step } else { x };
+            let q = |x: f64, step: f64| {
+                if step > 0.0 {
+                    (x / step).round() * step
+                } else {
+                    x
+                }
+            };
             let w = c.w + self.drift;
-            let w = if w.abs() < p.w_deadband { 0.0 } else { q(w, p.w_step) };
+            let w = if w.abs() < p.w_deadband {
+                0.0
+            } else {
+                q(w, p.w_step)
+            };
             self.held = Command::new(
                 q((c.v + p.sigma_v * nv).clamp(0.0, p.v_max), p.v_step).clamp(0.0, p.v_max),
                 w.clamp(-p.w_max, p.w_max),

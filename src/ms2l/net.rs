@@ -60,7 +60,11 @@ impl NetParams {
             return Err(invalid("net.hidden", 0.0, "layer widths ≥ 1"));
         }
         if self.epochs == 0 || self.batch == 0 {
-            return Err(invalid("net.epochs", self.epochs as f64, "epochs, batch ≥ 1"));
+            return Err(invalid(
+                "net.epochs",
+                self.epochs as f64,
+                "epochs, batch ≥ 1",
+            ));
         }
         if !(self.lr > 0.0 && self.lr.is_finite()) {
             return Err(invalid("net.lr", self.lr, "a positive learning rate"));
@@ -90,9 +94,16 @@ impl Mlp {
             let mut u = |n: usize| -> Vec<f32> {
                 (0..n).map(|_| rng.random_range(-bound..bound)).collect()
             };
-            let wt = Var::from_tensor(&Tensor::from_vec(u(fan_in * fan_out), (fan_out, fan_in), &dev)?)?;
+            let wt = Var::from_tensor(&Tensor::from_vec(
+                u(fan_in * fan_out),
+                (fan_out, fan_in),
+                &dev,
+            )?)?;
             let b = Var::from_tensor(&Tensor::from_vec(u(fan_out), fan_out, &dev)?)?;
-            layers.push(Linear::new(wt.as_tensor().clone(), Some(b.as_tensor().clone())));
+            layers.push(Linear::new(
+                wt.as_tensor().clone(),
+                Some(b.as_tensor().clone()),
+            ));
             vars.push(wt);
             vars.push(b);
         }
@@ -115,7 +126,11 @@ fn matrix(rows: &[Vec<f32>], dim: usize) -> Result<Tensor, Ms2lError> {
     let mut flat = Vec::with_capacity(rows.len() * dim);
     for r in rows {
         if r.len() != dim {
-            return Err(invalid("features", r.len() as f64, "every row of the same length"));
+            return Err(invalid(
+                "features",
+                r.len() as f64,
+                "every row of the same length",
+            ));
         }
         flat.extend_from_slice(r);
     }
@@ -261,7 +276,9 @@ impl RecordingPolicy {
         let x = matrix(feats, self.dim)?;
         let (z, _) = self.mlp.forward(&x)?;
         let z: Vec<Vec<f32>> = z.to_vec2()?;
-        Ok(z.into_iter().map(|r| 1.0 / (1.0 + (-(r[0] as f64)).exp())).collect())
+        Ok(z.into_iter()
+            .map(|r| 1.0 / (1.0 + (-(r[0] as f64)).exp()))
+            .collect())
     }
 
     /// `π_r(x)` for one observation's features.

@@ -23,7 +23,13 @@ pub fn plot_histograms(path: &Path, its: &[IterationReport]) -> Result<(), PlotE
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let areas = root.split_evenly((1, 2));
     for (k, area) in areas.iter().enumerate() {
-        let hist = |r: &IterationReport| if k == 0 { r.v_hist.clone() } else { r.w_hist.clone() };
+        let hist = |r: &IterationReport| {
+            if k == 0 {
+                r.v_hist.clone()
+            } else {
+                r.w_hist.clone()
+            }
+        };
         let Some(first) = its.first().map(hist) else {
             continue;
         };
@@ -138,9 +144,7 @@ pub fn plot_paths(path: &Path, maps: &WorldMaps, paths: &[PathReport]) -> Result
             }
         }
     }
-    chart
-        .draw_series(blocks)
-        .map_err(|e| err(e.to_string()))?;
+    chart.draw_series(blocks).map_err(|e| err(e.to_string()))?;
     for (i, p) in paths.iter().enumerate() {
         let (cr, cg, cb) = PALETTE[i % PALETTE.len()];
         let pts: Vec<(f64, f64)> = p.points.iter().map(|q| (q[0], q[1])).collect();
@@ -148,7 +152,9 @@ pub fn plot_paths(path: &Path, maps: &WorldMaps, paths: &[PathReport]) -> Result
             .draw_series(LineSeries::new(pts, RGBColor(cr, cg, cb).stroke_width(2)))
             .map_err(|e| err(e.to_string()))?
             .label(format!("{} ({:?})", p.policy, p.end))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], RGBColor(cr, cg, cb)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 14, y)], RGBColor(cr, cg, cb))
+            });
     }
     chart
         .configure_series_labels()

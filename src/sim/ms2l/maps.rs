@@ -75,7 +75,7 @@ pub fn hallway() -> WorldMaps {
     fill(&mut g, x0, y1 - c, x1, y1, 0); // top corridor
     fill(&mut g, x0, y0, x0 + c, y1, 0); // left corridor
     fill(&mut g, x1 - c, y0, x1, y1, 0); // right corridor
-    // Door alcoves (0.9 m wide, 0.4 m deep) in the outer walls.
+                                         // Door alcoves (0.9 m wide, 0.4 m deep) in the outer walls.
     fill(&mut g, 8.0, y0 - 0.4, 8.9, y0, 0);
     fill(&mut g, 15.0, y1, 15.9, y1 + 0.4, 0);
     // Pillars (0.2 m) against the inner wall.
@@ -118,7 +118,7 @@ pub fn classroom() -> WorldMaps {
         for r in 0..3 {
             let y = 2.0 + r as f64 * 1.3;
             fill(&mut g, bx0, y, bx1, y + 0.6, 100); // desk row
-            // Chairs behind each desk (0.4 m, every 1.1 m).
+                                                     // Chairs behind each desk (0.4 m, every 1.1 m).
             let mut x = bx0 + 0.3;
             while x + 0.4 <= bx1 {
                 fill(&mut g, x, y + 0.7, x + 0.4, y + 1.1, 100);

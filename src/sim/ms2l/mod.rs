@@ -175,7 +175,9 @@ impl World {
         }
         let mut hit = false;
         for _ in 0..2 {
-            hit |= base.step(&self.maps.grid, v, w, 0.5 * self.dt, rng).collided;
+            hit |= base
+                .step(&self.maps.grid, v, w, 0.5 * self.dt, rng)
+                .collided;
             if hit {
                 break;
             }
@@ -190,7 +192,10 @@ pub fn write_demo_maps(dir: &Path) -> Result<(), Ms2lSimError> {
         path: dir.to_path_buf(),
         source,
     })?;
-    for (name, m) in [("hallway", maps::hallway()), ("classroom", maps::classroom())] {
+    for (name, m) in [
+        ("hallway", maps::hallway()),
+        ("classroom", maps::classroom()),
+    ] {
         m.grid.save(&dir.join(format!("{name}.yaml")))?;
         m.untextured
             .save(&dir.join(format!("{name}_untextured.yaml")))?;

@@ -92,7 +92,11 @@ impl StereoParams {
             return bad("stereo.hfov", self.hfov, "in (0, π)");
         }
         if !(self.min_depth > 0.0 && self.max_depth > self.min_depth) {
-            return bad("stereo.max_depth", self.max_depth, "0 < min_depth < max_depth");
+            return bad(
+                "stereo.max_depth",
+                self.max_depth,
+                "0 < min_depth < max_depth",
+            );
         }
         for (n, p) in [
             ("stereo.p_match", self.p_match),
