@@ -171,10 +171,11 @@ pub fn run_episode(
                 let p_r = pi_r.prob_one(&f)?;
                 sum_p += p_r;
                 if ep.collect && should_record(p_r, *beta) {
+                    let label = sensor.act(&obs);
                     recorded.push(Sample {
                         x,
-                        label: sensor.act(&obs),
-                        sensor: sensor.act(&obs),
+                        label,
+                        sensor: label,
                         source: LabelSource::Sensor,
                         iteration,
                     });

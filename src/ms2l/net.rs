@@ -69,7 +69,7 @@ impl NetParams {
         if !(self.lr > 0.0 && self.lr.is_finite()) {
             return Err(invalid("net.lr", self.lr, "a positive learning rate"));
         }
-        if !(self.weight_decay >= 0.0) {
+        if self.weight_decay.is_nan() || self.weight_decay < 0.0 {
             return Err(invalid("net.weight_decay", self.weight_decay, "≥ 0"));
         }
         Ok(())
@@ -180,6 +180,9 @@ fn bce_logits(z: &Tensor, y: &Tensor) -> candle_core::Result<Tensor> {
     ((z.relu()? - (z * y)?)? + soft)?.mean_all()
 }
 
+/// Normalised commands and last-hidden-layer features of a batch.
+pub type Prediction = (Vec<[f32; 2]>, Vec<Vec<f32>>);
+
 /// The navigation policy π_p.
 #[derive(Debug, Clone)]
 pub struct NavPolicy {
@@ -218,7 +221,7 @@ impl NavPolicy {
     }
 
     /// Normalised commands and last-hidden-layer features for a batch.
-    pub fn predict(&self, xs: &[Vec<f32>]) -> Result<(Vec<[f32; 2]>, Vec<Vec<f32>>), Ms2lError> {
+    pub fn predict(&self, xs: &[Vec<f32>]) -> Result<Prediction, Ms2lError> {
         if xs.is_empty() {
             return Ok((Vec::new(), Vec::new()));
         }
