@@ -26,6 +26,7 @@
 //!   first collision, loop detection, recording);
 //! * [`experiment`] — the paper's experiments (Tables I–III, Fig. 10) into a
 //!   report;
+//! * [`report`] — the result types (`report.json`);
 //! * [`plot`] — SVG histograms and the path of a test run on the map.
 
 pub mod dagger;
@@ -35,6 +36,7 @@ pub mod features;
 pub mod human;
 pub mod net;
 pub mod plot;
+pub mod report;
 pub mod sensor_policy;
 
 pub use dagger::{Dataset, LabelSource, Sample};
