@@ -30,7 +30,9 @@
 //! * [`introspect`] — the log-likelihood monitor (a `Detector`) and the diagnoser;
 //! * [`recovery`] — recovery policies;
 //! * [`gp`] and [`nav`] — Gaussian processes and navigation maps for the
-//!   navigation recovery.
+//!   navigation recovery;
+//! * [`ms2l`] — self-supervised navigation from an imperfect sensor policy
+//!   (MS2L: DAgger with a sensor-policy supervisor and a recording policy).
 //!
 //! Robots ([`robot`]: URDF kinematics) and simulators ([`sim`]) sit beside the
 //! pipeline.
@@ -45,6 +47,7 @@ pub mod hmm;
 pub mod introspect;
 pub mod kitting;
 pub mod model_file;
+pub mod ms2l;
 pub mod nav;
 pub mod plot;
 pub mod primitive;

@@ -13,6 +13,7 @@ mod monitor;
 mod monitor_eval;
 mod monitor_stream;
 mod navigate;
+mod ms2l;
 mod robot;
 mod segment;
 
@@ -46,6 +47,8 @@ pub enum Command {
     Kitting(kitting::KittingArgs),
     /// Simulated Scitos G5: navigation recovery learned from demonstrations.
     Navigate(navigate::NavigateArgs),
+    /// MS2L self-supervised navigation: DAgger with a sensor policy and a recording policy.
+    Ms2l(ms2l::Ms2lArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -64,5 +67,6 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
         Command::Diagnose(args) => diagnose::run(args),
         Command::Kitting(args) => kitting::run(args),
         Command::Navigate(args) => navigate::run(args),
+        Command::Ms2l(args) => ms2l::run(args),
     }
 }
