@@ -97,6 +97,7 @@ pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
         "trials": out.trials,
         "reverse_policy": reverse_table(&out.reverse),
         "human_interaction": human_table(&out.human),
+        "retrained_branches": out.retrained_branches,
         "branches": out.knowledge.branches.iter().map(|b| serde_json::json!({
             "fault": b.fault, "behaviour": b.behaviour, "label": b.label,
             "primitive": b.primitive, "node": b.node, "runs": b.runs,

@@ -161,6 +161,8 @@ pub struct PipelineOutput {
     pub trials: Vec<TrialRecord>,
     /// The reverse policy after all trials.
     pub reverse: ReverseExecution,
+    /// Branches whose introspection model was retrained.
+    pub retrained_branches: Vec<String>,
     /// The human-interaction policy after all trials.
     pub human: HumanInteraction,
     /// Learned branches and the final task graph.
@@ -241,8 +243,8 @@ pub fn run_pipeline(
         nominal_cycles.1 += w.placed.len();
         runs.push(run_of_log(&format!("nominal_{k}"), &ok)?);
     }
-    let monitor = train_monitor(&runs, &p.monitor).map_err(|e| e.to_string())?;
-    let outcome = train_outcome(&runs, &p.outcome).map_err(|e| e.to_string())?;
+    let mut monitor = train_monitor(&runs, &p.monitor).map_err(|e| e.to_string())?;
+    let mut outcome = train_outcome(&runs, &p.outcome).map_err(|e| e.to_string())?;
     lap("monitor", &mut timings);
 
     // 4b. Anomaly runs → diagnoser.
@@ -323,7 +325,8 @@ pub fn run_pipeline(
     let mut reverse = ReverseExecution::default();
     let mut human = HumanInteraction::default();
     let mut knowledge = Knowledge::new();
-    let mut trials = Vec::new();
+    let mut trials: Vec<TrialRecord> = Vec::new();
+    let mut retrained: Vec<String> = Vec::new();
     let total = p.trials + p.nominal_trials;
     for k in 0..total {
         let nominal = k >= p.trials;
@@ -357,6 +360,43 @@ pub fn run_pipeline(
             k, seed, nominal, &world, report, detector.trace, &teacher,
         ));
         knowledge = std::mem::take(&mut world.knowledge);
+        // Exploration of exploration (IMP book §6.4): a branch taken more than
+        // `retrain_after` times gets an introspection model of its own, trained
+        // with the nominal runs plus every execution of the branch so far; from
+        // the next trial on the branch is monitored like any other skill.
+        let mut wanted: Vec<String> = Vec::new();
+        for b in knowledge.branches.iter_mut() {
+            if std::mem::take(&mut b.retrain_requested) {
+                wanted.push(b.label.clone());
+            }
+        }
+        if !wanted.is_empty() {
+            let mut all = runs.clone();
+            for (ti, tr) in trials.iter().enumerate() {
+                // Every contiguous stretch of a branch's samples is one execution.
+                let mut block: Vec<LogRow> = Vec::new();
+                let mut flush = |block: &mut Vec<LogRow>| -> Result<(), String> {
+                    if let Some(first) = block.first() {
+                        let name = format!("trial_{ti}_{}_{:.2}", first.label, first.t);
+                        all.push(run_of_log(&name, block)?);
+                    }
+                    block.clear();
+                    Ok(())
+                };
+                for r in &tr.log {
+                    if wanted.contains(&r.label) {
+                        block.push(r.clone());
+                    } else {
+                        flush(&mut block)?;
+                    }
+                }
+                flush(&mut block)?;
+            }
+            progress(&format!("retraining the introspection models with branches {wanted:?}"));
+            monitor = train_monitor(&all, &p.monitor).map_err(|e| e.to_string())?;
+            outcome = train_outcome(&all, &p.outcome).map_err(|e| e.to_string())?;
+            retrained.extend(wanted);
+        }
     }
     lap("evaluation", &mut timings);
     Ok(PipelineOutput {
@@ -370,6 +410,7 @@ pub fn run_pipeline(
         trials,
         reverse,
         human,
+        retrained_branches: retrained,
         knowledge,
         timings,
     })
