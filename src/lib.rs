@@ -29,6 +29,7 @@
 //! * [`primitive`] and [`task`] — DMPs and the task graph with exploring nodes;
 //! * [`introspect`] — the log-likelihood monitor (a `Detector`) and the diagnoser;
 //! * [`recovery`] — recovery policies;
+//! * [`report`] — self-contained HTML report pages;
 //! * [`gp`] and [`nav`] — Gaussian processes and navigation maps for the
 //!   navigation recovery.
 //!
@@ -48,6 +49,7 @@ pub mod nav;
 pub mod plot;
 pub mod primitive;
 pub mod recovery;
+pub mod report;
 pub mod robot;
 pub mod segment;
 pub mod signal;

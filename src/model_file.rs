@@ -7,6 +7,11 @@
 //! clear error, so that a model written by another release is never silently
 //! misread.
 //!
+//! Older schema versions are read through [`ModelFormat::migrate`], one version
+//! step at a time, when the model type provides a migration; otherwise, and for
+//! files from a newer spair, loading refuses with an error saying which version
+//! was found and what to do.
+//!
 //! Writes are atomic: the JSON goes to a temporary file in the destination
 //! directory, is flushed and `fsync`ed, and is then renamed over the destination.
 //! A writer killed half-way leaves the previous file intact.
@@ -45,7 +50,7 @@ pub enum ModelFileError {
         /// Format tag found in the file.
         found: String,
     },
-    /// The schema version is not one this build reads.
+    /// An older schema version that this build cannot migrate.
     #[error("{path}: `{format}` schema version {found} is not supported (this spair reads version {supported}); retrain or convert the model with the spair release that wrote it")]
     Version {
         /// File concerned.
@@ -56,6 +61,28 @@ pub enum ModelFileError {
         found: u32,
         /// Version this build reads.
         supported: u32,
+    },
+    /// A schema version newer than this build knows.
+    #[error("{path}: `{format}` schema version {found} was written by a newer spair (this spair reads versions up to {supported}); upgrade spair to read it")]
+    Newer {
+        /// File concerned.
+        path: PathBuf,
+        /// Format tag.
+        format: String,
+        /// Version found.
+        found: u32,
+        /// Version this build reads.
+        supported: u32,
+    },
+    /// Migrating an older version failed, or the loaded model is inconsistent.
+    #[error("{path}: `{format}` {problem}")]
+    Invalid {
+        /// File concerned.
+        path: PathBuf,
+        /// Format tag.
+        format: String,
+        /// What is wrong.
+        problem: String,
     },
 }
 
@@ -84,6 +111,21 @@ pub trait ModelFormat: Serialize + DeserializeOwned {
     const FORMAT: &'static str;
     /// Current schema version.
     const VERSION: u32;
+
+    /// Turn the payload of schema version `from` into that of version `from + 1`
+    /// (the JSON of the `model` field). The default has no migration: older files
+    /// are refused with [`ModelFileError::Version`].
+    fn migrate(from: u32, payload: serde_json::Value) -> Option<Result<serde_json::Value, String>> {
+        let _ = (from, payload);
+        None
+    }
+
+    /// Check a loaded model's internal consistency (dimensions, parameter ranges)
+    /// so that a hand-edited or corrupt file is refused at load time rather than
+    /// failing later. Default: no check.
+    fn validate(&self) -> Result<(), String> {
+        Ok(())
+    }
 }
 
 /// Write `bytes` to `path` atomically (temp file in the same directory, fsync, rename).
@@ -159,14 +201,57 @@ pub fn from_slice<T: ModelFormat>(path: &Path, bytes: &[u8]) -> Result<T, ModelF
             found: header.format,
         });
     }
-    if header.version != T::VERSION {
-        return Err(ModelFileError::Version {
-            path: path.to_path_buf(),
-            format: header.format,
-            found: header.version,
-            supported: T::VERSION,
-        });
-    }
-    let env: Envelope<T> = serde_json::from_slice(bytes).map_err(corrupt)?;
-    Ok(env.model)
+    let invalid = |problem: String| ModelFileError::Invalid {
+        path: path.to_path_buf(),
+        format: T::FORMAT.to_string(),
+        problem,
+    };
+    let model: T = match header.version.cmp(&T::VERSION) {
+        std::cmp::Ordering::Greater => {
+            return Err(ModelFileError::Newer {
+                path: path.to_path_buf(),
+                format: header.format,
+                found: header.version,
+                supported: T::VERSION,
+            })
+        }
+        std::cmp::Ordering::Equal => {
+            let env: Envelope<T> = serde_json::from_slice(bytes).map_err(corrupt)?;
+            env.model
+        }
+        std::cmp::Ordering::Less => {
+            let env: Envelope<serde_json::Value> =
+                serde_json::from_slice(bytes).map_err(corrupt)?;
+            let mut payload = env.model;
+            for v in header.version..T::VERSION {
+                payload = match T::migrate(v, payload) {
+                    None => {
+                        return Err(ModelFileError::Version {
+                            path: path.to_path_buf(),
+                            format: header.format,
+                            found: header.version,
+                            supported: T::VERSION,
+                        })
+                    }
+                    Some(r) => r.map_err(|e| {
+                        invalid(format!(
+                            "migration from schema version {v} to {} failed: {e}",
+                            v + 1
+                        ))
+                    })?,
+                };
+            }
+            serde_json::from_value(payload).map_err(|e| {
+                invalid(format!(
+                    "model migrated from schema version {} does not match version {}: {e}",
+                    header.version,
+                    T::VERSION
+                ))
+            })?
+        }
+    };
+    model
+        .validate()
+        .map_err(|e| invalid(format!("model is inconsistent: {e}")))?;
+    Ok(model)
 }

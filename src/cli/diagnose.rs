@@ -11,7 +11,7 @@ use crate::hmm::HdpVarHmmParams;
 use crate::introspect::cv::ConfusionReport;
 use crate::introspect::diagnoser::{evaluate, Diagnoser, DiagnoserOptions, LabelledWindow};
 use crate::model_file;
-use crate::signal::{read_csv, CsvSpec};
+use crate::signal::CsvSpec;
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use serde_json::json;
@@ -67,6 +67,9 @@ pub struct FitArgs {
     /// Window CSV files (one window each).
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
+    /// Topic mappings for `.bag` inputs.
+    #[command(flatten)]
+    pub bag: crate::cli::bag::BagInput,
     /// How each window is labelled.
     #[command(flatten)]
     pub labels: LabelSource,
@@ -137,6 +140,9 @@ pub struct RunArgs {
     /// Window CSV files.
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
+    /// Topic mappings for `.bag` inputs.
+    #[command(flatten)]
+    pub bag: crate::cli::bag::BagInput,
     /// Write the JSON lines here instead of standard output.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -251,7 +257,7 @@ fn read_windows(a: &FitArgs) -> anyhow::Result<Vec<LabelledWindow>> {
         .collect::<Result<_, _>>()?;
     let mut windows = Vec::with_capacity(a.files.len());
     for f in &a.files {
-        let rec = read_csv(f, &spec)?;
+        let rec = crate::cli::bag::read_input(f, &spec, &a.bag)?;
         let name = f.display().to_string();
         let label = if let Some(col) = &src.label_column {
             let v = &rec.labels[0];
@@ -352,7 +358,7 @@ fn run_model(a: RunArgs) -> anyhow::Result<std::process::ExitCode> {
     let names = model.class_names();
     let mut out = String::new();
     for f in &a.files {
-        let rec = read_csv(f, &spec)?;
+        let rec = crate::cli::bag::read_input(f, &spec, &a.bag)?;
         let name = f.display().to_string();
         let d = model.diagnose(&name, &rec.series)?;
         let ll: serde_json::Map<String, serde_json::Value> = names

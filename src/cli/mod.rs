@@ -4,10 +4,12 @@ pub mod primitives;
 
 use clap::{Parser, Subcommand};
 
+mod bag;
 mod demo;
 mod diagnose;
 mod kitting;
 mod monitor;
+mod report;
 mod robot;
 mod segment;
 
@@ -39,6 +41,10 @@ pub enum Command {
     Diagnose(diagnose::DiagnoseArgs),
     /// Simulated Baxter kitting world: record demonstrations with injected anomalies.
     Kitting(kitting::KittingArgs),
+    /// ROS1 bags: list topics, export topics to spair's CSV layout.
+    Bag(bag::BagArgs),
+    /// Render a spair JSON report (and the SVG plots beside it) as one HTML page.
+    Report(report::ReportArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -56,5 +62,7 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
         Command::Primitives(args) => primitives::run(args),
         Command::Diagnose(args) => diagnose::run(args),
         Command::Kitting(args) => kitting::run(args),
+        Command::Bag(args) => bag::run(args),
+        Command::Report(args) => report::run(args),
     }
 }

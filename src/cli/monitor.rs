@@ -3,7 +3,7 @@
 use crate::anomaly::{Anomaly, Detector, Observation};
 use crate::introspect::{train, MonitorModel, MonitorParams, MonitorRunner, Run};
 use crate::model_file;
-use crate::signal::{read_csv, CsvSpec, StreamParser};
+use crate::signal::{CsvSpec, StreamParser};
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use serde_json::json;
@@ -31,6 +31,9 @@ pub struct DataArgs {
     /// Column naming the skill of each row (absent: the whole file is one skill).
     #[arg(long)]
     pub skill_column: Option<String>,
+    /// Topic mappings for `.bag` inputs.
+    #[command(flatten)]
+    pub bag: crate::cli::bag::BagInput,
 }
 
 /// Monitor subcommands.
@@ -148,7 +151,7 @@ fn read_runs(
     files
         .iter()
         .map(|f| {
-            let rec = read_csv(f, &spec)?;
+            let rec = crate::cli::bag::read_input(f, &spec, &data.bag)?;
             let n = rec.series.len();
             let skills = rec
                 .texts
@@ -423,7 +426,12 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                 serve(&m, &addr, &data, trace, max_clients, out)?
             } else {
                 let input = input.unwrap_or_else(|| PathBuf::from("-"));
-                let reader: Box<dyn BufRead> = if input.as_os_str() == "-" {
+                let reader: Box<dyn BufRead> = if crate::cli::bag::is_bag(&input) {
+                    let b = &data.bag;
+                    let csv =
+                        crate::cli::bag::bag_to_csv(&input, &b.topics, b.bag_rate, b.bag_interp)?;
+                    Box::new(std::io::Cursor::new(csv))
+                } else if input.as_os_str() == "-" {
                     Box::new(std::io::stdin().lock())
                 } else {
                     Box::new(std::io::BufReader::new(

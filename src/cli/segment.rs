@@ -4,7 +4,7 @@ use crate::hmm::HdpVarHmmParams;
 use crate::model_file;
 use crate::plot::{plot_segmentation, SegmentationPanel};
 use crate::segment::{score_against_truth, segment, KeyBoundary, SegmentOptions, TruthScores};
-use crate::signal::{read_csv, CsvSpec};
+use crate::signal::CsvSpec;
 use anyhow::{bail, Context};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -18,6 +18,9 @@ pub struct SegmentArgs {
     /// Input CSV files (one sequence each; all share one model).
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
+    /// Topic mappings for `.bag` inputs.
+    #[command(flatten)]
+    pub bag: crate::cli::bag::BagInput,
     /// Signal columns, comma separated.
     #[arg(long, value_delimiter = ',', required = true)]
     pub columns: Vec<String>,
@@ -105,8 +108,8 @@ pub fn run(args: SegmentArgs) -> anyhow::Result<std::process::ExitCode> {
     let recordings = args
         .files
         .iter()
-        .map(|f| read_csv(f, &spec))
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|f| crate::cli::bag::read_input(f, &spec, &args.bag))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let mut stems = std::collections::HashSet::new();
     for f in &args.files {
         let stem = file_stem(f);

@@ -4,12 +4,13 @@
 //! A [`TimeSeries`] is the unit every later stage consumes: one demonstration or one
 //! live run, a strictly increasing time axis and named columns stored row-major.
 
+pub mod bag;
 mod csv_reader;
 mod features;
 mod standardize;
 mod stream;
 
-pub use csv_reader::{read_csv, CsvSpec, Recording};
+pub use csv_reader::{read_csv, read_csv_from, CsvSpec, Recording};
 pub use features::{imp_features, imp_features_row, ImpFeatureInput, IMP_FEATURE_NAMES};
 pub use standardize::Standardizer;
 pub use stream::{StreamParser, StreamRow};

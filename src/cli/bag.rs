@@ -1,0 +1,214 @@
+//! `spair bag info|export`, and [`read_input`]: the one loader every command that
+//! reads recordings uses, so that a `.bag` with `--topic` mappings works wherever a
+//! CSV file does.
+
+use crate::signal::bag::export::{export, Interp, TopicSelection};
+use crate::signal::bag::Bag;
+use crate::signal::{read_csv, read_csv_from, CsvSpec, Recording};
+use anyhow::{bail, Context};
+use clap::{Args, Subcommand};
+use std::path::{Path, PathBuf};
+
+/// `spair bag`.
+#[derive(Debug, Args)]
+pub struct BagArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: BagCommand,
+}
+
+/// Bag subcommands.
+#[derive(Debug, Subcommand)]
+pub enum BagCommand {
+    /// Topics, types, message counts, rates and time span of a ROS1 bag.
+    Info {
+        /// The bag.
+        file: PathBuf,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Align topics on one clock and write spair's CSV layout (`time` + columns).
+    Export {
+        /// The bag.
+        file: PathBuf,
+        /// TOPIC[:FIELD[=NAME],...], repeatable; fields are dotted paths
+        /// (`wrench.force.x`, `position.0` or `position.<joint name>`); no fields:
+        /// every numeric field but the header's.
+        #[arg(
+            long = "topic",
+            required = true,
+            value_name = "TOPIC[:FIELD[=NAME],...]"
+        )]
+        topics: Vec<TopicSelection>,
+        /// Resample at this rate (Hz); default: at the stamps of the first topic.
+        #[arg(long)]
+        rate: Option<f64>,
+        /// Numeric resampling: `linear` or `nearest` (text fields hold the last value).
+        #[arg(long, default_value = "linear")]
+        interp: Interp,
+        /// Output CSV.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// Bag options of the commands that read recordings (ignored for CSV files).
+#[derive(Debug, Clone, Default, Args)]
+pub struct BagInput {
+    /// For `.bag` inputs: TOPIC[:FIELD[=NAME],...] to read, repeatable (see
+    /// `spair bag export --help`); the columns are then named as given.
+    #[arg(long = "topic", value_name = "TOPIC[:FIELD[=NAME],...]")]
+    pub topics: Vec<TopicSelection>,
+    /// For `.bag` inputs: resample at this rate (Hz); default: at the stamps of
+    /// the first topic.
+    #[arg(long)]
+    pub bag_rate: Option<f64>,
+    /// For `.bag` inputs: `linear` or `nearest` resampling of numeric fields.
+    #[arg(long, default_value = "linear")]
+    pub bag_interp: Interp,
+}
+
+/// Whether `path` names a ROS bag (by its extension).
+pub fn is_bag(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("bag"))
+}
+
+/// A bag's selected topics as CSV text (problems reading it go to stderr).
+pub fn bag_to_csv(
+    path: &Path,
+    topics: &[TopicSelection],
+    rate: Option<f64>,
+    interp: Interp,
+) -> anyhow::Result<Vec<u8>> {
+    if topics.is_empty() {
+        bail!(
+            "{}: a bag needs --topic TOPIC[:FIELD,...] (see `spair bag info {}`)",
+            path.display(),
+            path.display()
+        );
+    }
+    let bag = Bag::open(path)?;
+    for p in &bag.problems {
+        eprintln!("warning: {}: {p}", path.display());
+    }
+    let table = export(&bag, topics, rate, interp)?;
+    table
+        .to_csv()
+        .map_err(|e| anyhow::anyhow!("{}: writing CSV: {e}", path.display()))
+}
+
+/// Read one recording: a CSV file, or a `.bag` through `bag`'s topic mappings
+/// (exported as in `spair bag export`, then read by the same strict CSV reader;
+/// line numbers in its errors are those of the exported table).
+pub fn read_input(path: &Path, spec: &CsvSpec, bag: &BagInput) -> anyhow::Result<Recording> {
+    if !is_bag(path) {
+        return Ok(read_csv(path, spec)?);
+    }
+    let csv = bag_to_csv(path, &bag.topics, bag.bag_rate, bag.bag_interp)?;
+    Ok(read_csv_from(path, &csv[..], spec)?)
+}
+
+/// Run `spair bag`.
+pub fn run(args: BagArgs) -> anyhow::Result<std::process::ExitCode> {
+    match args.command {
+        BagCommand::Info { file, json } => {
+            let bag = Bag::open(&file)?;
+            let info = bag.info();
+            if json {
+                let v = serde_json::json!({
+                    "file": file.display().to_string(),
+                    "messages": bag.messages.len(),
+                    "topics": info,
+                    "problems": bag.problems,
+                });
+                println!("{}", serde_json::to_string_pretty(&v)?);
+                return Ok(std::process::ExitCode::SUCCESS);
+            }
+            let (t0, t1) = info
+                .iter()
+                .filter(|t| t.count > 0)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
+                    (a.min(t.first), b.max(t.last))
+                });
+            println!("file:     {}", file.display());
+            println!("messages: {}", bag.messages.len());
+            if t1 >= t0 {
+                println!(
+                    "span:     {:.3} s ({:.6} .. {:.6} s since the epoch)",
+                    t1 - t0,
+                    t0,
+                    t1
+                );
+            }
+            println!(
+                "{:<32} {:<34} {:>8} {:>10} {:>10}",
+                "topic", "type", "count", "rate (Hz)", "span (s)"
+            );
+            for t in &info {
+                println!(
+                    "{:<32} {:<34} {:>8} {:>10.2} {:>10.3}{}",
+                    t.topic,
+                    t.msg_type,
+                    t.count,
+                    t.rate_hz,
+                    t.last - t.first,
+                    t.undecodable
+                        .as_ref()
+                        .map(|e| format!("  (cannot decode: {e})"))
+                        .unwrap_or_default()
+                );
+            }
+            let orphans = bag.orphan_messages();
+            if orphans > 0 {
+                println!("{orphans} message(s) without a connection record");
+            }
+            for p in &bag.problems {
+                println!("problem: {p}");
+            }
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+        BagCommand::Export {
+            file,
+            topics,
+            rate,
+            interp,
+            out,
+        } => {
+            let bag = Bag::open(&file)?;
+            for p in &bag.problems {
+                eprintln!("warning: {}: {p}", file.display());
+            }
+            let table = export(&bag, &topics, rate, interp)?;
+            let csv = table
+                .to_csv()
+                .map_err(|e| anyhow::anyhow!("writing CSV: {e}"))?;
+            crate::model_file::write_atomic(&out, &csv)
+                .with_context(|| format!("writing {}", out.display()))?;
+            let dropped: usize = table.dropped.iter().map(|d| d.1).sum();
+            println!(
+                "wrote {}: {} rows x {} columns from {} topic(s), t0 = {:.6} s, {} ({}){}",
+                out.display(),
+                table.time.len(),
+                table.columns.len(),
+                topics.len(),
+                table.t0,
+                match rate {
+                    Some(r) => format!("{r} Hz clock"),
+                    None => "clock of the first topic".into(),
+                },
+                match interp {
+                    Interp::Linear => "linear interpolation",
+                    Interp::Nearest => "nearest message",
+                },
+                if dropped > 0 {
+                    format!(", {dropped} message(s) with repeated stamps dropped")
+                } else {
+                    String::new()
+                }
+            );
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+    }
+}

@@ -1,0 +1,274 @@
+//! Several bag topics on one clock, as a table in spair's CSV layout (a `time`
+//! column in seconds from the start of the export, then one column per field).
+//!
+//! Each topic's messages are ordered by their stamp (`header.stamp`, else the
+//! record time; repeated stamps keep the first message). The clock runs over the
+//! span every selected topic covers — from the latest first stamp to the earliest
+//! last stamp — either at a fixed `rate` or at the stamps of the first selected
+//! topic. Numeric fields are interpolated **linearly** between the two messages
+//! around each clock tick (or take the **nearest** message, if asked); text fields
+//! hold the latest value at or before the tick.
+
+use super::msgdef::Leaf;
+use super::{Bag, BagError};
+
+/// Most rows an export with `--rate` may produce.
+pub const MAX_ROWS: usize = 50_000_000;
+
+/// How numeric fields are resampled onto the clock.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Interp {
+    /// Linear interpolation between the neighbouring messages.
+    #[default]
+    Linear,
+    /// The message nearest in time.
+    Nearest,
+}
+
+impl std::str::FromStr for Interp {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "linear" => Ok(Interp::Linear),
+            "nearest" => Ok(Interp::Nearest),
+            _ => Err(format!(
+                "interpolation `{s}`: expected `linear` or `nearest`"
+            )),
+        }
+    }
+}
+
+/// One `--topic T[:FIELD[=NAME],...]` argument: a topic and the fields wanted
+/// from it, each with its CSV column name (default: the field path). No fields:
+/// every numeric field but the header's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TopicSelection {
+    /// Topic name.
+    pub topic: String,
+    /// `(field path, column name)` pairs.
+    pub fields: Vec<(String, String)>,
+}
+
+impl std::str::FromStr for TopicSelection {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (topic, rest) = match s.split_once(':') {
+            Some((t, r)) => (t, Some(r)),
+            None => (s, None),
+        };
+        if topic.is_empty() {
+            return Err(format!("--topic `{s}`: empty topic name"));
+        }
+        let mut fields = Vec::new();
+        for f in rest.into_iter().flat_map(|r| r.split(',')) {
+            let (path, name) = f.split_once('=').unwrap_or((f, f));
+            let (path, name) = (path.trim(), name.trim());
+            if path.is_empty() || name.is_empty() {
+                return Err(format!("--topic `{s}`: empty field in `{f}`"));
+            }
+            fields.push((path.to_string(), name.to_string()));
+        }
+        Ok(Self {
+            topic: topic.to_string(),
+            fields,
+        })
+    }
+}
+
+/// A table cell.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    /// A number.
+    Num(f64),
+    /// Text.
+    Text(String),
+}
+
+/// The aligned table.
+#[derive(Debug, Clone)]
+pub struct Exported {
+    /// Column names (without `time`).
+    pub columns: Vec<String>,
+    /// Clock, seconds from `t0`.
+    pub time: Vec<f64>,
+    /// One row per clock tick.
+    pub rows: Vec<Vec<Cell>>,
+    /// Absolute time of the first tick (s since the epoch).
+    pub t0: f64,
+    /// Per topic: messages dropped because their stamp repeated an earlier one.
+    pub dropped: Vec<(String, usize)>,
+}
+
+struct Track {
+    times: Vec<f64>,
+    values: Vec<Cell>,
+}
+
+impl Track {
+    fn at(&self, t: f64, interp: Interp) -> Cell {
+        let i = self.times.partition_point(|&x| x <= t);
+        // The clock lies within every track's span, so 1 ≤ i ≤ len.
+        let i = i.clamp(1, self.times.len());
+        let (a, va) = (self.times[i - 1], &self.values[i - 1]);
+        let Some((&b, vb)) = self.times.get(i).zip(self.values.get(i)) else {
+            return va.clone();
+        };
+        match (va, vb, interp) {
+            (Cell::Num(x), Cell::Num(y), Interp::Linear) => {
+                let w = if b > a { (t - a) / (b - a) } else { 0.0 };
+                Cell::Num(x + w * (y - x))
+            }
+            (Cell::Num(_), Cell::Num(_), Interp::Nearest) if b - t < t - a => vb.clone(),
+            _ => va.clone(),
+        }
+    }
+}
+
+/// Align the selected topics of `bag` on one clock (see the module docs).
+pub fn export(
+    bag: &Bag,
+    selections: &[TopicSelection],
+    rate: Option<f64>,
+    interp: Interp,
+) -> Result<Exported, BagError> {
+    let request = |problem: String| BagError::Request {
+        path: bag.path.clone(),
+        problem,
+    };
+    if selections.is_empty() {
+        return Err(request(
+            "no topic selected (--topic TOPIC[:FIELD,...])".into(),
+        ));
+    }
+    if let Some(r) = rate {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(request(format!(
+                "--rate {r}: must be a positive number of Hz"
+            )));
+        }
+    }
+    let mut columns: Vec<String> = Vec::new();
+    let mut tracks: Vec<Track> = Vec::new();
+    let mut spans = Vec::new();
+    let mut dropped = Vec::new();
+    let mut first_clock = Vec::new();
+    for sel in selections {
+        let mut msgs = bag.decode_topic(&sel.topic)?;
+        if msgs.is_empty() {
+            return Err(request(format!("topic `{}` has no messages", sel.topic)));
+        }
+        msgs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let before = msgs.len();
+        msgs.dedup_by(|b, a| b.0 <= a.0);
+        dropped.push((sel.topic.clone(), before - msgs.len()));
+        let fields: Vec<(String, String)> = if sel.fields.is_empty() {
+            msgs[0]
+                .1
+                .iter()
+                .filter(|(p, l)| matches!(l, Leaf::Num(_)) && !p.starts_with("header."))
+                .map(|(p, _)| (p.clone(), p.clone()))
+                .collect()
+        } else {
+            sel.fields.clone()
+        };
+        if fields.is_empty() {
+            return Err(request(format!(
+                "topic `{}` has no numeric field",
+                sel.topic
+            )));
+        }
+        let times: Vec<f64> = msgs.iter().map(|m| m.0).collect();
+        for (path, name) in &fields {
+            if columns.contains(name) || name == "time" {
+                return Err(request(format!(
+                    "column `{name}` is asked for twice; name one of them with FIELD=NAME"
+                )));
+            }
+            let mut values = Vec::with_capacity(msgs.len());
+            for (k, (_, leaves)) in msgs.iter().enumerate() {
+                let found = leaves.iter().find(|(p, _)| p == path);
+                let Some((_, leaf)) = found else {
+                    let avail: Vec<&str> =
+                        leaves.iter().take(40).map(|(p, _)| p.as_str()).collect();
+                    return Err(request(format!(
+                        "topic `{}`: message {k} has no field `{path}` (fields: {})",
+                        sel.topic,
+                        avail.join(", ")
+                    )));
+                };
+                values.push(match leaf {
+                    Leaf::Num(v) => Cell::Num(*v),
+                    Leaf::Text(s) => Cell::Text(s.clone()),
+                });
+            }
+            columns.push(name.clone());
+            tracks.push(Track {
+                times: times.clone(),
+                values,
+            });
+        }
+        spans.push((times[0], times[times.len() - 1]));
+        if first_clock.is_empty() {
+            first_clock = times;
+        }
+    }
+    let t_start = spans.iter().map(|s| s.0).fold(f64::NEG_INFINITY, f64::max);
+    let t_end = spans.iter().map(|s| s.1).fold(f64::INFINITY, f64::min);
+    if t_end < t_start {
+        return Err(request(format!(
+            "the topics do not overlap in time (latest start {t_start:.6} s, earliest end {t_end:.6} s)"
+        )));
+    }
+    let clock: Vec<f64> = match rate {
+        Some(r) => {
+            let n = ((t_end - t_start) * r + 1e-9).floor() + 1.0;
+            if n > MAX_ROWS as f64 {
+                return Err(request(format!(
+                    "--rate {r} over {:.3} s gives {n:.0} rows, more than {MAX_ROWS}; lower the rate",
+                    t_end - t_start
+                )));
+            }
+            let n = n as usize;
+            (0..n).map(|k| t_start + k as f64 / r).collect()
+        }
+        None => first_clock
+            .into_iter()
+            .filter(|&t| t >= t_start && t <= t_end)
+            .collect(),
+    };
+    let rows = clock
+        .iter()
+        .map(|&t| tracks.iter().map(|tr| tr.at(t, interp)).collect())
+        .collect();
+    Ok(Exported {
+        columns,
+        time: clock.iter().map(|t| t - t_start).collect(),
+        rows,
+        t0: t_start,
+        dropped,
+    })
+}
+
+impl Exported {
+    /// The table as CSV text (`time` first).
+    pub fn to_csv(&self) -> Result<Vec<u8>, String> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let err = |e: csv::Error| e.to_string();
+        let mut header = vec!["time".to_string()];
+        header.extend(self.columns.iter().cloned());
+        w.write_record(&header).map_err(err)?;
+        let mut rec: Vec<String> = Vec::with_capacity(header.len());
+        for (t, row) in self.time.iter().zip(&self.rows) {
+            rec.clear();
+            rec.push(format!("{t}"));
+            for c in row {
+                rec.push(match c {
+                    Cell::Num(v) => format!("{v}"),
+                    Cell::Text(s) => s.clone(),
+                });
+            }
+            w.write_record(&rec).map_err(err)?;
+        }
+        w.into_inner().map_err(|e| e.to_string())
+    }
+}
