@@ -158,6 +158,43 @@ pub struct MonitorModel {
 impl ModelFormat for MonitorModel {
     const FORMAT: &'static str = "spair.monitor";
     const VERSION: u32 = 1;
+
+    /// Refuse a file whose parts disagree (it would fail or panic when run).
+    fn validate(&self) -> Result<(), String> {
+        self.params.check().map_err(|e| e.to_string())?;
+        let d = self.columns.len();
+        let st = &self.standardizer;
+        if d == 0 || st.columns != self.columns || st.mean.len() != d || st.std.len() != d {
+            return Err(format!("standardizer does not match the {d} columns"));
+        }
+        if !st.mean.iter().chain(&st.std).all(|v| v.is_finite()) || st.std.iter().any(|s| *s <= 0.0)
+        {
+            return Err("standardizer has a non-finite mean or a non-positive std".into());
+        }
+        for s in &self.skills {
+            let bad = |m: String| Err(format!("skill `{}`: {m}", s.skill));
+            if s.hmm.d != d || s.hmm.ar_order != self.params.ar_order {
+                return bad(format!("model of dimension {} for {d} columns", s.hmm.d));
+            }
+            s.hmm
+                .validate()
+                .map_err(|e| format!("skill `{}`: {e}", s.skill))?;
+            let c = &s.curve;
+            if c.mean.is_empty() || c.mean.len() != c.std.len() {
+                return bad("threshold curve is empty or its mean and std differ in length".into());
+            }
+            if !c
+                .mean
+                .iter()
+                .chain(&c.std)
+                .chain([&c.rate])
+                .all(|v| v.is_finite())
+            {
+                return bad("threshold curve has non-finite values".into());
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Standardise, block-average and build the VAR design of one execution, as training does.

@@ -299,6 +299,20 @@ impl RobotModel {
                 roots: names.join(", "),
             });
         }
+        if let Some((j, m)) = joints.iter().find_map(|j| {
+            j.mimic
+                .as_ref()
+                .filter(|m| !joint_index.contains_key(&m.joint))
+                .map(|m| (j, m))
+        }) {
+            return Err(invalid(
+                format!("joint `{}` <mimic>", j.name),
+                format!(
+                    "mimics joint `{}`, which is not defined in the file",
+                    m.joint
+                ),
+            ));
+        }
         // `roots` is non-empty here: links exist and all are reachable from a root.
         let root = roots.first().copied().unwrap_or(0);
         Ok(Self {

@@ -1,0 +1,2 @@
+image: ok_small.pgm
+resolution: [0.05

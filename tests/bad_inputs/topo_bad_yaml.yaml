@@ -1,0 +1,3 @@
+name: t
+nodes:
+  - {name: a, x: 0
