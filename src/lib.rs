@@ -41,6 +41,8 @@
 
 pub mod anomaly;
 pub mod cli;
+#[doc(hidden)]
+pub mod fuzz_harness;
 pub mod gp;
 pub mod hmm;
 pub mod introspect;

@@ -65,12 +65,27 @@ fn older_versions_are_migrated_or_refused_and_newer_refused() {
     assert_eq!(m.unit, "N");
     // A migration that cannot apply is an error naming the step.
     let bad = envelope(1, serde_json::json!({"name": "old"}));
-    let e = model_file::from_slice::<Big>(p, &bad).unwrap_err().to_string();
-    assert!(e.contains("m.json") && e.contains("migration from schema version 1 to 2 failed"), "{e}");
+    let e = model_file::from_slice::<Big>(p, &bad)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("m.json") && e.contains("migration from schema version 1 to 2 failed"),
+        "{e}"
+    );
     // No migration from version 0: a clear refusal.
     let v0 = envelope(0, serde_json::json!({}));
     let e = model_file::from_slice::<Big>(p, &v0).unwrap_err();
-    assert!(matches!(e, ModelFileError::Version { found: 0, supported: 2, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            ModelFileError::Version {
+                found: 0,
+                supported: 2,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let e = model_file::from_slice::<NoMigration>(p, &v1).unwrap_err();
     assert!(e.to_string().contains("retrain or convert"), "{e}");
     let v9 = envelope(9, serde_json::json!({}));
@@ -124,7 +139,10 @@ fn killed_writer_leaves_the_previous_file_valid() {
         // Wait (bounded) until the child is part-way through writing its temp file.
         let mut seen = false;
         for _ in 0..20_000 {
-            if std::fs::metadata(&tmp).map(|m| m.len() > 1_000_000).unwrap_or(false) {
+            if std::fs::metadata(&tmp)
+                .map(|m| m.len() > 1_000_000)
+                .unwrap_or(false)
+            {
                 seen = true;
                 break;
             }
@@ -134,7 +152,11 @@ fn killed_writer_leaves_the_previous_file_valid() {
         child.wait().unwrap();
         // Whatever the moment of the kill, the destination is a complete model.
         let m: Big = model_file::load(&path).unwrap();
-        assert!(m.name == "original" || m.name.starts_with("generation "), "{}", m.name);
+        assert!(
+            m.name == "original" || m.name.starts_with("generation "),
+            "{}",
+            m.name
+        );
         if seen {
             if let Ok(bytes) = std::fs::read(&tmp) {
                 // The interrupted temp file is incomplete; it never replaced the model.
@@ -145,5 +167,8 @@ fn killed_writer_leaves_the_previous_file_valid() {
             }
         }
     }
-    assert!(killed_mid_write >= 1, "no trial killed the writer mid-write");
+    assert!(
+        killed_mid_write >= 1,
+        "no trial killed the writer mid-write"
+    );
 }
