@@ -447,7 +447,7 @@ mod tests {
             .json(&json!({"runs": [{"file": "a", "alarms": 1}, {"file": "b", "fa": true}], "n": 2}))
             .to_html();
         assert!(
-            html.contains("<th>file</th><th>alarms</th><th>fa</th>"),
+            html.contains("<th>alarms</th><th>file</th><th>fa</th>"),
             "{html}"
         );
         assert!(html.contains("<h2>runs</h2>"));

@@ -133,6 +133,9 @@ pub struct Bag {
     pub problems: Vec<String>,
 }
 
+/// One decoded message: its stamp (s) and its `(path, leaf)` pairs.
+pub type Decoded = (f64, Vec<(String, Leaf)>);
+
 /// Per-topic summary for `spair bag info`.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct TopicInfo {
@@ -158,7 +161,10 @@ fn u32_at(b: &[u8], at: usize) -> Option<u32> {
 }
 
 /// Header fields of the record at `at`: `(fields, data start, record end)`.
-fn record_at(b: &[u8], at: usize) -> Option<(Vec<(&str, &[u8])>, usize, usize)> {
+/// Header fields of a record: `(name, value)` pairs.
+type Fields<'a> = Vec<(&'a str, &'a [u8])>;
+
+fn record_at(b: &[u8], at: usize) -> Option<(Fields<'_>, usize, usize)> {
     let hl = u32_at(b, at)? as usize;
     let hs = at + 4;
     let header = b.get(hs..hs.checked_add(hl)?)?;
@@ -400,7 +406,7 @@ impl Bag {
     /// Decode every message of `topic`: `(stamp, leaves)` in file order. The stamp
     /// is `header.stamp` when the type has a header and it is non-zero, else the
     /// record time.
-    pub fn decode_topic(&self, topic: &str) -> Result<Vec<(f64, Vec<(String, Leaf)>)>, BagError> {
+    pub fn decode_topic(&self, topic: &str) -> Result<Vec<Decoded>, BagError> {
         let conns: Vec<&Connection> = self
             .connections
             .values()
