@@ -4,6 +4,7 @@ pub mod primitives;
 
 use clap::{Parser, Subcommand};
 
+mod bag;
 mod demo;
 mod diagnose;
 mod kitting;
@@ -14,6 +15,7 @@ mod monitor_eval;
 mod monitor_stream;
 mod navigate;
 mod ms2l;
+mod report;
 mod robot;
 mod segment;
 
@@ -49,6 +51,10 @@ pub enum Command {
     Navigate(navigate::NavigateArgs),
     /// MS2L self-supervised navigation: DAgger with a sensor policy and a recording policy.
     Ms2l(ms2l::Ms2lArgs),
+    /// ROS1 bags: list topics, export topics to spair's CSV layout.
+    Bag(bag::BagArgs),
+    /// Render a spair JSON report (and the SVG plots beside it) as one HTML page.
+    Report(report::ReportArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -68,5 +74,7 @@ pub fn run() -> anyhow::Result<std::process::ExitCode> {
         Command::Kitting(args) => kitting::run(args),
         Command::Navigate(args) => navigate::run(args),
         Command::Ms2l(args) => ms2l::run(args),
+        Command::Bag(args) => bag::run(args),
+        Command::Report(args) => report::run(args),
     }
 }

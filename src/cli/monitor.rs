@@ -5,7 +5,7 @@ use super::monitor_stream::{monitor_stream, serve};
 use crate::introspect::select;
 use crate::introspect::{train, Band, Detection, MonitorModel, MonitorParams, Run, ThresholdKind};
 use crate::model_file;
-use crate::signal::{read_csv, CsvSpec};
+use crate::signal::CsvSpec;
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use std::io::BufRead;
@@ -32,6 +32,9 @@ pub struct DataArgs {
     /// Column naming the skill of each row (absent: the whole file is one skill).
     #[arg(long)]
     pub skill_column: Option<String>,
+    /// Topic mappings for `.bag` inputs.
+    #[command(flatten)]
+    pub bag: crate::cli::bag::BagInput,
 }
 
 /// Overrides of the trained detection rule (default: as trained).
@@ -227,7 +230,7 @@ pub(super) fn read_runs(
     files
         .iter()
         .map(|f| {
-            let rec = read_csv(f, &spec)?;
+            let rec = crate::cli::bag::read_input(f, &spec, &data.bag)?;
             let n = rec.series.len();
             let skills = rec
                 .texts
@@ -467,7 +470,12 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                 )?
             } else {
                 let input = input.unwrap_or_else(|| PathBuf::from("-"));
-                let reader: Box<dyn BufRead> = if input.as_os_str() == "-" {
+                let reader: Box<dyn BufRead> = if crate::cli::bag::is_bag(&input) {
+                    let b = &data.bag;
+                    let csv =
+                        crate::cli::bag::bag_to_csv(&input, &b.topics, b.bag_rate, b.bag_interp)?;
+                    Box::new(std::io::Cursor::new(csv))
+                } else if input.as_os_str() == "-" {
                     Box::new(std::io::stdin().lock())
                 } else {
                     Box::new(std::io::BufReader::new(

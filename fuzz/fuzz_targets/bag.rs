@@ -1,0 +1,6 @@
+//! Fuzz the bag reader, the message-definition parser and decoder, and the
+//! export of every topic onto one clock.
+#![no_main]
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| spair::fuzz_harness::bag(data));
