@@ -86,7 +86,10 @@ impl TaskProgress for ScriptedWorld {
 
 impl Reversible for ScriptedWorld {
     fn behaviours_so_far(&self) -> Vec<String> {
-        self.names[..=self.pos].iter().map(|s| s.to_string()).collect()
+        self.names[..=self.pos]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
 
     fn reverse_to(&mut self, k: usize) -> Result<(), String> {
@@ -107,8 +110,17 @@ impl Teachable for ScriptedWorld {
             .position(|(f, b, _)| f == fault && b == behaviour)
     }
 
-    fn add_branch(&mut self, fault: &str, behaviour: &str, _d: &'static str) -> Result<usize, String> {
-        let i = self.names.iter().position(|n| *n == behaviour).ok_or("no behaviour")?;
+    fn add_branch(
+        &mut self,
+        fault: &str,
+        behaviour: &str,
+        _d: &'static str,
+    ) -> Result<usize, String> {
+        let i = self
+            .names
+            .iter()
+            .position(|n| *n == behaviour)
+            .ok_or("no behaviour")?;
         let from = self.graph.behaviour(i as u32 - 1).ok_or("no node")?;
         let to = self.graph.behaviour(i as u32 + 1).ok_or("no node")?;
         let node = self
@@ -187,11 +199,22 @@ impl Human<ScriptedWorld> for Operator {
     fn confirm(&mut self, _w: &ScriptedWorld, _a: &Anomaly) -> bool {
         !self.reject
     }
-    fn choose(&mut self, _w: &ScriptedWorld, _a: &Anomaly, _d: &Diagnosis, o: &[String]) -> Option<usize> {
+    fn choose(
+        &mut self,
+        _w: &ScriptedWorld,
+        _a: &Anomaly,
+        _d: &Diagnosis,
+        o: &[String],
+    ) -> Option<usize> {
         self.asked += 1;
         self.pick.map(|p| p.min(o.len() - 1))
     }
-    fn demonstrate(&mut self, _w: &mut ScriptedWorld, _a: &Anomaly, _d: &Diagnosis) -> Option<&'static str> {
+    fn demonstrate(
+        &mut self,
+        _w: &mut ScriptedWorld,
+        _a: &Anomaly,
+        _d: &Diagnosis,
+    ) -> Option<&'static str> {
         self.demos += 1;
         Some("around the obstacle")
     }
@@ -211,7 +234,7 @@ fn multinomial_counts_prior_and_argmax() {
     let mut t = ReverseTable::new(1.0, 0.5).unwrap();
     // Untried pair: the prior favours the nearest behaviour.
     let p = t.probabilities("slip", "pre_place", 4);
-    let prior: Vec<f64> = (0..4).map(|j| 0.5f64.powi(3 - j as i32)).collect();
+    let prior: Vec<f64> = (0..4).map(|j| 0.5f64.powi(3 - j)).collect();
     let z: f64 = prior.iter().sum();
     for j in 0..4 {
         assert!((p[j] - prior[j] / z).abs() < 1e-12);
@@ -320,8 +343,14 @@ fn persistent_fault_learns_a_branch_once_and_reuses_it() {
             .with_policy(Box::new(&mut human))
             .run(&mut w, &mut op);
         assert!(report.succeeded);
-        assert_eq!(report.outcomes[0].resolved_by(), Some(HumanInteraction::NAME));
-        assert!(w.reversals.is_empty(), "persistent faults skip reverse execution");
+        assert_eq!(
+            report.outcomes[0].resolved_by(),
+            Some(HumanInteraction::NAME)
+        );
+        assert!(
+            w.reversals.is_empty(),
+            "persistent faults skip reverse execution"
+        );
         demos += op.demos;
         graph_branches = w.branches;
     }

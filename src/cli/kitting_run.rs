@@ -4,7 +4,9 @@
 use crate::kitting::evaluate::{human_table, reverse_table, summarise, Summary, TrialRecord};
 use crate::kitting::{run_pipeline, KittingRunParams, PipelineOutput};
 use crate::model_file::write_atomic;
-use crate::plot::{plot_alarms, plot_trajectories, AlarmPanel, Marker, SeriesKind, TrajectorySeries};
+use crate::plot::{
+    plot_alarms, plot_trajectories, AlarmPanel, Marker, SeriesKind, TrajectorySeries,
+};
 use crate::sim::baxter::AnomalyRates;
 use anyhow::Context;
 use clap::Args;
@@ -109,6 +111,7 @@ pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
         &a.out.join("report.json"),
         serde_json::to_string_pretty(&report)?.as_bytes(),
     )?;
+    write_html(&a.out, &summary, &report)?;
     eprintln!("report: {}", a.out.join("report.json").display());
     Ok(std::process::ExitCode::SUCCESS)
 }
@@ -129,7 +132,17 @@ fn print_table(s: &Summary, out: &PipelineOutput) {
     );
     println!(
         "{:<16} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9} {:>9} {:>8} {:>6}",
-        "anomaly", "occurred", "natural", "detected", "lat. med", "lat. max", "diagnosed", "recovered", "by rev.", "attempts", "human"
+        "anomaly",
+        "occurred",
+        "natural",
+        "detected",
+        "lat. med",
+        "lat. max",
+        "diagnosed",
+        "recovered",
+        "by rev.",
+        "attempts",
+        "human"
     );
     let opt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.2} s"));
     for t in &s.per_type {
@@ -175,12 +188,19 @@ fn write_plots(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> {
             let injected = tr
                 .occurrences
                 .iter()
-                .find(|r| r.latency.is_some_and(|l| (r.occurrence.start + l - a.time).abs() < 1e-6))
+                .find(|r| {
+                    r.latency
+                        .is_some_and(|l| (r.occurrence.start + l - a.time).abs() < 1e-6)
+                })
                 .map(|r| (r.occurrence.start, r.occurrence.kind.name()));
             let pts: Vec<_> = tr
                 .trace
                 .iter()
-                .filter(|p| p.skill == a.skill && p.t >= a.time - a.skill_time - 1e-9 && p.t <= a.time + 1e-9)
+                .filter(|p| {
+                    p.skill == a.skill
+                        && p.t >= a.time - a.skill_time - 1e-9
+                        && p.t <= a.time + 1e-9
+                })
                 .collect();
             if pts.len() < 2 {
                 continue;
@@ -192,7 +212,11 @@ fn write_plots(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> {
                     a.skill,
                     injected.map_or("false alarm", |i| i.1),
                     o.diagnosis.label,
-                    if o.resolved { "recovered" } else { "not recovered" }
+                    if o.resolved {
+                        "recovered"
+                    } else {
+                        "not recovered"
+                    }
                 ),
                 t: pts.iter().map(|p| p.t).collect(),
                 loglik: pts.iter().map(|p| p.loglik).collect(),
@@ -242,7 +266,10 @@ fn write_trial_csvs(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> {
                 csv.push_str(",,\n");
             }
         }
-        write_atomic(&dir.join(format!("trial_{:02}.csv", tr.index)), csv.as_bytes())?;
+        write_atomic(
+            &dir.join(format!("trial_{:02}.csv", tr.index)),
+            csv.as_bytes(),
+        )?;
     }
     Ok(())
 }
@@ -276,7 +303,10 @@ fn write_trajectories(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> 
                 } else if r.label.contains('~') {
                     (format!("branch {}", r.label), SeriesKind::Recovery)
                 } else if r.anomaly {
-                    ("during an injected anomaly".to_string(), SeriesKind::Anomaly)
+                    (
+                        "during an injected anomaly".to_string(),
+                        SeriesKind::Anomaly,
+                    )
                 } else {
                     ("nominal".to_string(), SeriesKind::Nominal)
                 };
@@ -284,8 +314,11 @@ fn write_trajectories(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> 
                     Some(s) if s.name == name => s.points.push(r.ee),
                     _ => {
                         // Start each piece where the previous one ended, so the path is unbroken.
-                        let mut points: Vec<[f64; 3]> =
-                            series.last().and_then(|s| s.points.last().copied()).into_iter().collect();
+                        let mut points: Vec<[f64; 3]> = series
+                            .last()
+                            .and_then(|s| s.points.last().copied())
+                            .into_iter()
+                            .collect();
                         points.push(r.ee);
                         series.push(TrajectorySeries { name, points, kind });
                     }
@@ -297,11 +330,22 @@ fn write_trajectories(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> 
                     let r = rows.iter().rev().find(|r| r.t <= o.anomaly.time + 1e-9)?;
                     Some(Marker {
                         at: r.ee,
-                        label: format!("{} → {}", o.diagnosis.label, if o.resolved { "recovered" } else { "not recovered" }),
+                        label: format!(
+                            "{} → {}",
+                            o.diagnosis.label,
+                            if o.resolved {
+                                "recovered"
+                            } else {
+                                "not recovered"
+                            }
+                        ),
                     })
                 })
                 .collect();
-            let title = format!("trial {} object {}: end-effector path with recoveries", tr.index, cycle);
+            let title = format!(
+                "trial {} object {}: end-effector path with recoveries",
+                tr.index, cycle
+            );
             plot_trajectories(
                 &dir.join(format!("trial_{:02}_object_{cycle}.svg", tr.index)),
                 &title,
@@ -310,5 +354,96 @@ fn write_trajectories(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> 
             )?;
         }
     }
+    Ok(())
+}
+
+/// `report.html`: one self-contained page with the summary, the plots and the
+/// parameters of the run.
+fn write_html(dir: &Path, s: &Summary, report: &serde_json::Value) -> anyhow::Result<()> {
+    use crate::report::HtmlReport;
+    let opt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.2} s"));
+    let rows: Vec<Vec<String>> = s
+        .per_type
+        .iter()
+        .map(|t| {
+            vec![
+                t.kind.clone(),
+                t.injected.to_string(),
+                t.natural.to_string(),
+                t.detected.to_string(),
+                opt(t.latency_median),
+                opt(t.latency_max),
+                t.diagnosed_correctly.to_string(),
+                t.recovered.to_string(),
+                t.recovered_by_reverse.to_string(),
+                format!("{:.2}", t.mean_attempts),
+                t.human_requests.to_string(),
+            ]
+        })
+        .collect();
+    let totals = vec![
+        vec!["detection".to_string(), pct(s.detection_rate)],
+        vec![
+            "diagnosis (of detected)".to_string(),
+            pct(s.diagnosis_accuracy),
+        ],
+        vec!["false alarms".to_string(), s.false_alarms.to_string()],
+        vec![
+            "false alarms per nominal minute".to_string(),
+            format!("{:.2}", s.false_alarms_per_nominal_minute),
+        ],
+        vec![
+            "false alarms per anomaly-free cycle".to_string(),
+            format!("{:.3}", s.false_alarms_per_nominal_cycle),
+        ],
+        vec![
+            "accidental recovered by reverse execution".to_string(),
+            pct(s.accidental_recovered_by_reverse),
+        ],
+        vec!["objects placed".to_string(), pct(s.object_success_rate)],
+        vec![
+            "trials fully successful".to_string(),
+            pct(s.task_success_rate),
+        ],
+    ];
+    let mut page = HtmlReport::new("spair kitting run")
+        .section("Per anomaly type")
+        .table(
+            &[
+                "anomaly",
+                "occurred",
+                "natural",
+                "detected",
+                "latency median",
+                "latency max",
+                "diagnosed",
+                "recovered",
+                "by reverse",
+                "attempts",
+                "human requests",
+            ],
+            &rows,
+        )
+        .section("Totals")
+        .table(&["measure", "value"], &totals)
+        .section("Task graph");
+    page = page.svg_file(&dir.join("task_graph.svg"))?;
+    page = page.section("Log-likelihood against threshold around the alarms");
+    page = page.svg_file(&dir.join("alarms.svg"))?;
+    let mut trajs: Vec<PathBuf> = std::fs::read_dir(dir.join("trajectories"))
+        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    trajs.sort();
+    if !trajs.is_empty() {
+        page = page.section("End-effector paths with recoveries (first four)");
+        for t in trajs.iter().take(4) {
+            page = page.svg_file(t)?;
+        }
+    }
+    let page = page
+        .section("Reverse-execution policy (Eq. 6.3)")
+        .json(&report["reverse_policy"])
+        .params(&report["parameters"]);
+    page.write(&dir.join("report.html"))?;
     Ok(())
 }

@@ -58,7 +58,9 @@ impl OutcomeParams {
     /// Validate.
     pub fn check(&self) -> Result<(), IntrospectError> {
         if self.tail == 0 || self.window == 0 {
-            return Err(IntrospectError::Params("tail and window must be ≥ 1".into()));
+            return Err(IntrospectError::Params(
+                "tail and window must be ≥ 1".into(),
+            ));
         }
         if !(self.k.is_finite() && self.k > 0.0 && self.floor.is_finite() && self.floor >= 0.0) {
             return Err(IntrospectError::Params(
@@ -88,7 +90,13 @@ fn nearest(ends: &[Vec<f64>], x: &[f64], skip: Option<usize>) -> f64 {
     ends.iter()
         .enumerate()
         .filter(|(i, _)| Some(*i) != skip)
-        .map(|(_, e)| e.iter().zip(x).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt())
+        .map(|(_, e)| {
+            e.iter()
+                .zip(x)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -116,7 +124,10 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
 
 /// Learn the nominal end states from nominal runs (skills with ≥ 3 executions
 /// of at least `tail` samples).
-pub fn train_outcome(runs: &[Run], params: &OutcomeParams) -> Result<OutcomeModel, IntrospectError> {
+pub fn train_outcome(
+    runs: &[Run],
+    params: &OutcomeParams,
+) -> Result<OutcomeModel, IntrospectError> {
     params.check()?;
     let first = runs
         .first()

@@ -81,11 +81,9 @@ pub fn match_alarm(
     cycle: usize,
     alarm: &Anomaly,
 ) -> Option<Occurrence> {
-    occurrences(events, log)
-        .into_iter()
-        .filter(|o| o.cycle == cycle && o.start <= alarm.time + 1e-9)
-        .filter(|o| alarm.time - o.start <= MATCH_WINDOW_S)
-        .next_back()
+    occurrences(events, log).into_iter().rfind(|o| {
+        o.cycle == cycle && o.start <= alarm.time + 1e-9 && alarm.time - o.start <= MATCH_WINDOW_S
+    })
 }
 
 /// Segmentation of the demonstrations against the demonstrator's skills.
@@ -136,7 +134,14 @@ pub fn segment_demos(files: &[PathBuf], seed: u64) -> Result<SegmentationSummary
     let mut offset = 0.0;
     for (rec, lab) in recs.iter().zip(&seg.labelled) {
         let name = rec.path.display().to_string();
-        per_demo.push(score_against_truth(&name, lab, &rec.labels[0], &[], 0.25, &[]));
+        per_demo.push(score_against_truth(
+            &name,
+            lab,
+            &rec.labels[0],
+            &[],
+            0.25,
+            &[],
+        ));
         all_states.extend_from_slice(&lab.states);
         all_time.extend(lab.time.iter().map(|t| t + offset));
         all_truth.extend_from_slice(&rec.labels[0]);
@@ -251,15 +256,12 @@ impl TrialRecord {
                 continue;
             }
             let c = cycle_at(a.time);
-            let hit = results
-                .iter_mut()
-                .filter(|r| {
-                    r.occurrence.cycle == c
-                        && r.occurrence.start <= a.time + 1e-9
-                        && a.time - r.occurrence.start <= MATCH_WINDOW_S
-                        && r.latency.is_none()
-                })
-                .next_back();
+            let hit = results.iter_mut().rfind(|r| {
+                r.occurrence.cycle == c
+                    && r.occurrence.start <= a.time + 1e-9
+                    && a.time - r.occurrence.start <= MATCH_WINDOW_S
+                    && r.latency.is_none()
+            });
             match hit {
                 Some(r) => {
                     r.latency = Some(a.time - r.occurrence.start);
@@ -394,10 +396,7 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
                 } else {
                     0.0
                 },
-                human_requests: of
-                    .iter()
-                    .map(|r| r.demonstrations + r.human_choices)
-                    .sum(),
+                human_requests: of.iter().map(|r| r.demonstrations + r.human_choices).sum(),
             }
         })
         .collect();

@@ -272,7 +272,12 @@ pub fn run_pipeline(
                 };
                 if let Some(a) = det.observe(obs) {
                     let matched = match_alarm(&w.events, &w.log, row.cycle, &a);
-                    training_alarms.push((kind.name().to_string(), a.skill.clone(), a.time, matched.is_some()));
+                    training_alarms.push((
+                        kind.name().to_string(),
+                        a.skill.clone(),
+                        a.time,
+                        matched.is_some(),
+                    ));
                     // Only the first alarm of each occurrence is a training window.
                     let matched = matched.filter(|o| {
                         let key = (o.cycle, o.start.to_bits());
@@ -357,7 +362,13 @@ pub fn run_pipeline(
             sup.run(&mut world, &mut teacher)
         };
         trials.push(TrialRecord::new(
-            k, seed, nominal, &world, report, detector.trace, &teacher,
+            k,
+            seed,
+            nominal,
+            &world,
+            report,
+            detector.trace,
+            &teacher,
         ));
         knowledge = std::mem::take(&mut world.knowledge);
         // Exploration of exploration (IMP book §6.4): a branch taken more than
@@ -392,7 +403,9 @@ pub fn run_pipeline(
                 }
                 flush(&mut block)?;
             }
-            progress(&format!("retraining the introspection models with branches {wanted:?}"));
+            progress(&format!(
+                "retraining the introspection models with branches {wanted:?}"
+            ));
             monitor = train_monitor(&all, &p.monitor).map_err(|e| e.to_string())?;
             outcome = train_outcome(&all, &p.outcome).map_err(|e| e.to_string())?;
             retrained.extend(wanted);

@@ -55,7 +55,9 @@ pub fn learn_skill_primitives(
                 let bad = |e: String| format!("{}: skill {id}: {e}", f.display());
                 let q: Vec<f64> = (start..end).flat_map(|t| row(t)[..7].to_vec()).collect();
                 joint[k].push(Demo::new(time.clone(), 7, q).map_err(bad)?);
-                let pos = (start..end).map(|t| [row(t)[7], row(t)[8], row(t)[9]]).collect();
+                let pos = (start..end)
+                    .map(|t| [row(t)[7], row(t)[8], row(t)[9]])
+                    .collect();
                 let ori = (start..end)
                     .map(|t| [row(t)[10], row(t)[11], row(t)[12], row(t)[13]])
                     .collect();
@@ -67,13 +69,16 @@ pub fn learn_skill_primitives(
     (0..Skill::ALL.len())
         .map(|k| {
             let skill = Skill::ALL[k];
-            let err = |e: crate::primitive::PrimitiveError| format!("primitive of {}: {e}", skill.name());
+            let err =
+                |e: crate::primitive::PrimitiveError| format!("primitive of {}: {e}", skill.name());
             if matches!(skill, Skill::Pick | Skill::Place) {
                 CartesianDmp::fit(&pose[k], params)
                     .map(SkillPrimitive::Cartesian)
                     .map_err(err)
             } else {
-                fit_dmp(&joint[k], params).map(SkillPrimitive::Joint).map_err(err)
+                fit_dmp(&joint[k], params)
+                    .map(SkillPrimitive::Joint)
+                    .map_err(err)
             }
         })
         .collect()

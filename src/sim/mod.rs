@@ -4,5 +4,5 @@
 
 pub mod baxter;
 pub mod diff_drive;
-pub mod scitos;
 pub mod ms2l;
+pub mod scitos;

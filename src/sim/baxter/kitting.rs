@@ -34,8 +34,8 @@ use super::task::{down_pose, home_joints, ik, plan_object, tool_position, SkillP
 use super::world::{kitting_objects, ObjectSpec, World, PICK_CENTRE, TABLE_TOP};
 use super::{SimError, Skill};
 use crate::anomaly::{Sample, World as SupervisedWorld};
-use crate::primitive::learn::fit_dmp;
 use crate::primitive::cartesian::quat_to_xyzw;
+use crate::primitive::learn::fit_dmp;
 use crate::primitive::{CartesianDmp, Demo, Dmp, DmpParams};
 use crate::recovery::{Reversible, TaskProgress, Teachable};
 use crate::robot::{Chain, RobotModel};
@@ -337,7 +337,7 @@ impl KittingWorld {
         let bias: Vec<f64> = bias.iter().zip(tare).map(|(b, t)| b - t).collect();
         let specs = kitting_objects();
         let mut w = Self {
-            motion: Motion::through("home", &[q_home.clone()], 0.1, 0.0, dt),
+            motion: Motion::through("home", std::slice::from_ref(&q_home), 0.1, 0.0, dt),
             params,
             executor,
             world,
@@ -499,7 +499,13 @@ impl KittingWorld {
     }
 
     /// Joint set-points of a primitive from `from` to `goal` over `tau` s.
-    fn roll(&self, p: &SkillPrimitive, from: &[f64], goal: &[f64], tau: f64) -> Option<Vec<Vec<f64>>> {
+    fn roll(
+        &self,
+        p: &SkillPrimitive,
+        from: &[f64],
+        goal: &[f64],
+        tau: f64,
+    ) -> Option<Vec<Vec<f64>>> {
         match p {
             SkillPrimitive::Joint(d) => {
                 let tr = d.rollout(from, goal, tau, self.dt).ok()?;
@@ -521,7 +527,8 @@ impl KittingWorld {
                 let mut seed = from.to_vec();
                 let mut out = Vec::with_capacity(tr.time.len());
                 for (p, q) in tr.position.iter().zip(&tr.orientation) {
-                    let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]));
+                    let rot =
+                        UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]));
                     let pose = Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rot);
                     seed = ik(&self.chain, "cartesian primitive", pose, &seed).ok()?;
                     out.push(seed.clone());
@@ -651,9 +658,7 @@ impl KittingWorld {
             return;
         };
         let sp = &self.plan[self.skill_i];
-        if self.phase != Phase::Primitive
-            || sp.skill != skill
-            || self.t_skill < frac * sp.duration
+        if self.phase != Phase::Primitive || sp.skill != skill || self.t_skill < frac * sp.duration
         {
             return;
         }
@@ -676,7 +681,7 @@ impl KittingWorld {
             skill,
             object: self.cycle,
             start_time: self.t,
-            duration: a.end.is_finite().then(|| a.end - a.start),
+            duration: a.end.is_finite().then_some(a.end - a.start),
             nature: if kind.persistent() {
                 "persistent"
             } else {
@@ -782,7 +787,10 @@ impl Reversible for KittingWorld {
 
     fn reverse_to(&mut self, k: usize) -> Result<(), String> {
         if k > self.skill_i || k >= self.plan.len() {
-            return Err(format!("cannot reverse to primitive {k} from {}", self.skill_i));
+            return Err(format!(
+                "cannot reverse to primitive {k} from {}",
+                self.skill_i
+            ));
         }
         let now = self.motion.at(self.t_skill).to_vec();
         if k <= Skill::Pick.id() {
@@ -832,7 +840,9 @@ impl Teachable for KittingWorld {
             .ok_or_else(|| format!("no primitive `{behaviour}` in the cycle"))?;
         let n = demo.joints.len();
         if n < 3 || demo.joints.iter().any(|r| r.len() != 7) {
-            return Err(format!("demonstration has {n} samples of 7 joints; need ≥ 3"));
+            return Err(format!(
+                "demonstration has {n} samples of 7 joints; need ≥ 3"
+            ));
         }
         let time: Vec<f64> = (0..n).map(|k| k as f64 * demo.dt).collect();
         let flat: Vec<f64> = demo.joints.iter().flatten().copied().collect();
@@ -851,9 +861,7 @@ impl Teachable for KittingWorld {
             g.start()
         };
         let to = g.behaviour((i + 1) as u32).unwrap_or(g.goal());
-        let node = g
-            .add_exploring_node(from, primitive, to)
-            .map_err(sim_err)?;
+        let node = g.add_exploring_node(from, primitive, to).map_err(sim_err)?;
         self.knowledge.branches.push(Branch {
             fault: fault.to_string(),
             behaviour: behaviour.to_string(),
@@ -884,10 +892,18 @@ impl Teachable for KittingWorld {
         // Eq. 6.5: the branch goal of this cycle is N_g^h = P · T.
         let goal_pose = self.chain.pose_unchecked(&nominal_goal) * b.goal_offset;
         let p = goal_pose.translation.vector;
-        let goal = ik(&self.chain, "branch goal", down_pose(p.x, p.y, p.z), &nominal_goal)
-            .map_err(sim_err)?;
+        let goal = ik(
+            &self.chain,
+            "branch goal",
+            down_pose(p.x, p.y, p.z),
+            &nominal_goal,
+        )
+        .map_err(sim_err)?;
         let tau = b.dmp.tau;
-        let roll = b.dmp.rollout(&start, &goal, tau, self.dt).map_err(sim_err)?;
+        let roll = b
+            .dmp
+            .rollout(&start, &goal, tau, self.dt)
+            .map_err(sim_err)?;
         let now = self.motion.at(self.t_skill).to_vec();
         let back = Motion::through("", &[now, start], 0.8, 0.0, self.dt);
         let mut path = back.path;

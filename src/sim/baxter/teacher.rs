@@ -92,7 +92,13 @@ impl Human<KittingWorld> for ScriptedTeacher {
         let mut joints = vec![q0.clone()];
         let mut seed = q0;
         for (k, p) in via.iter().enumerate() {
-            let q = ik(chain, &format!("demo via {k}"), down_pose(p[0], p[1], p[2]), &seed).ok()?;
+            let q = ik(
+                chain,
+                &format!("demo via {k}"),
+                down_pose(p[0], p[1], p[2]),
+                &seed,
+            )
+            .ok()?;
             joints.push(q.clone());
             seed = q;
         }
