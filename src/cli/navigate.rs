@@ -308,6 +308,8 @@ pub fn run(args: NavigateArgs) -> anyhow::Result<std::process::ExitCode> {
                 "wall_seconds": wall.elapsed().as_secs_f64(),
             });
             write_json(&out.join("report.json"), &report)?;
+            // The self-contained page: the tables of report.json and the SVGs beside it.
+            crate::report::from_json(&out.join("report.json"))?.write(&out.join("report.html"))?;
             println!(
                 "wrote {} ({:.1} s)",
                 out.join("report.json").display(),
