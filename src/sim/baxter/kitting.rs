@@ -28,7 +28,7 @@
 //! backs the arm off to the start of `B_i` (0.8 s), then runs the DMP.
 
 use super::anomaly::{AnomalyEvent, AnomalyKind, AnomalyRates};
-use super::record::{inject, update_disturbances, Active, WALL_HALF};
+use super::record::{draw_bias, inject, update_disturbances, warm_up, Active, WALL_HALF};
 use super::sensors::{gauss, sense, SensorNoise};
 use super::task::{down_pose, home_joints, ik, plan_object, tool_position, SkillPlan};
 use super::world::{kitting_objects, ObjectSpec, World, PICK_CENTRE, TABLE_TOP};
@@ -299,27 +299,8 @@ impl KittingWorld {
         let dt = 1.0 / params.rate;
         let mut world = World::new(&params.urdf, (dt / params.substeps as f64) as f32)?;
         let q_home = home_joints(&chain)?;
-        let warm = SkillPlan {
-            skill: Skill::Home,
-            path: vec![vec![0.0; 7], q_home.clone()],
-            move_time: 1.5,
-            duration: 2.0,
-        };
-        let pdt = world.dt as f64;
-        for s in 0..(warm.duration / pdt).round() as usize {
-            world.set_arm_targets(&warm.at(s as f64 * pdt));
-            world.step();
-        }
-        let bias: Vec<f64> = (0..6)
-            .map(|i| {
-                let b = params.noise.bias_max * (2.0 * rng.random::<f64>() - 1.0);
-                if i < 3 {
-                    b
-                } else {
-                    b * 0.1
-                }
-            })
-            .collect();
+        warm_up(&mut world, &q_home);
+        let bias = draw_bias(&params.noise, &mut rng);
         // Tare the F/T sensor at home before the task, as a robot zeroes its
         // wrist sensor: the mean of 0.5 s of readings becomes the offset.
         let noise = params.noise.clone();

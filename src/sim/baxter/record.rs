@@ -136,6 +136,36 @@ pub const WALL_HALF: [f32; 3] = [0.06, 0.01, 0.12];
 /// Height of the wall's centre above the middle of the transport path, m.
 pub const WALL_LIFT: f32 = 0.05;
 
+/// Move from zero joints to `q_home` in 1.5 s and settle 0.5 s (not recorded).
+pub(super) fn warm_up(world: &mut World, q_home: &[f64]) {
+    let warm = SkillPlan {
+        skill: Skill::Home,
+        path: vec![vec![0.0; 7], q_home.to_vec()],
+        move_time: 1.5,
+        duration: 2.0,
+    };
+    let dt = world.dt as f64;
+    for s in 0..(warm.duration / dt).round() as usize {
+        world.set_arm_targets(&warm.at(s as f64 * dt));
+        world.step();
+    }
+}
+
+/// The run's constant F/T bias: uniform in ±`bias_max` N per force axis and a
+/// tenth of that (N·m) per moment axis.
+pub(super) fn draw_bias(noise: &SensorNoise, rng: &mut StdRng) -> Vec<f64> {
+    (0..6)
+        .map(|i| {
+            let b = noise.bias_max * (2.0 * rng.random::<f64>() - 1.0);
+            if i < 3 {
+                b
+            } else {
+                b * 0.1
+            }
+        })
+        .collect()
+}
+
 /// Simulate one kitting run.
 pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
     if !(params.rate > 0.0 && params.rate <= 1000.0) || params.substeps == 0 || params.objects == 0
@@ -153,28 +183,9 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
     let mut world = World::new(&params.urdf, dt)?;
     let q_home = home_joints(&chain)?;
     // Warm-up (not recorded): from zero joints to home in 1.5 s, settle 0.5 s.
-    let warm = SkillPlan {
-        skill: Skill::Home,
-        path: vec![vec![0.0; 7], q_home.clone()],
-        move_time: 1.5,
-        duration: 2.0,
-    };
-    let n_warm = (warm.duration / dt as f64).round() as usize;
-    for s in 0..n_warm {
-        world.set_arm_targets(&warm.at(s as f64 * dt as f64));
-        world.step();
-    }
+    warm_up(&mut world, &q_home);
     let noise = &params.noise;
-    let bias: Vec<f64> = (0..6)
-        .map(|i| {
-            let b = noise.bias_max * (2.0 * rng.random::<f64>() - 1.0);
-            if i < 3 {
-                b
-            } else {
-                b * 0.1
-            }
-        })
-        .collect();
+    let bias = draw_bias(noise, &mut rng);
     let columns = csv_columns();
     let mut csv = columns.join(",");
     csv.push('\n');
