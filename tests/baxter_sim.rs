@@ -169,3 +169,52 @@ fn bad_anomaly_spec_is_rejected() {
     assert!(AnomalyRates::parse("slip").is_err());
     assert!(AnomalyRates::parse("").expect("empty").0.is_empty());
 }
+
+#[test]
+fn objects_queue_beside_the_pick_region_without_touching_the_robot() {
+    let mut queued = 0;
+    for seed in 0..3 {
+        let mut p = params(seed, "");
+        (p.objects, p.rate, p.substeps) = (3, 25.0, 8);
+        let out = record_run(&p).expect("run");
+        assert_eq!(out.arrivals.len(), 3, "seed {seed}: {:?}", out.arrivals);
+        let mut last = -1.0;
+        for (k, a) in out.arrivals.iter().enumerate() {
+            assert_eq!(a.object, k, "objects arrive in task order");
+            let handed = a.handed_over.expect("every object handed over");
+            assert!(handed >= a.arrived && handed >= last, "{a:?}");
+            last = handed;
+            assert!(
+                a.drift_while_waiting < 1e-3,
+                "seed {seed}: object {k} moved {} m while waiting",
+                a.drift_while_waiting
+            );
+            queued += a.spot.is_some() as usize;
+        }
+        // Every object was picked and carried: none failed on its own.
+        assert!(out.anomalies.is_empty(), "seed {seed}: {:?}", out.anomalies);
+    }
+    assert!(queued > 0, "no object ever waited in line");
+}
+
+#[test]
+fn a_grasp_nobody_spoiled_that_fails_is_logged_as_natural() {
+    // At seed 11 the scripted fingers strike the second object on the descent
+    // and knock it over: nobody injected anything, the grasp fails.
+    let mut p = params(11, "");
+    p.objects = 2;
+    let out = record_run(&p).expect("run");
+    let natural: Vec<_> = out
+        .anomalies
+        .iter()
+        .filter(|e| e.nature == "natural")
+        .collect();
+    assert_eq!(natural.len(), 1, "{:?}", out.anomalies);
+    assert_eq!(
+        (natural[0].kind, natural[0].object),
+        (AnomalyKind::MissedGrasp, 1)
+    );
+    let g = col(&out, "grasped");
+    let obj = col(&out, "object");
+    assert!((0..g.len()).all(|i| obj[i] != 1.0 || g[i] == 0.0));
+}

@@ -137,6 +137,7 @@ fn record(what: KittingCommand) -> anyhow::Result<std::process::ExitCode> {
             "rows": run.time.len(),
             "sim_time_s": run.sim_time,
             "anomalies": run.anomalies,
+            "arrivals": run.arrivals,
         }));
     }
     let skills: Vec<_> = Skill::ALL
@@ -154,7 +155,7 @@ fn record(what: KittingCommand) -> anyhow::Result<std::process::ExitCode> {
         "objects": crate::sim::baxter::world::kitting_objects(),
         "skills": skills,
         "columns": csv_columns(),
-        "units": "time s; fx..fz N and mx..mz N m (wrench on the hand side of the wrist F/T sensor, right_hand frame, with bias and noise); taxel_* N (pad l / r, row-major r*4+c, 7 rows along the finger, 4 columns, 4 mm pitch); ee_* right_gripper pose in base (m, quaternion x y z w) and twist (m/s, rad/s, base frame); q_* rad, qd_* rad/s, effort_* N m (PD law, clamped at URDF limits); gripper_l/r finger positions m; gripper_closed and grasped 0/1; anomaly 1 while an injected anomaly is active; f_norm..tactile_r_std the IMP features",
+        "units": "time s; fx..fz N and mx..mz N m (wrench on the hand side of the wrist F/T sensor, right_hand frame, with bias and noise); taxel_* N (pad l / r, row-major r*4+c, 7 rows along the finger, 4 columns, 4 mm pitch); ee_* right_gripper pose in base (m, quaternion x y z w) and twist (m/s, rad/s, base frame); q_* rad, qd_* rad/s, effort_* N m (PD law, clamped at URDF limits); gripper_l/r finger positions m; gripper_closed and grasped 0/1; anomaly 1 while an injected anomaly is active (natural failures — nature \"natural\", e.g. fingers that knock the object over on the descent — are logged in the manifest only); f_norm..tactile_r_std the IMP features",
         "camera": "replaced by the ground-truth object pose plus Gaussian noise",
         "runs": runs,
     });

@@ -113,3 +113,37 @@ pub struct AnomalyEvent {
     /// truth, e.g. the fingers struck the object and the grasp failed).
     pub nature: &'static str,
 }
+
+/// Ground truth of a failure nobody injected: at the end of Pick, Lift or
+/// Pre-place the gripper should hold the object. If it does not (`holding` is
+/// false) and no event is logged for this object yet, the failure is a
+/// *natural* missed grasp (end of Pick) or slip (later), dated at the start of
+/// the skill (`skill_start`, s): e.g. the fingers struck the object on the
+/// descent and knocked it over.
+pub fn natural_failure(
+    skill: Skill,
+    holding: bool,
+    events: &[AnomalyEvent],
+    object: usize,
+    skill_start: f64,
+) -> Option<AnomalyEvent> {
+    if !matches!(skill, Skill::Pick | Skill::Lift | Skill::PrePlace) || holding {
+        return None;
+    }
+    if events.iter().any(|e| e.object == object) {
+        return None;
+    }
+    let kind = if skill == Skill::Pick {
+        AnomalyKind::MissedGrasp
+    } else {
+        AnomalyKind::Slip
+    };
+    Some(AnomalyEvent {
+        kind,
+        skill,
+        object,
+        start_time: skill_start,
+        duration: None,
+        nature: "natural",
+    })
+}

@@ -27,7 +27,8 @@
 //! of the demonstration to where the demonstration ended. Taking a branch first
 //! backs the arm off to the start of `B_i` (0.8 s), then runs the DMP.
 
-use super::anomaly::{AnomalyEvent, AnomalyKind, AnomalyRates};
+use super::anomaly::{natural_failure, AnomalyEvent, AnomalyKind, AnomalyRates};
+use super::coworker::CoWorker;
 use super::record::{draw_bias, inject, update_disturbances, warm_up, Active, WALL_HALF};
 use super::sensors::{gauss, sense, SensorNoise};
 use super::task::{down_pose, home_joints, ik, plan_object, tool_position, SkillPlan};
@@ -249,6 +250,7 @@ pub struct KittingWorld {
     bias: Vec<f64>,
     q_home: Vec<f64>,
     specs: Vec<ObjectSpec>,
+    coworker: CoWorker,
     cycle: usize,
     obj: usize,
     plan: Vec<SkillPlan>,
@@ -317,6 +319,7 @@ impl KittingWorld {
         }
         let bias: Vec<f64> = bias.iter().zip(tare).map(|(b, t)| b - t).collect();
         let specs = kitting_objects();
+        let coworker = CoWorker::new(specs[..params.objects].to_vec(), params.seed);
         let mut w = Self {
             motion: Motion::through("home", std::slice::from_ref(&q_home), 0.1, 0.0, dt),
             params,
@@ -327,6 +330,7 @@ impl KittingWorld {
             bias,
             q_home,
             specs,
+            coworker,
             cycle: 0,
             obj: 0,
             plan: Vec::new(),
@@ -390,6 +394,12 @@ impl KittingWorld {
     }
 
     /// Whether the gripper holds an object (the grasp constraint is on).
+    /// The co-worker (arrivals and the queue beside the pick region).
+    pub fn coworker(&self) -> &CoWorker {
+        &self.coworker
+    }
+
+    /// Whether the gripper holds an object.
     pub fn holding(&self) -> bool {
         self.world.grasp.is_some()
     }
@@ -400,10 +410,15 @@ impl KittingWorld {
     }
 
     fn start_cycle(&mut self) -> Result<(), SimError> {
-        let spec = self.specs[self.cycle].clone();
         let ox = PICK_CENTRE[0] + 0.02 * (self.rng.random::<f32>() - 0.5);
         let oy = PICK_CENTRE[1] + 0.02 * (self.rng.random::<f32>() - 0.5);
-        self.obj = self.world.spawn_object(&spec, ox, oy, TABLE_TOP);
+        self.obj = self
+            .coworker
+            .hand_over(&mut self.world, self.t, ox, oy)
+            .ok_or(SimError::BadParameter {
+                name: "objects",
+                problem: "the co-worker has no object left to hand over".into(),
+            })?;
         self.replan()?;
         self.scheduled = None;
         for &(kind, rate) in &self.params.anomalies.0 {
@@ -587,31 +602,13 @@ impl KittingWorld {
         self.start_cycle()
     }
 
-    /// Ground truth of failures nobody injected: at the end of Pick, Lift or
-    /// Pre-place the gripper should hold the object; if it does not and no
-    /// injected anomaly explains it, log a *natural* missed grasp (end of Pick)
-    /// or slip (later), dated at the start of the skill, once per cycle.
+    /// Ground truth of failures nobody injected ([`natural_failure`]).
     fn log_natural_failure(&mut self) {
         let skill = self.plan[self.skill_i].skill;
-        if !matches!(skill, Skill::Pick | Skill::Lift | Skill::PrePlace) || self.holding() {
-            return;
+        let start = self.t - self.t_skill;
+        if let Some(e) = natural_failure(skill, self.holding(), &self.events, self.cycle, start) {
+            self.events.push(e);
         }
-        if self.events.iter().any(|e| e.object == self.cycle) {
-            return;
-        }
-        let kind = if skill == Skill::Pick {
-            AnomalyKind::MissedGrasp
-        } else {
-            AnomalyKind::Slip
-        };
-        self.events.push(AnomalyEvent {
-            kind,
-            skill,
-            object: self.cycle,
-            start_time: self.t - self.t_skill,
-            duration: None,
-            nature: "natural",
-        });
     }
 
     fn task_index(&self) -> usize {
@@ -688,6 +685,7 @@ impl KittingWorld {
         self.apply_gripper();
         self.maybe_inject();
         update_disturbances(&mut self.world, &mut self.active, self.t);
+        self.coworker.tick(&mut self.world, self.t);
         let mut prev_v = None;
         for _ in 0..self.params.substeps {
             prev_v = self

@@ -1,6 +1,6 @@
 //! A physics-backed Baxter kitting world (rapier3d): the right arm picks six
 //! household-sized objects that a simulated co-worker places one at a time in a pick
-//! region on a table and puts them into a container on the robot's right, while
+//! region on a table (objects may queue beside it) and puts them into a container on the robot's right, while
 //! the wrist F/T sensor, two 4×7 tactile pads, the end-effector twist and the joint
 //! states are recorded at a fixed rate; anomalies are injected on demand and logged
 //! as ground truth.
@@ -36,9 +36,13 @@
 //!   Pre-pick → Pick → Lift (pre-pick pose) → Pre-place → Place (open) → Reset.
 //! - [`anomaly`]: injected anomalies (human collision, object slip, tool
 //!   collision, wall collision, missed grasp).
+//! - [`coworker`]: the co-worker brings the objects at their own pace; objects
+//!   wait in line on two spots beside the pick region and are slid onto the pick
+//!   spot when the robot starts the next cycle.
 //! - [`record`]: one run to CSV rows, the manifest and the feature plot.
 
 pub mod anomaly;
+pub mod coworker;
 pub mod kitting;
 pub mod record;
 pub mod sensors;

@@ -1,6 +1,7 @@
 //! Run the kitting task and record it: CSV rows, ground truth, feature plot.
 
-use super::anomaly::{AnomalyEvent, AnomalyKind, AnomalyRates};
+use super::anomaly::{natural_failure, AnomalyEvent, AnomalyKind, AnomalyRates};
+use super::coworker::{Arrival, CoWorker};
 use super::sensors::{gauss, sense, SensorFrame, SensorNoise};
 use super::task::{home_joints, plan_object, tool_position, SkillPlan};
 use super::world::{kitting_objects, World, ARM_JOINTS, PICK_CENTRE, TABLE_TOP};
@@ -60,8 +61,10 @@ pub struct RunOutput {
     pub skill_ids: Vec<usize>,
     /// The six IMP features per row.
     pub features: Vec<[f64; 6]>,
-    /// Injected anomalies (ground truth).
+    /// Injected anomalies and natural failures (ground truth).
     pub anomalies: Vec<AnomalyEvent>,
+    /// When each object was brought and handed over (the queue).
+    pub arrivals: Vec<Arrival>,
     /// Simulated time, s.
     pub sim_time: f64,
 }
@@ -196,11 +199,17 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
     let mut active: Vec<Active> = Vec::new();
     let mut t = 0.0f64;
     let objects = kitting_objects();
+    let mut coworker = CoWorker::new(
+        objects.iter().take(params.objects).cloned().collect(),
+        params.seed,
+    );
     for (i, spec) in objects.iter().take(params.objects).enumerate() {
-        // The co-worker places the object in the pick region.
+        // The co-worker slides the next object onto the pick spot.
         let ox = PICK_CENTRE[0] + 0.02 * (rng.random::<f32>() - 0.5);
         let oy = PICK_CENTRE[1] + 0.02 * (rng.random::<f32>() - 0.5);
-        let idx = world.spawn_object(spec, ox, oy, TABLE_TOP);
+        let Some(idx) = coworker.hand_over(&mut world, t, ox, oy) else {
+            break;
+        };
         // The camera: ground-truth pose plus Gaussian noise.
         let seen = (
             ox as f64 + noise.camera_sigma * gauss(&mut rng),
@@ -228,6 +237,7 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
         }
         for sp in &plan {
             let n = (sp.duration * params.rate).round() as usize;
+            let skill_start = t;
             // Gripper: close after the pick descent, open after the place descent.
             for s in 0..n {
                 let tl = s as f64 * dt_sample;
@@ -262,6 +272,7 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
                     }
                 }
                 update_disturbances(&mut world, &mut active, t);
+                coworker.tick(&mut world, t);
                 let mut prev_v = None;
                 for _ in 0..params.substeps {
                     prev_v = world
@@ -316,6 +327,10 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
                 features.push(feat);
                 t += dt_sample;
             }
+            let holding = world.grasp.is_some_and(|(_, k)| k == idx);
+            if let Some(e) = natural_failure(sp.skill, holding, &events, i, skill_start) {
+                events.push(e);
+            }
         }
         // The co-worker takes away whatever is not in the container (a missed or
         // dropped object) before placing the next one.
@@ -339,6 +354,7 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
         skill_ids,
         features,
         anomalies: events,
+        arrivals: coworker.arrivals().to_vec(),
         sim_time: t,
     })
 }
