@@ -191,3 +191,39 @@ fn selection_prefers_the_columns_that_show_the_anomaly() {
     // Without anomalous runs selection refuses (it would only see false alarms).
     assert!(select(&nominal, &[], &params, &g, 3, |_| {}).is_err());
 }
+
+/// Regression (found by the kitting pipeline): when all predicted mass sits on a
+/// state whose emission is more than ~745 nats below another state's, the
+/// scaled recursion must not underflow to `c = 0` (a −∞ log-likelihood).
+#[test]
+fn filter_survives_an_outlier_the_current_state_cannot_explain() {
+    let s = switching_var(1, 200, 1, 2, 40, 90);
+    let design = Design::from_rows(&s.data, 1, 1, true).unwrap();
+    let params = HdpVarHmmParams::default()
+        .truncation(2)
+        .iterations(2)
+        .burn_in(1)
+        .chains(1);
+    let mut m = fit(std::slice::from_ref(&design), &params, || {})
+        .unwrap()
+        .model;
+    // State 0: a slow random walk near 0; state 1 predicts y ≈ 100; no switching.
+    m.a[0] = nalgebra::DMatrix::from_row_slice(1, 2, &[0.9, 0.0]);
+    m.a[1] = nalgebra::DMatrix::from_row_slice(1, 2, &[0.0, 100.0]);
+    m.sigma[0] = nalgebra::DMatrix::from_element(1, 1, 0.01);
+    m.sigma[1] = nalgebra::DMatrix::from_element(1, 1, 0.01);
+    m.log_pi = vec![0.0, f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0];
+    let mut y: Vec<f64> = (0..60).map(|t| 0.05 * ((t as f64) * 0.7).sin()).collect();
+    y.push(100.0);
+    let design = Design::from_rows(&y, 1, 1, true).unwrap();
+    let batch = m.log_likelihood(&design).unwrap();
+    let online = *loglik_curve(&m, &design, 1).unwrap().last().unwrap();
+    assert!(
+        batch.is_finite() && online.is_finite(),
+        "batch {batch}, online {online}"
+    );
+    assert!(
+        (batch - online).abs() < 1e-9 * batch.abs(),
+        "batch {batch} vs online {online}"
+    );
+}

@@ -4,9 +4,10 @@
 //!
 //! Per sample: the VAR regressor from a ring of the last r samples, L emission
 //! log-likelihoods (O(L·d·p)), one prediction step (O(L²), or O(L² + L·D) on the
-//! minimum-dwell space of [`crate::hmm::dwell`]), and a normalisation. Emission
-//! log-likelihoods are shifted by their maximum before exponentiation, so the
-//! recursion never under- or overflows; `log c_s` is accumulated in log space.
+//! minimum-dwell space of [`crate::hmm::dwell`]), and a normalisation. Each
+//! state's joint term `ln P_k + ll_k` (predicted mass, emission) is shifted by
+//! the largest one before exponentiation, so the recursion never under- or
+//! overflows; `log c_s` is accumulated in log space.
 //! Nothing is allocated after construction, and no history beyond the AR order is
 //! kept.
 
@@ -31,6 +32,8 @@ pub struct ForwardFilter {
     alpha: Vec<f64>,
     pred: Vec<f64>,
     scratch: Vec<f64>,
+    /// Predicted mass per state (length L).
+    scratch_state: Vec<f64>,
     started: bool,
     cumulative: f64,
     steps: usize,
@@ -57,6 +60,7 @@ impl ForwardFilter {
             alpha: vec![0.0; l * dwell],
             pred: vec![0.0; l * dwell],
             scratch: vec![0.0; model.d],
+            scratch_state: vec![0.0; l],
             started: false,
             cumulative: 0.0,
             steps: 0,
@@ -107,10 +111,8 @@ impl ForwardFilter {
         if self.affine {
             self.x[d * r] = 1.0;
         }
-        let mut mx = f64::NEG_INFINITY;
         for k in 0..self.l {
             self.ll[k] = self.emissions[k].loglik(y, &self.x, &mut self.scratch);
-            mx = mx.max(self.ll[k]);
         }
         let (l, dd) = (self.l, self.dwell);
         // Prediction p(s_t | y_{1:t-1}).
@@ -144,12 +146,29 @@ impl ForwardFilter {
                 self.pred[k * dd] = enter;
             }
         }
-        // Update and normalise.
+        // Update and normalise, in log space per state: with P_k the predicted
+        // mass of state k, the shift is mx = max_k (ln P_k + ll_k), so the state
+        // carrying the most joint mass contributes exp(0) = 1 and c ≥ 1. (Shifting
+        // by the largest emission alone underflows to c = 0 when the predicted
+        // mass sits only on states whose emission is > 745 nats below it.)
+        let mut mx = f64::NEG_INFINITY;
+        for k in 0..l {
+            let mass: f64 = self.pred[k * dd..(k + 1) * dd].iter().sum();
+            self.scratch_state[k] = mass;
+            if mass > 0.0 {
+                mx = mx.max(mass.ln() + self.ll[k]);
+            }
+        }
         let mut c = 0.0;
         for k in 0..l {
-            let e = (self.ll[k] - mx).exp();
+            let mass = self.scratch_state[k];
+            let scale = if mass > 0.0 && mx.is_finite() {
+                (mass.ln() + self.ll[k] - mx).exp() / mass
+            } else {
+                0.0
+            };
             for s in 0..dd {
-                let v = self.pred[k * dd + s] * e;
+                let v = self.pred[k * dd + s] * scale;
                 self.alpha[k * dd + s] = v;
                 c += v;
             }

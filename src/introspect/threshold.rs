@@ -99,8 +99,14 @@ impl ThresholdCurve {
                 curves.len()
             ));
         }
-        if curves.iter().any(|c| c.iter().any(|v| !v.is_finite())) {
-            return Err("a nominal run has a non-finite log-likelihood".into());
+        for (k, c) in curves.iter().enumerate() {
+            if let Some(t) = c.iter().position(|v| !v.is_finite()) {
+                return Err(format!(
+                    "nominal run {k} ({} steps) has a non-finite log-likelihood ({}) at step {t}",
+                    c.len(),
+                    c[t]
+                ));
+            }
         }
         let max_len = curves.iter().map(Vec::len).max().unwrap_or(0);
         let (mut mean, mut std, mut count) = (Vec::new(), Vec::new(), Vec::new());
