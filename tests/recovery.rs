@@ -24,6 +24,9 @@ struct ScriptedWorld {
     fault_at: Option<usize>,
     persistent: bool,
     clear_from: usize,
+    /// The fault carries on into every later behaviour (an object not in the
+    /// gripper stays not in the gripper) until it is cleared.
+    sticky: bool,
     reversals: Vec<usize>,
     branch_taken: bool,
     on_branch: bool,
@@ -42,6 +45,7 @@ impl ScriptedWorld {
             fault_at,
             persistent,
             clear_from,
+            sticky: false,
             reversals: Vec::new(),
             branch_taken: false,
             on_branch: false,
@@ -65,7 +69,10 @@ impl World for ScriptedWorld {
         }
         self.step_in += 1;
         self.t += 0.1;
-        let faulty = self.fault_at == Some(self.pos) && !self.on_branch;
+        let reached = self
+            .fault_at
+            .is_some_and(|f| f == self.pos || (self.sticky && self.pos > f));
+        let faulty = reached && !self.on_branch;
         Some(Sample {
             time: self.t,
             skill: self.names[self.pos].to_string(),
@@ -391,4 +398,85 @@ fn an_unhandled_diagnosis_aborts_the_run() {
         .run(&mut w, &mut op);
     assert!(report.aborted && !report.succeeded);
     assert!(report.outcomes[0].attempts.is_empty());
+}
+
+/// A detector whose verdict on a behaviour comes late: it judges the behaviour
+/// when it ends (like the kitting outcome check) and holds the alarm back
+/// `hold` samples (to fill its window), so it needs `hold + 1` samples to settle.
+struct LateDetector {
+    hold: usize,
+    current: Option<String>,
+    faulty: bool,
+    pending: Option<(Anomaly, usize)>,
+}
+
+impl Detector for LateDetector {
+    fn observe(&mut self, obs: Observation<'_>) -> Option<Anomaly> {
+        if self.current.as_deref() != Some(obs.skill) {
+            if let (true, Some(prev)) = (self.faulty, self.current.take()) {
+                let a = Anomaly {
+                    time: obs.time,
+                    skill: prev,
+                    skill_time: 0.0,
+                    score: -1.0,
+                    threshold: -0.5,
+                    margin: -0.5,
+                    columns: vec!["x".into()],
+                    window: vec![obs.values.to_vec()],
+                    source: AnomalySource::Detector,
+                };
+                self.pending = Some((a, self.hold));
+            }
+            self.current = Some(obs.skill.to_string());
+            self.faulty = false;
+        }
+        self.faulty |= obs.values[0] > 0.5;
+        match self.pending.take() {
+            Some((a, 0)) => Some(a),
+            Some((a, k)) => {
+                self.pending = Some((a, k - 1));
+                None
+            }
+            None => None,
+        }
+    }
+    fn reset(&mut self) {
+        (self.current, self.faulty, self.pending) = (None, false, None);
+    }
+    fn settle_steps(&self) -> usize {
+        self.hold + 1
+    }
+}
+
+#[test]
+fn a_retry_is_judged_only_after_the_detector_has_settled() {
+    let mut reverse = ReverseExecution::default();
+    let mut human = HumanInteraction::default();
+    // A grasp fails in `pick` and stays failed until the robot goes back to
+    // `pre_pick`. The late verdict on `pick` arrives in `lift`; the operator
+    // redoes `lift` (0 back), which cannot help: its own late verdict arrives
+    // 3 samples into `pre_place`, after the world is already past `lift`.
+    let mut w = ScriptedWorld::new(Some(2), false, 1);
+    w.sticky = true;
+    let mut op = operator(Some(3));
+    let mut det = LateDetector {
+        hold: 2,
+        current: None,
+        faulty: false,
+        pending: None,
+    };
+    let diag = FixedDiagnoser("missed_grasp", Nature::Accidental);
+    let report = Supervisor::new(Box::new(&mut det), Box::new(&diag))
+        .with_policy(Box::new(&mut reverse))
+        .with_policy(Box::new(&mut human))
+        .run(&mut w, &mut op);
+    let o = &report.outcomes[0];
+    assert_eq!(o.anomaly.skill, "pick");
+    assert!(
+        matches!(o.attempts[0].1, Attempt::Failed { .. }),
+        "redoing lift did not clear the fault: {:?}",
+        o.attempts
+    );
+    // Redoing `lift` is not recorded as a success.
+    assert_eq!(reverse.table.counts("missed_grasp", "pick", 4)[3], 0);
 }

@@ -50,6 +50,13 @@ pub trait Detector {
     /// Learn from the human's verdict on a detection (`real == false`: a false
     /// alarm, e.g. a negative example for a learned classifier). Default: ignore.
     fn learn(&mut self, _anomaly: &Anomaly, _real: bool) {}
+    /// Samples after a behaviour ends during which a verdict on it can still
+    /// come (e.g. a check of a skill's end state made on the next sample, or an
+    /// alarm held back to fill its window). A retry is judged only after them.
+    /// Default: 0.
+    fn settle_steps(&self) -> usize {
+        0
+    }
 }
 
 /// Names the type of an anomaly from its window.
@@ -147,6 +154,9 @@ impl<D: Detector + ?Sized> Detector for &mut D {
     }
     fn learn(&mut self, anomaly: &Anomaly, real: bool) {
         (**self).learn(anomaly, real)
+    }
+    fn settle_steps(&self) -> usize {
+        (**self).settle_steps()
     }
 }
 

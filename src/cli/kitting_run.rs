@@ -31,6 +31,12 @@ pub struct KittingRunArgs {
     /// Anomaly-free DMP runs the monitor is trained on.
     #[arg(long, default_value_t = 4)]
     pub nominal_runs: usize,
+    /// Anomaly runs per type the diagnoser is trained on.
+    #[arg(long, default_value_t = 2)]
+    pub anomaly_runs: usize,
+    /// Diagnose from the alarm window's signals only (without the skill of the alarm).
+    #[arg(long)]
+    pub diagnose_signals_only: bool,
     /// Monitor threshold width c in μ − cσ.
     #[arg(long, default_value_t = 3.0)]
     pub c: f64,
@@ -55,6 +61,8 @@ pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
     p.nominal_trials = a.nominal_trials;
     p.demos = a.demos;
     p.nominal_runs = a.nominal_runs;
+    p.anomaly_runs = a.anomaly_runs;
+    p.diagnose_with_skill = !a.diagnose_signals_only;
     p.monitor.c = a.c;
     if let Some(s) = &a.anomalies {
         p.anomalies = AnomalyRates::parse(s)?;
@@ -90,6 +98,7 @@ pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
         },
         "nominal_training_cycles_successful": out.nominal_training_cycles,
         "diagnoser_training_windows": out.diagnoser_training,
+        "diagnoser_skill_likelihood": out.skill_likelihood,
         "training_alarms": out.training_alarms,
         "outcome_check": out.outcome.skills.iter().map(|s| serde_json::json!({
             "skill": s.skill, "executions": s.executions, "threshold": s.threshold,
@@ -168,6 +177,15 @@ fn print_table(s: &Summary, out: &PipelineOutput) {
         s.false_alarms,
         s.false_alarms_per_nominal_minute,
         s.false_alarms_per_nominal_cycle
+    );
+    let variants: Vec<String> = s
+        .diagnosis_accuracy_by_variant
+        .iter()
+        .map(|(v, a)| format!("{v} {}", pct(*a)))
+        .collect();
+    println!(
+        "diagnosis of the same detected alarms by variant: {}",
+        variants.join(" | ")
     );
     println!(
         "accidental recovered by reverse execution {} | persistent recovered with a learned branch {} | objects placed {} | trials fully successful {}",

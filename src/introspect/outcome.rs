@@ -311,4 +311,9 @@ impl Detector for OutcomeChecker<'_> {
         self.n = 0;
         self.len = 0;
     }
+
+    /// A skill's end state is judged on the first sample of the next skill.
+    fn settle_steps(&self) -> usize {
+        1
+    }
 }

@@ -170,6 +170,11 @@ pub struct OccurrenceResult {
     pub latency: Option<f64>,
     /// The diagnosed label.
     pub diagnosis: Option<String>,
+    /// Index of the matched alarm in the trial's outcomes.
+    pub alarm: Option<usize>,
+    /// The same alarm diagnosed by each variant of the diagnoser (paired
+    /// comparison on identical windows): `(variant, label)`.
+    pub diagnosis_variants: Vec<(String, String)>,
     /// Whether it was resolved.
     pub recovered: bool,
     /// Recovery attempts.
@@ -233,6 +238,8 @@ impl TrialRecord {
                 occurrence: o.clone(),
                 latency: None,
                 diagnosis: None,
+                alarm: None,
+                diagnosis_variants: Vec::new(),
                 recovered: false,
                 attempts: 0,
                 resolved_by: None,
@@ -250,7 +257,7 @@ impl TrialRecord {
                 .map_or(0, |r| r.cycle)
         };
         let mut false_alarms = Vec::new();
-        for out in &report.outcomes {
+        for (oi, out) in report.outcomes.iter().enumerate() {
             let a = &out.anomaly;
             if a.source == AnomalySource::Human {
                 continue;
@@ -266,6 +273,7 @@ impl TrialRecord {
                 Some(r) => {
                     r.latency = Some(a.time - r.occurrence.start);
                     r.diagnosis = Some(out.diagnosis.label.clone());
+                    r.alarm = Some(oi);
                     r.recovered = out.resolved;
                     r.attempts = out.attempts.len();
                     r.resolved_by = out.resolved_by().map(str::to_string);
@@ -348,6 +356,8 @@ pub struct Summary {
     pub detection_rate: f64,
     /// Correct diagnoses / detected.
     pub diagnosis_accuracy: f64,
+    /// Per diagnoser variant: correct / detected, on the same alarms.
+    pub diagnosis_accuracy_by_variant: Vec<(String, f64)>,
     /// False alarms in all trials.
     pub false_alarms: usize,
     /// False alarms per nominal minute (time outside occurrences).
@@ -406,6 +416,16 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
         .iter()
         .filter(|r| r.diagnosis.as_deref() == Some(r.occurrence.kind.name()))
         .count();
+    let mut variants: Vec<(String, usize)> = Vec::new();
+    for r in &all {
+        for (v, label) in &r.diagnosis_variants {
+            let ok = (label == r.occurrence.kind.name()) as usize;
+            match variants.iter_mut().find(|(n, _)| n == v) {
+                Some(e) => e.1 += ok,
+                None => variants.push((v.clone(), ok)),
+            }
+        }
+    }
     let fa: usize = trials.iter().map(|t| t.false_alarms.len()).sum();
     let nominal_min: f64 = trials.iter().map(|t| t.nominal_time).sum::<f64>() / 60.0;
     let nom: Vec<&TrialRecord> = trials.iter().filter(|t| t.nominal).collect();
@@ -432,6 +452,10 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
         per_type,
         detection_rate: ratio(detected, all.len()),
         diagnosis_accuracy: ratio(correct, detected),
+        diagnosis_accuracy_by_variant: variants
+            .into_iter()
+            .map(|(v, c)| (v, ratio(c, detected)))
+            .collect(),
         false_alarms: fa,
         false_alarms_per_nominal_minute: if nominal_min > 0.0 {
             fa as f64 / nominal_min

@@ -29,7 +29,7 @@
 pub mod evaluate;
 pub mod models;
 
-use crate::anomaly::{Detector, Supervisor};
+use crate::anomaly::{Detector, Diagnoser, Supervisor};
 use crate::hmm::HdpVarHmmParams;
 use crate::introspect::diagnoser::{Diagnoser as HmmDiagnoser, DiagnoserOptions, LabelledWindow};
 use crate::introspect::{train as train_monitor, train_outcome, MonitorModel, MonitorParams};
@@ -41,7 +41,7 @@ use crate::sim::baxter::kitting::{Executor, KittingParams, KittingWorld, Knowled
 use crate::sim::baxter::teacher::ScriptedTeacher;
 use crate::sim::baxter::{record_run, AnomalyKind, AnomalyRates, RunParams};
 use evaluate::{match_alarm, TrialRecord};
-use models::{run_of_log, KittingDetector, WindowDiagnoser};
+use models::{run_of_log, KittingDetector, SkillLikelihood, WindowDiagnoser};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -72,6 +72,9 @@ pub struct KittingRunParams {
     pub monitor: MonitorParams,
     /// Truncation of the per-type diagnoser models.
     pub diagnoser_truncation: usize,
+    /// Combine the window models with the skill of the alarm
+    /// ([`models::SkillLikelihood`]); `false`: signals only.
+    pub diagnose_with_skill: bool,
     /// Skill-outcome check parameters.
     pub outcome: OutcomeParams,
 }
@@ -91,7 +94,7 @@ impl KittingRunParams {
             rate: 50.0,
             demos: 3,
             nominal_runs: 4,
-            anomaly_runs: 1,
+            anomaly_runs: 2,
             trials: 6,
             nominal_trials: 2,
             anomalies: AnomalyRates(
@@ -103,6 +106,7 @@ impl KittingRunParams {
             objects: 6,
             monitor,
             diagnoser_truncation: 10,
+            diagnose_with_skill: true,
             outcome: OutcomeParams::default(),
         }
     }
@@ -151,6 +155,8 @@ pub struct PipelineOutput {
     pub outcome: OutcomeModel,
     /// The trained diagnoser.
     pub diagnoser: HmmDiagnoser,
+    /// Where each anomaly type was seen in training.
+    pub skill_likelihood: SkillLikelihood,
     /// Successful cycles / cycles of the monitor's nominal training runs.
     pub nominal_training_cycles: (usize, usize),
     /// Training windows per type.
@@ -250,6 +256,7 @@ pub fn run_pipeline(
     // 4b. Anomaly runs → diagnoser.
     progress("anomaly runs and diagnoser training");
     let mut windows = Vec::new();
+    let mut window_skills: Vec<(String, String)> = Vec::new();
     let mut training_alarms = Vec::new();
     let dt = 1.0 / p.rate;
     for (ti, &kind) in AnomalyKind::ALL.iter().enumerate() {
@@ -297,6 +304,7 @@ pub fn run_pipeline(
                             series,
                             label: label.kind.name().to_string(),
                         });
+                        window_skills.push((label.kind.name().to_string(), a.skill.clone()));
                     }
                 }
             }
@@ -314,6 +322,8 @@ pub fn run_pipeline(
         .seed(p.seed);
     let diagnoser = HmmDiagnoser::train(&windows, "time", &hp, &DiagnoserOptions::default())
         .map_err(|e| format!("diagnoser: {e}"))?;
+    let classes: Vec<String> = diagnoser.classes.iter().map(|c| c.label.clone()).collect();
+    let skill_likelihood = SkillLikelihood::fit(&window_skills, &classes);
     lap("diagnoser", &mut timings);
 
     // 5. Evaluation.
@@ -322,10 +332,20 @@ pub fn run_pipeline(
         .filter(|k| k.persistent())
         .map(|k| k.name().to_string())
         .collect();
-    let wd = WindowDiagnoser {
+    let wd_signals = WindowDiagnoser {
         model: &diagnoser,
+        skills: None,
         persistent,
         sample_period: dt,
+    };
+    let wd_skill = WindowDiagnoser {
+        skills: Some(&skill_likelihood),
+        ..wd_signals.clone()
+    };
+    let wd = if p.diagnose_with_skill {
+        &wd_skill
+    } else {
+        &wd_signals
     };
     let mut reverse = ReverseExecution::default();
     let mut human = HumanInteraction::default();
@@ -356,20 +376,26 @@ pub fn run_pipeline(
         let mut teacher = ScriptedTeacher::new(seed ^ 0x5eed);
         let mut detector = KittingDetector::new(&monitor, &outcome)?;
         let report = {
-            let mut sup = Supervisor::new(Box::new(&mut detector), Box::new(&wd))
+            let mut sup = Supervisor::new(Box::new(&mut detector), Box::new(wd))
                 .with_policy(Box::new(&mut reverse))
                 .with_policy(Box::new(&mut human));
             sup.run(&mut world, &mut teacher)
         };
-        trials.push(TrialRecord::new(
-            k,
-            seed,
-            nominal,
-            &world,
-            report,
-            detector.trace,
-            &teacher,
-        ));
+        let mut record =
+            TrialRecord::new(k, seed, nominal, &world, report, detector.trace, &teacher);
+        for r in record.occurrences.iter_mut() {
+            let Some(a) = r.alarm.map(|i| &record.outcomes[i].anomaly) else {
+                continue;
+            };
+            for (name, d) in [
+                ("signals only", &wd_signals),
+                ("signals and skill", &wd_skill),
+            ] {
+                r.diagnosis_variants
+                    .push((name.to_string(), d.diagnose(a).label));
+            }
+        }
+        trials.push(record);
         knowledge = std::mem::take(&mut world.knowledge);
         // Exploration of exploration (IMP book §6.4): a branch taken more than
         // `retrain_after` times gets an introspection model of its own, trained
@@ -417,6 +443,7 @@ pub fn run_pipeline(
         monitor,
         outcome,
         diagnoser,
+        skill_likelihood,
         nominal_training_cycles: nominal_cycles,
         diagnoser_training,
         training_alarms,

@@ -53,7 +53,9 @@ pub enum Retry {
 }
 
 /// Step `world` feeding `detector` until `past(world)` holds (the faulty part
-/// is behind), a new alarm is raised, or the world ends. At most `max_steps`.
+/// is behind) and the detector's [`Detector::settle_steps`] more samples have
+/// passed without a verdict on it, a new alarm is raised, or the world ends.
+/// At most `max_steps` (settling included).
 pub fn watch_retry<W: World + ?Sized>(
     world: &mut W,
     detector: &mut dyn Detector,
@@ -61,9 +63,15 @@ pub fn watch_retry<W: World + ?Sized>(
     past: impl Fn(&W) -> bool,
 ) -> Retry {
     detector.reset();
+    let mut settle: Option<usize> = None;
     for _ in 0..max_steps {
-        if past(world) {
-            return Retry::Passed;
+        if settle.is_none() && past(world) {
+            settle = Some(detector.settle_steps());
+        }
+        match settle.as_mut() {
+            Some(0) => return Retry::Passed,
+            Some(left) => *left -= 1,
+            None => {}
         }
         match world.step() {
             None => {
