@@ -99,6 +99,7 @@ pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
         "nominal_training_cycles_successful": out.nominal_training_cycles,
         "diagnoser_training_windows": out.diagnoser_training,
         "diagnoser_skill_likelihood": out.skill_likelihood,
+        "detector_replay": out.detector_replay,
         "training_alarms": out.training_alarms,
         "outcome_check": out.outcome.skills.iter().map(|s| serde_json::json!({
             "skill": s.skill, "executions": s.executions, "threshold": s.threshold,
@@ -187,6 +188,19 @@ fn print_table(s: &Summary, out: &PipelineOutput) {
         "diagnosis of the same detected alarms by variant: {}",
         variants.join(" | ")
     );
+    println!("detector variants replayed on the logged trials (paired, final models):");
+    for r in &out.detector_replay {
+        println!(
+            "  {:<20} detected {}/{} (median latency {}), false alarms {} ({} in anomaly-free trials, {:.3} per anomaly-free cycle)",
+            r.variant,
+            r.detected,
+            r.occurrences,
+            r.latency_median.map_or("–".into(), |l| format!("{l:.2} s")),
+            r.false_alarms,
+            r.false_alarms_nominal_trials,
+            r.false_alarms_nominal_trials as f64 / r.nominal_cycles.max(1) as f64
+        );
+    }
     println!(
         "accidental recovered by reverse execution {} | persistent recovered with a learned branch {} | objects placed {} | trials fully successful {}",
         pct(s.accidental_recovered_by_reverse),

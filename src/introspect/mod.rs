@@ -28,7 +28,7 @@ pub use monitor::{
     train, Detection, MonitorModel, MonitorParams, MonitorRunner, Run, SkillMonitor, ThresholdKind,
 };
 pub use outcome::{train_outcome, OutcomeChecker, OutcomeModel, OutcomeParams};
-pub use threshold::Band;
+pub use threshold::{Band, Spread};
 
 /// Errors of the introspection monitor.
 #[derive(Debug, thiserror::Error)]

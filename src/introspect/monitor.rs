@@ -23,7 +23,7 @@
 use super::filter::ForwardFilter;
 use super::latent::{latent_trace, pooled, LatentThreshold};
 pub use super::runner::{MonitorRunner, MonitorStatus};
-use super::threshold::{Band, ThresholdCurve};
+use super::threshold::{Band, Spread, ThresholdCurve};
 use super::IntrospectError;
 use crate::anomaly::{Anomaly, Detector, Observation};
 use crate::hmm::{fit, Design, HdpVarHmm, HdpVarHmmParams};
@@ -73,6 +73,10 @@ pub struct MonitorParams {
     /// first crossing alarms, as in the IMP papers).
     #[serde(default)]
     pub persistence: f64,
+    /// Estimator of μ(t), σ(t) of the cumulative threshold ([`Spread`]); model
+    /// files written before the field existed read as the moments they used.
+    #[serde(default)]
+    pub spread: Spread,
 }
 
 fn default_latent_window() -> usize {
@@ -174,6 +178,7 @@ impl Default for MonitorParams {
             band: Band::Student,
             latent_window: default_latent_window(),
             persistence: 0.0,
+            spread: Spread::Moments,
         }
     }
 }
@@ -484,7 +489,7 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
                 .collect::<Result<Vec<_>, _>>()?;
             optimism.push((pooled(&in_traces), pooled(&held_traces)));
         }
-        let curve = ThresholdCurve::fit(&curves)
+        let curve = ThresholdCurve::fit_with(&curves, params.spread)
             .map_err(|e| IntrospectError::Data(format!("skill `{skill}`: {e}")))?;
         let fitted = fit(&designs, &params.hmm_params((si * 100) as u64), || {})?;
         let traces = designs

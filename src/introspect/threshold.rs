@@ -21,6 +21,15 @@
 //! n → ∞ it is the Gaussian band; for n = 8 and c = 3 the width is 4.8·σ. It
 //! widens the band exactly where the calibration has few curves and nowhere else,
 //! so it is not a re-tuning of c.
+//!
+//! **Robust estimates ([`Spread::Robust`]).** "Nominal" runs are the runs that
+//! succeeded, and a successful run can still hold an odd execution (the fingers
+//! brushed an object, a contact chattered). One such curve, hundreds of nats
+//! below the rest, inflates σ(t) by an order of magnitude and leaves a band no
+//! anomaly can cross. The robust estimator uses the median for μ(t) and the
+//! scaled median absolute deviation `1.4826·MAD` for σ(t) (consistent for the
+//! normal σ; breakdown point 50 %, Hampel 1974). With clean curves it agrees
+//! with the moments up to sampling noise.
 
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
@@ -34,6 +43,38 @@ pub enum Band {
     Gaussian,
     /// Small-sample prediction bound with the same tail probability as `c` (module docs).
     Student,
+}
+
+/// How μ(t) and σ(t) are estimated from the nominal curves.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Spread {
+    /// Sample mean and standard deviation (the IMP papers).
+    #[default]
+    Moments,
+    /// Median and 1.4826·MAD (module docs).
+    Robust,
+}
+
+impl std::str::FromStr for Spread {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "moments" => Ok(Spread::Moments),
+            "robust" => Ok(Spread::Robust),
+            other => Err(format!("unknown spread `{other}` (moments, robust)")),
+        }
+    }
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
 impl std::str::FromStr for Band {
@@ -91,8 +132,13 @@ pub struct ThresholdCurve {
 }
 
 impl ThresholdCurve {
-    /// Estimate from nominal curves (each `L_0, L_1, …`).
+    /// Estimate from nominal curves (each `L_0, L_1, …`) by the sample moments.
     pub fn fit(curves: &[Vec<f64>]) -> Result<Self, String> {
+        Self::fit_with(curves, Spread::Moments)
+    }
+
+    /// Estimate from nominal curves with the given estimator of μ(t), σ(t).
+    pub fn fit_with(curves: &[Vec<f64>], spread: Spread) -> Result<Self, String> {
         if curves.len() < MIN_RUNS {
             return Err(format!(
                 "{} nominal runs; at least {MIN_RUNS} are needed for a threshold",
@@ -111,15 +157,25 @@ impl ThresholdCurve {
         let max_len = curves.iter().map(Vec::len).max().unwrap_or(0);
         let (mut mean, mut std, mut count) = (Vec::new(), Vec::new(), Vec::new());
         for t in 0..max_len {
-            let vals: Vec<f64> = curves.iter().filter_map(|c| c.get(t).copied()).collect();
+            let mut vals: Vec<f64> = curves.iter().filter_map(|c| c.get(t).copied()).collect();
             if vals.len() < MIN_RUNS {
                 break;
             }
             let n = vals.len() as f64;
-            let m = vals.iter().sum::<f64>() / n;
-            let v = vals.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
+            let (m, sd) = match spread {
+                Spread::Moments => {
+                    let m = vals.iter().sum::<f64>() / n;
+                    let v = vals.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
+                    (m, v.sqrt())
+                }
+                Spread::Robust => {
+                    let m = median(&mut vals);
+                    let mut dev: Vec<f64> = vals.iter().map(|x| (x - m).abs()).collect();
+                    (m, 1.4826 * median(&mut dev))
+                }
+            };
             mean.push(m);
-            std.push(v.sqrt());
+            std.push(sd);
             count.push(vals.len());
         }
         if mean.is_empty() {

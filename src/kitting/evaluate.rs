@@ -218,6 +218,9 @@ pub struct TrialRecord {
     /// The logged samples.
     #[serde(skip)]
     pub log: Vec<LogRow>,
+    /// Where the live detector was reset (time of its last observation), s.
+    #[serde(skip)]
+    pub detector_resets: Vec<f64>,
 }
 
 impl TrialRecord {
@@ -301,6 +304,7 @@ impl TrialRecord {
             outcomes: report.outcomes,
             trace,
             log: world.log.clone(),
+            detector_resets: Vec::new(),
         }
     }
 }

@@ -28,10 +28,13 @@
 
 pub mod evaluate;
 pub mod models;
+pub mod replay;
 
 use crate::anomaly::{Detector, Diagnoser, Supervisor};
 use crate::hmm::HdpVarHmmParams;
 use crate::introspect::diagnoser::{Diagnoser as HmmDiagnoser, DiagnoserOptions, LabelledWindow};
+use crate::introspect::monitor::Detection;
+use crate::introspect::Spread;
 use crate::introspect::{train as train_monitor, train_outcome, MonitorModel, MonitorParams};
 use crate::introspect::{OutcomeModel, OutcomeParams, Run};
 use crate::primitive::DmpParams;
@@ -85,6 +88,16 @@ impl KittingRunParams {
         let monitor = MonitorParams {
             downsample: 2,
             window: 25,
+            // Debounce: 0.1 s below the threshold (5 samples at 50 Hz, half the
+            // shortest injected disturbance) before an alarm. Chosen from the
+            // paired replays of seeds 0–1 (same detections, fewer false alarms);
+            // seed 2 is run in CI as a seed no choice was made on.
+            persistence: 0.1,
+            // Moments, not the robust estimator: in the paired replays of seeds
+            // 0–1 the median/MAD band caught more (19–20/20 vs 13–16) but raised
+            // 3–8× the false alarms on anomaly-free cycles (report.json,
+            // `detector_replay`).
+            spread: Spread::Moments,
             seed,
             ..MonitorParams::default()
         };
@@ -155,6 +168,9 @@ pub struct PipelineOutput {
     pub outcome: OutcomeModel,
     /// The trained diagnoser.
     pub diagnoser: HmmDiagnoser,
+    /// Detector variants replayed on the logged trials with the final models
+    /// ([`replay`]).
+    pub detector_replay: Vec<replay::ReplayFigures>,
     /// Where each anomaly type was seen in training.
     pub skill_likelihood: SkillLikelihood,
     /// Successful cycles / cycles of the monitor's nominal training runs.
@@ -251,6 +267,8 @@ pub fn run_pipeline(
     }
     let mut monitor = train_monitor(&runs, &p.monitor).map_err(|e| e.to_string())?;
     let mut outcome = train_outcome(&runs, &p.outcome).map_err(|e| e.to_string())?;
+    // The runs the current monitor was trained on (for the replay's variants).
+    let mut monitor_runs = runs.clone();
     lap("monitor", &mut timings);
 
     // 4b. Anomaly runs → diagnoser.
@@ -381,8 +399,10 @@ pub fn run_pipeline(
                 .with_policy(Box::new(&mut human));
             sup.run(&mut world, &mut teacher)
         };
+        let resets = std::mem::take(&mut detector.resets);
         let mut record =
             TrialRecord::new(k, seed, nominal, &world, report, detector.trace, &teacher);
+        record.detector_resets = resets;
         for r in record.occurrences.iter_mut() {
             let Some(a) = r.alarm.map(|i| &record.outcomes[i].anomaly) else {
                 continue;
@@ -433,12 +453,49 @@ pub fn run_pipeline(
                 "retraining the introspection models with branches {wanted:?}"
             ));
             monitor = train_monitor(&all, &p.monitor).map_err(|e| e.to_string())?;
+            monitor_runs = all.clone();
             outcome = train_outcome(&all, &p.outcome).map_err(|e| e.to_string())?;
             retrained.extend(wanted);
         }
     }
     lap("evaluation", &mut timings);
+
+    // 6. The same logged trials replayed through detector variants (paired).
+    progress("replaying the logged trials through detector variants");
+    let mut detector_replay = Vec::new();
+    let other_spread = match p.monitor.spread {
+        Spread::Moments => Spread::Robust,
+        Spread::Robust => Spread::Moments,
+    };
+    let other = train_monitor(
+        &monitor_runs,
+        &MonitorParams {
+            spread: other_spread,
+            ..p.monitor.clone()
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    for (model, spread) in [(&monitor, p.monitor.spread), (&other, other_spread)] {
+        for persistence in [0.0, 0.1, 0.2] {
+            let detection = Detection {
+                persistence,
+                ..model.params.detection()
+            };
+            detector_replay.push(replay::replay(
+                &format!("{spread:?}, persistence {persistence:.2} s").to_lowercase(),
+                &trials,
+                || {
+                    // Alarms are scored when raised, not held back to fill a window.
+                    let mut d = KittingDetector::with_detection(model, &outcome, detection)?;
+                    d.post = 0;
+                    Ok(d)
+                },
+            )?);
+        }
+    }
+    lap("replay", &mut timings);
     Ok(PipelineOutput {
+        detector_replay,
         segmentation,
         monitor,
         outcome,

@@ -4,6 +4,7 @@
 
 use crate::anomaly::{Anomaly, Detector, Diagnoser, Diagnosis, Nature, Observation};
 use crate::introspect::diagnoser::Diagnoser as HmmDiagnoser;
+use crate::introspect::monitor::Detection;
 use crate::introspect::{MonitorModel, MonitorRunner, OutcomeChecker, OutcomeModel, Run};
 use crate::primitive::learn::fit_dmp;
 use crate::primitive::{CartesianDmp, Demo, DmpParams, PoseDemo};
@@ -128,24 +129,40 @@ pub struct KittingDetector<'m> {
     pub trace: Vec<TracePoint>,
     /// Alarms raised by the outcome check.
     pub outcome_alarms: usize,
+    /// Times of the last observation before each [`Detector::reset`] (where
+    /// the supervisor restarted detection), so a replay can restart there too.
+    pub resets: Vec<f64>,
+    last_time: f64,
 }
 
 impl<'m> KittingDetector<'m> {
     /// Combine a trained monitor and outcome check.
     pub fn new(model: &'m MonitorModel, outcome: &'m OutcomeModel) -> Result<Self, String> {
+        Self::with_detection(model, outcome, model.params.detection())
+    }
+
+    /// As [`KittingDetector::new`], with the monitor deciding by `detection`.
+    pub fn with_detection(
+        model: &'m MonitorModel,
+        outcome: &'m OutcomeModel,
+        detection: Detection,
+    ) -> Result<Self, String> {
         Ok(Self {
-            runner: MonitorRunner::new(model).map_err(|e| e.to_string())?,
+            runner: MonitorRunner::with_detection(model, detection).map_err(|e| e.to_string())?,
             outcome: OutcomeChecker::new(outcome),
             pending: None,
             post: 10,
             trace: Vec::new(),
             outcome_alarms: 0,
+            resets: Vec::new(),
+            last_time: f64::NEG_INFINITY,
         })
     }
 }
 
 impl Detector for KittingDetector<'_> {
     fn observe(&mut self, obs: Observation<'_>) -> Option<Anomaly> {
+        self.last_time = obs.time;
         let from_outcome = self.outcome.observe(obs);
         let a = self.runner.observe(obs).or_else(|| {
             self.outcome_alarms += from_outcome.is_some() as usize;
@@ -182,6 +199,7 @@ impl Detector for KittingDetector<'_> {
         self.runner.reset();
         self.outcome.reset();
         self.pending = None;
+        self.resets.push(self.last_time);
     }
 
     /// The outcome check judges a skill's end state on the first sample of the

@@ -1,0 +1,101 @@
+//! Detector variants replayed on the logged evaluation trials.
+//!
+//! The evaluation trials diverge as soon as one decision differs (another
+//! alarm, another recovery, another trajectory), so two detector settings run
+//! live cannot be compared trial by trial. Here each variant is fed the very
+//! samples the trials logged — nominal execution, anomalies and recovery
+//! motions alike — and its alarms are scored against the same occurrences as
+//! the live detector ([`super::evaluate`]): an alarm in an occurrence's cycle
+//! at most [`MATCH_WINDOW_S`] after its start detects it (later alarms for the
+//! same occurrence are neither detections nor false alarms); any other alarm
+//! is a false alarm. The variant is passive: it never triggers a recovery, but
+//! it is reset wherever the live detector was (the supervisor restarts
+//! detection after an alarm, at each retry and when a recovery ends), so it
+//! sees every execution from the same starting point as the live one. Its
+//! alarms are scored when raised (no samples are held back to fill the
+//! diagnoser's window). The comparison is biased against variants slower than
+//! the live detector: once the live supervisor interrupted an execution, the
+//! samples a slower variant would have needed were never recorded.
+
+use super::evaluate::{TrialRecord, MATCH_WINDOW_S};
+use crate::anomaly::{Detector, Observation};
+use serde::Serialize;
+
+/// The figures of one replayed variant.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReplayFigures {
+    /// What was replayed (e.g. `persistence 0.10 s`).
+    pub variant: String,
+    /// Occurrences in all trials.
+    pub occurrences: usize,
+    /// Occurrences with a credited alarm.
+    pub detected: usize,
+    /// Median latency of the credited alarms, s.
+    pub latency_median: Option<f64>,
+    /// False alarms in all trials.
+    pub false_alarms: usize,
+    /// False alarms in the anomaly-free trials.
+    pub false_alarms_nominal_trials: usize,
+    /// Cycles of the anomaly-free trials.
+    pub nominal_cycles: usize,
+}
+
+/// Replay every trial's log through a fresh detector from `make`.
+pub fn replay<D: Detector>(
+    variant: &str,
+    trials: &[TrialRecord],
+    mut make: impl FnMut() -> Result<D, String>,
+) -> Result<ReplayFigures, String> {
+    let (mut n_occ, mut detected, mut fa, mut fa_nom, mut nom_cycles) = (0, 0, 0, 0, 0);
+    let mut latencies = Vec::new();
+    for tr in trials {
+        let occ: Vec<_> = tr.occurrences.iter().map(|r| &r.occurrence).collect();
+        let mut hit = vec![false; occ.len()];
+        n_occ += occ.len();
+        if tr.nominal {
+            nom_cycles += tr.placed.len();
+        }
+        let mut det = make()?;
+        let mut resets = tr.detector_resets.iter().peekable();
+        for row in &tr.log {
+            while resets.next_if(|&&t| t < row.t - 1e-9).is_some() {
+                det.reset();
+            }
+            let obs = Observation {
+                time: row.t,
+                skill: &row.label,
+                values: &row.features,
+            };
+            let Some(a) = det.observe(obs) else {
+                continue;
+            };
+            let m = occ.iter().rposition(|o| {
+                o.cycle == row.cycle
+                    && o.start <= a.time + 1e-9
+                    && a.time - o.start <= MATCH_WINDOW_S
+            });
+            match m {
+                Some(i) if !hit[i] => {
+                    hit[i] = true;
+                    detected += 1;
+                    latencies.push(a.time - occ[i].start);
+                }
+                Some(_) => {}
+                None => {
+                    fa += 1;
+                    fa_nom += tr.nominal as usize;
+                }
+            }
+        }
+    }
+    latencies.sort_by(f64::total_cmp);
+    Ok(ReplayFigures {
+        variant: variant.to_string(),
+        occurrences: n_occ,
+        detected,
+        latency_median: latencies.get(latencies.len() / 2).copied(),
+        false_alarms: fa,
+        false_alarms_nominal_trials: fa_nom,
+        nominal_cycles: nom_cycles,
+    })
+}
