@@ -94,9 +94,8 @@ impl KittingRunParams {
             // seed 2 is run in CI as a seed no choice was made on.
             persistence: 0.1,
             // Moments, not the robust estimator: in the paired replays of seeds
-            // 0–1 the median/MAD band caught more (19–20/20 vs 13–16) but raised
-            // 3–8× the false alarms on anomaly-free cycles (report.json,
-            // `detector_replay`).
+            // 0–1 the median/MAD band detected more but raised 1.8–3.5× the
+            // false alarms on anomaly-free cycles (report.json, `detector_replay`).
             spread: Spread::Moments,
             seed,
             ..MonitorParams::default()
