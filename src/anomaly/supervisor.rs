@@ -2,7 +2,8 @@
 //! escalate, learn.
 
 use super::{
-    Anomaly, AnomalySource, Attempt, Detector, Diagnoser, Human, Outcome, RecoveryPolicy, World,
+    Anomaly, AnomalySource, Attempt, Detector, Diagnoser, Human, Observation, Outcome,
+    RecoveryPolicy, World,
 };
 use serde::{Deserialize, Serialize};
 
@@ -135,6 +136,7 @@ impl<'a, W: World + ?Sized> Supervisor<'a, W> {
     pub fn handle(&mut self, anomaly: Anomaly, world: &mut W, human: &mut dyn Human<W>) -> Outcome {
         let diagnosis = self.diagnoser.diagnose(&anomaly);
         let mut attempts = Vec::new();
+        let mut retry_alarms = Vec::new();
         let mut current = self.policies.iter().position(|p| p.handles(&diagnosis));
         let mut resolved = false;
         while let Some(i) = current {
@@ -142,8 +144,11 @@ impl<'a, W: World + ?Sized> Supervisor<'a, W> {
                 break;
             }
             let policy = &mut self.policies[i];
-            let attempt =
-                policy.recover(&anomaly, &diagnosis, world, human, self.detector.as_mut());
+            let mut recording = Recording {
+                inner: self.detector.as_mut(),
+                alarms: &mut retry_alarms,
+            };
+            let attempt = policy.recover(&anomaly, &diagnosis, world, human, &mut recording);
             attempts.push((policy.name().to_string(), attempt.clone()));
             match attempt {
                 Attempt::Resolved { .. } => {
@@ -167,6 +172,31 @@ impl<'a, W: World + ?Sized> Supervisor<'a, W> {
             diagnosis,
             attempts,
             resolved,
+            retry_alarms,
         }
+    }
+}
+
+/// The detector as the policies see it: every alarm raised during a retry is
+/// noted for the outcome.
+struct Recording<'r, 'a> {
+    inner: &'r mut (dyn Detector + 'a),
+    alarms: &'r mut Vec<(f64, String)>,
+}
+
+impl Detector for Recording<'_, '_> {
+    fn observe(&mut self, obs: Observation<'_>) -> Option<Anomaly> {
+        let a = self.inner.observe(obs)?;
+        self.alarms.push((a.time, a.skill.clone()));
+        Some(a)
+    }
+    fn reset(&mut self) {
+        self.inner.reset()
+    }
+    fn learn(&mut self, anomaly: &Anomaly, real: bool) {
+        self.inner.learn(anomaly, real)
+    }
+    fn settle_steps(&self) -> usize {
+        self.inner.settle_steps()
     }
 }

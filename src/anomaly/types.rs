@@ -162,6 +162,11 @@ pub struct Outcome {
     pub attempts: Vec<(String, Attempt)>,
     /// Whether the anomaly was finally resolved.
     pub resolved: bool,
+    /// Alarms the detector raised while the policies were retrying
+    /// (`(time, skill)`): each failed a retry; one may be a new anomaly that
+    /// started during the recovery.
+    #[serde(default)]
+    pub retry_alarms: Vec<(f64, String)>,
 }
 
 impl Outcome {

@@ -172,8 +172,9 @@ fn print_table(s: &Summary, out: &PipelineOutput) {
         );
     }
     println!(
-        "detection {} | diagnosis {} | false alarms {} ({:.2} per nominal minute, {:.3} per anomaly-free cycle)",
+        "detection {} ({} by an alarm that failed a retry) | diagnosis {} | false alarms {} ({:.2} per nominal minute, {:.3} per anomaly-free cycle)",
         pct(s.detection_rate),
+        s.detected_in_retry,
         pct(s.diagnosis_accuracy),
         s.false_alarms,
         s.false_alarms_per_nominal_minute,

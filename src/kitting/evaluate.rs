@@ -172,6 +172,8 @@ pub struct OccurrenceResult {
     pub diagnosis: Option<String>,
     /// Index of the matched alarm in the trial's outcomes.
     pub alarm: Option<usize>,
+    /// Detected by an alarm that failed a recovery retry (not diagnosed on its own).
+    pub detected_in_retry: bool,
     /// The same alarm diagnosed by each variant of the diagnoser (paired
     /// comparison on identical windows): `(variant, label)`.
     pub diagnosis_variants: Vec<(String, String)>,
@@ -242,6 +244,7 @@ impl TrialRecord {
                 latency: None,
                 diagnosis: None,
                 alarm: None,
+                detected_in_retry: false,
                 diagnosis_variants: Vec::new(),
                 recovered: false,
                 attempts: 0,
@@ -288,6 +291,24 @@ impl TrialRecord {
                     }
                 }
                 None => false_alarms.push(a.time),
+            }
+            // An alarm that failed a retry may be a new occurrence that started
+            // during the recovery: it is detected (not diagnosed on its own; the
+            // rest of the recovery dealt with it). Others are not false alarms:
+            // they are the retry's verdict.
+            for (t, _) in &out.retry_alarms {
+                let c = cycle_at(*t);
+                if let Some(r) = results.iter_mut().rfind(|r| {
+                    r.occurrence.cycle == c
+                        && r.occurrence.start <= t + 1e-9
+                        && t - r.occurrence.start <= MATCH_WINDOW_S
+                        && r.latency.is_none()
+                }) {
+                    r.latency = Some(t - r.occurrence.start);
+                    r.detected_in_retry = true;
+                    r.recovered = out.resolved;
+                    r.resolved_by = out.resolved_by().map(str::to_string);
+                }
             }
         }
         let anomalous: f64 = occ.len() as f64 * MATCH_WINDOW_S;
@@ -358,9 +379,12 @@ pub struct Summary {
     pub per_type: Vec<TypeSummary>,
     /// All occurrences: detected / injected.
     pub detection_rate: f64,
-    /// Correct diagnoses / detected.
+    /// Correct diagnoses / diagnosed (detected by an alarm of their own, not
+    /// by one that failed a recovery retry).
     pub diagnosis_accuracy: f64,
-    /// Per diagnoser variant: correct / detected, on the same alarms.
+    /// Detected by an alarm that failed a recovery retry.
+    pub detected_in_retry: usize,
+    /// Per diagnoser variant: correct / diagnosed, on the same alarms.
     pub diagnosis_accuracy_by_variant: Vec<(String, f64)>,
     /// False alarms in all trials.
     pub false_alarms: usize,
@@ -416,6 +440,8 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
         .collect();
     let ratio = |a: usize, b: usize| if b > 0 { a as f64 / b as f64 } else { f64::NAN };
     let detected = all.iter().filter(|r| r.latency.is_some()).count();
+    let in_retry = all.iter().filter(|r| r.detected_in_retry).count();
+    let diagnosed = all.iter().filter(|r| r.diagnosis.is_some()).count();
     let correct = all
         .iter()
         .filter(|r| r.diagnosis.as_deref() == Some(r.occurrence.kind.name()))
@@ -455,10 +481,11 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
     Summary {
         per_type,
         detection_rate: ratio(detected, all.len()),
-        diagnosis_accuracy: ratio(correct, detected),
+        diagnosis_accuracy: ratio(correct, diagnosed),
+        detected_in_retry: in_retry,
         diagnosis_accuracy_by_variant: variants
             .into_iter()
-            .map(|(v, c)| (v, ratio(c, detected)))
+            .map(|(v, c)| (v, ratio(c, diagnosed)))
             .collect(),
         false_alarms: fa,
         false_alarms_per_nominal_minute: if nominal_min > 0.0 {

@@ -12,8 +12,11 @@
 use super::msgdef::Leaf;
 use super::{Bag, BagError};
 
-/// Most rows an export with `--rate` may produce.
-pub const MAX_ROWS: usize = 50_000_000;
+/// Most cells (rows × columns) an export with `--rate` may produce: the table
+/// is built in memory (about 32 bytes a cell, so at most ~640 MB). Found by
+/// fuzzing: two messages whose header stamps lie years apart made a 7 Hz export
+/// allocate rows until the process ran out of memory.
+pub const MAX_CELLS: usize = 20_000_000;
 
 /// How numeric fields are resampled onto the clock.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -222,10 +225,12 @@ pub fn export(
     let clock: Vec<f64> = match rate {
         Some(r) => {
             let n = ((t_end - t_start) * r + 1e-9).floor() + 1.0;
-            if n > MAX_ROWS as f64 {
+            let cells = n * (columns.len() + 1) as f64;
+            if cells > MAX_CELLS as f64 {
                 return Err(request(format!(
-                    "--rate {r} over {:.3} s gives {n:.0} rows, more than {MAX_ROWS}; lower the rate",
-                    t_end - t_start
+                    "--rate {r} over {:.3} s gives {n:.0} rows of {} columns, more than {MAX_CELLS} cells; lower the rate or select fewer fields",
+                    t_end - t_start,
+                    columns.len() + 1
                 )));
             }
             let n = n as usize;
