@@ -43,6 +43,14 @@ pub struct Occurrence {
     pub natural: bool,
 }
 
+impl Occurrence {
+    /// Whether an alarm at time `t` in cycle `cycle` is credited to this
+    /// occurrence: same cycle, at most [`MATCH_WINDOW_S`] after its start.
+    pub fn credits(&self, cycle: usize, t: f64) -> bool {
+        self.cycle == cycle && self.start <= t + 1e-9 && t - self.start <= MATCH_WINDOW_S
+    }
+}
+
 /// The occurrences of a logged trial (see the module docs).
 pub fn occurrences(events: &[AnomalyEvent], log: &[LogRow]) -> Vec<Occurrence> {
     let mut out: Vec<Occurrence> = events
@@ -81,9 +89,9 @@ pub fn match_alarm(
     cycle: usize,
     alarm: &Anomaly,
 ) -> Option<Occurrence> {
-    occurrences(events, log).into_iter().rfind(|o| {
-        o.cycle == cycle && o.start <= alarm.time + 1e-9 && alarm.time - o.start <= MATCH_WINDOW_S
-    })
+    occurrences(events, log)
+        .into_iter()
+        .rfind(|o| o.credits(cycle, alarm.time))
 }
 
 /// Segmentation of the demonstrations against the demonstrator's skills.
@@ -269,12 +277,9 @@ impl TrialRecord {
                 continue;
             }
             let c = cycle_at(a.time);
-            let hit = results.iter_mut().rfind(|r| {
-                r.occurrence.cycle == c
-                    && r.occurrence.start <= a.time + 1e-9
-                    && a.time - r.occurrence.start <= MATCH_WINDOW_S
-                    && r.latency.is_none()
-            });
+            let hit = results
+                .iter_mut()
+                .rfind(|r| r.occurrence.credits(c, a.time) && r.latency.is_none());
             match hit {
                 Some(r) => {
                     r.latency = Some(a.time - r.occurrence.start);
@@ -298,12 +303,10 @@ impl TrialRecord {
             // they are the retry's verdict.
             for (t, _) in &out.retry_alarms {
                 let c = cycle_at(*t);
-                if let Some(r) = results.iter_mut().rfind(|r| {
-                    r.occurrence.cycle == c
-                        && r.occurrence.start <= t + 1e-9
-                        && t - r.occurrence.start <= MATCH_WINDOW_S
-                        && r.latency.is_none()
-                }) {
+                if let Some(r) = results
+                    .iter_mut()
+                    .rfind(|r| r.occurrence.credits(c, *t) && r.latency.is_none())
+                {
                     r.latency = Some(t - r.occurrence.start);
                     r.detected_in_retry = true;
                     r.recovered = out.resolved;

@@ -6,7 +6,7 @@
 //! samples the trials logged — nominal execution, anomalies and recovery
 //! motions alike — and its alarms are scored against the same occurrences as
 //! the live detector ([`super::evaluate`]): an alarm in an occurrence's cycle
-//! at most [`MATCH_WINDOW_S`] after its start detects it (later alarms for the
+//! at most [`MATCH_WINDOW_S`](super::evaluate::MATCH_WINDOW_S) after its start detects it (later alarms for the
 //! same occurrence are neither detections nor false alarms); any other alarm
 //! is a false alarm. The variant is passive: it never triggers a recovery, but
 //! it is reset wherever the live detector was (the supervisor restarts
@@ -17,7 +17,7 @@
 //! the live detector: once the live supervisor interrupted an execution, the
 //! samples a slower variant would have needed were never recorded.
 
-use super::evaluate::{TrialRecord, MATCH_WINDOW_S};
+use super::evaluate::TrialRecord;
 use crate::anomaly::{Detector, Observation};
 use serde::Serialize;
 
@@ -69,11 +69,7 @@ pub fn replay<D: Detector>(
             let Some(a) = det.observe(obs) else {
                 continue;
             };
-            let m = occ.iter().rposition(|o| {
-                o.cycle == row.cycle
-                    && o.start <= a.time + 1e-9
-                    && a.time - o.start <= MATCH_WINDOW_S
-            });
+            let m = occ.iter().rposition(|o| o.credits(row.cycle, a.time));
             match m {
                 Some(i) if !hit[i] => {
                     hit[i] = true;

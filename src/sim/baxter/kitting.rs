@@ -554,18 +554,6 @@ impl KittingWorld {
             })
     }
 
-    fn object_in_container(&self) -> bool {
-        self.world
-            .pw
-            .bodies
-            .get(self.world.objects[self.obj].body)
-            .is_some_and(|b| {
-                let p = b.translation();
-                let c = super::world::CONTAINER_CENTRE;
-                (p.x - c[0]).abs() < 0.14 && (p.y - c[1]).abs() < 0.12 && p.z < TABLE_TOP + 0.1
-            })
-    }
-
     /// End of the current primitive: go on to the next one, or the next cycle.
     fn advance(&mut self) -> Result<(), SimError> {
         let from = self.motion.path.last().cloned().unwrap_or_default();
@@ -587,7 +575,7 @@ impl KittingWorld {
             return Ok(());
         }
         // Cycle done: score it; the co-worker takes away what is not in the container.
-        let ok = self.object_in_container();
+        let ok = self.world.object_in_container(self.obj);
         if let Some(p) = self.placed.last_mut() {
             *p = ok;
         }

@@ -4,7 +4,7 @@ use super::anomaly::{natural_failure, AnomalyEvent, AnomalyKind, AnomalyRates};
 use super::coworker::{Arrival, CoWorker};
 use super::sensors::{gauss, sense, SensorFrame, SensorNoise};
 use super::task::{home_joints, plan_object, tool_position, SkillPlan};
-use super::world::{kitting_objects, World, ARM_JOINTS, PICK_CENTRE, TABLE_TOP};
+use super::world::{kitting_objects, World, ARM_JOINTS, PICK_CENTRE};
 use super::{SimError, Skill};
 use crate::robot::RobotModel;
 use crate::signal::IMP_FEATURE_NAMES;
@@ -334,16 +334,7 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
         }
         // The co-worker takes away whatever is not in the container (a missed or
         // dropped object) before placing the next one.
-        let in_container = world
-            .pw
-            .bodies
-            .get(world.objects[idx].body)
-            .is_some_and(|b| {
-                let p = b.translation();
-                let c = super::world::CONTAINER_CENTRE;
-                (p.x - c[0]).abs() < 0.14 && (p.y - c[1]).abs() < 0.12 && p.z < TABLE_TOP + 0.1
-            });
-        if !in_container {
+        if !world.object_in_container(idx) {
             world.remove_object(idx);
         }
     }

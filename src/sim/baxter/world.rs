@@ -400,6 +400,15 @@ impl World {
         self.objects.len() - 1
     }
 
+    /// Whether object `i` rests in the container (within its walls, below its rim).
+    pub fn object_in_container(&self, i: usize) -> bool {
+        self.pw.bodies.get(self.objects[i].body).is_some_and(|b| {
+            let p = b.translation();
+            let c = CONTAINER_CENTRE;
+            (p.x - c[0]).abs() < 0.14 && (p.y - c[1]).abs() < 0.12 && p.z < TABLE_TOP + 0.1
+        })
+    }
+
     /// Remove object `i`'s body (the co-worker takes it away).
     pub fn remove_object(&mut self, i: usize) {
         if let Some((j, k)) = self.grasp {
