@@ -48,7 +48,7 @@ pub mod fuzz_harness;
 pub mod gp;
 pub mod hmm;
 pub mod introspect;
-pub mod kitting;
+pub mod experiments;
 pub mod model_file;
 pub mod ms2l;
 pub mod nav;

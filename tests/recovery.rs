@@ -7,8 +7,9 @@ use spair::anomaly::{
     Anomaly, AnomalySource, Attempt, Detector, Diagnoser, Diagnosis, Human, Nature, Observation,
     Sample, Supervisor, World,
 };
-use spair::recovery::{HumanInteraction, ReverseExecution, ReverseTable, Reversible};
-use spair::recovery::{TaskProgress, Teachable};
+use spair::recovery::{BehaviourSpan, BranchError, BranchLibrary, CapabilityError};
+use spair::recovery::{HumanInteraction, ReverseExecution, ReverseTable, Reversible, HUMAN_INTERACTION};
+use spair::recovery::{JointDemonstration, TaskProgress, Teachable, ToolKinematics};
 use spair::task::TaskGraph;
 
 /// A task of named behaviours, one sample each per step, `steps_per` steps per
@@ -30,8 +31,6 @@ struct ScriptedWorld {
     reversals: Vec<usize>,
     branch_taken: bool,
     on_branch: bool,
-    graph: TaskGraph,
-    branches: Vec<(String, String, usize)>,
 }
 
 impl ScriptedWorld {
@@ -49,14 +48,12 @@ impl ScriptedWorld {
             reversals: Vec::new(),
             branch_taken: false,
             on_branch: false,
-            graph: TaskGraph::from_label_sequences(&[vec![0, 1, 2, 3, 4, 5]]),
-            branches: Vec::new(),
         }
     }
 }
 
 impl World for ScriptedWorld {
-    type Demonstration = &'static str;
+    type Demonstration = JointDemonstration;
 
     fn step(&mut self) -> Option<Sample> {
         if self.step_in == self.steps_per {
@@ -99,7 +96,7 @@ impl Reversible for ScriptedWorld {
             .collect()
     }
 
-    fn reverse_to(&mut self, k: usize) -> Result<(), String> {
+    fn reverse_to(&mut self, k: usize) -> Result<(), CapabilityError> {
         self.reversals.push(k);
         if !self.persistent && k <= self.clear_from {
             self.fault_at = None;
@@ -111,43 +108,54 @@ impl Reversible for ScriptedWorld {
 }
 
 impl Teachable for ScriptedWorld {
-    fn branch_for(&self, fault: &str, behaviour: &str) -> Option<usize> {
-        self.branches
-            .iter()
-            .position(|(f, b, _)| f == fault && b == behaviour)
+    fn behaviour_span(&self, behaviour: &str) -> Option<BehaviourSpan> {
+        let index = self.names.iter().position(|n| *n == behaviour)?;
+        Some(BehaviourSpan {
+            index,
+            start: vec![index as f64],
+            goal: vec![index as f64 + 1.0],
+        })
     }
 
-    fn add_branch(
+    fn execute_in_place(
         &mut self,
-        fault: &str,
-        behaviour: &str,
-        _d: &'static str,
-    ) -> Result<usize, String> {
-        let i = self
-            .names
-            .iter()
-            .position(|n| *n == behaviour)
-            .ok_or("no behaviour")?;
-        let from = self.graph.behaviour(i as u32 - 1).ok_or("no node")?;
-        let to = self.graph.behaviour(i as u32 + 1).ok_or("no node")?;
-        let node = self
-            .graph
-            .add_exploring_node(from, 100 + self.branches.len() as u32, to)
-            .map_err(|e| e.to_string())?;
-        self.branches.push((fault.into(), behaviour.into(), node));
-        Ok(self.branches.len() - 1)
-    }
-
-    fn take_branch(&mut self, _id: usize) -> Result<(), String> {
+        span: &BehaviourSpan,
+        _label: &str,
+        path: Vec<Vec<f64>>,
+    ) -> Result<(), CapabilityError> {
+        assert!(!path.is_empty() && path.iter().all(|q| q.len() == 1));
+        self.pos = span.index;
         self.branch_taken = true;
         self.on_branch = true;
         self.step_in = 0;
         Ok(())
     }
 
-    fn retrain_branch(&mut self, _id: usize) -> Result<(), String> {
-        Ok(())
+    fn sample_period(&self) -> f64 {
+        0.1
     }
+}
+
+/// A one-joint arm on a line: the tool sits at `x = q`.
+struct LineArm;
+
+impl ToolKinematics for LineArm {
+    fn tool_pose(&self, q: &[f64]) -> nalgebra::Isometry3<f64> {
+        nalgebra::Isometry3::translation(q[0], 0.0, 0.0)
+    }
+    fn reach(
+        &self,
+        pose: &nalgebra::Isometry3<f64>,
+        _seed: &[f64],
+    ) -> Result<Vec<f64>, BranchError> {
+        Ok(vec![pose.translation.vector.x])
+    }
+}
+
+/// The human-interaction policy over the scripted task's graph.
+fn human_interaction() -> HumanInteraction<LineArm> {
+    let graph = TaskGraph::from_label_sequences(&[vec![0, 1, 2, 3, 4, 5]]);
+    HumanInteraction::new(BranchLibrary::new(graph, 6), LineArm)
 }
 
 /// Alarms on a sample of 1.0, once per behaviour execution.
@@ -221,9 +229,11 @@ impl Human<ScriptedWorld> for Operator {
         _w: &mut ScriptedWorld,
         _a: &Anomaly,
         _d: &Diagnosis,
-    ) -> Option<&'static str> {
+    ) -> Option<JointDemonstration> {
         self.demos += 1;
-        Some("around the obstacle")
+        // Around the obstacle: out and back along the line, ending 0.1 past the goal.
+        let joints = (0..=10).map(|k| vec![4.0 + 1.1 * k as f64 / 10.0]).collect();
+        Some(JointDemonstration { dt: 0.1, joints })
     }
 }
 
@@ -265,7 +275,7 @@ fn multinomial_counts_prior_and_argmax() {
 #[test]
 fn supervisor_reverses_learns_and_then_acts_alone() {
     let mut reverse = ReverseExecution::default();
-    let mut human = HumanInteraction::default();
+    let mut human = human_interaction();
     // Accidental fault in `lift`, cleared by going back to `pre_pick` (index 1).
     for trial in 0..3 {
         let mut w = ScriptedWorld::new(Some(3), false, 1);
@@ -291,7 +301,7 @@ fn supervisor_reverses_learns_and_then_acts_alone() {
 #[test]
 fn two_failed_reversals_escalate_to_a_human_demonstration() {
     let mut reverse = ReverseExecution::default();
-    let mut human = HumanInteraction::default();
+    let mut human = human_interaction();
     // The fault is persistent but diagnosed accidental: reversing never helps.
     let mut w = ScriptedWorld::new(Some(4), true, 0);
     let mut op = operator(Some(4));
@@ -320,28 +330,27 @@ fn two_failed_reversals_escalate_to_a_human_demonstration() {
             (ReverseExecution::NAME, true, false),
             (ReverseExecution::NAME, true, false),
             (ReverseExecution::NAME, false, true),
-            (HumanInteraction::NAME, false, false),
+            (HUMAN_INTERACTION, false, false),
         ]
     );
-    assert_eq!(o.resolved_by(), Some(HumanInteraction::NAME));
+    assert_eq!(o.resolved_by(), Some(HUMAN_INTERACTION));
     assert_eq!(op.demos, 1);
     assert!(w.branch_taken);
     // Failed reversals are not counted as successes.
     assert_eq!(reverse.table.successes("tool_collision", "pre_place"), 0);
     // The branch is an exploring node between lift and place.
-    let e = w.graph.exploring_nodes().collect::<Vec<_>>();
+    let e = human.library.graph.exploring_nodes().collect::<Vec<_>>();
     assert_eq!(e.len(), 1);
 }
 
 #[test]
 fn persistent_fault_learns_a_branch_once_and_reuses_it() {
     let mut reverse = ReverseExecution::default();
-    let mut human = HumanInteraction::default();
-    let mut graph_branches = Vec::new();
+    let mut human = human_interaction();
     let mut demos = 0;
+    let mut retrain_requests = Vec::new();
     for _ in 0..5 {
         let mut w = ScriptedWorld::new(Some(4), true, 0);
-        w.branches = std::mem::take(&mut graph_branches);
         let mut op = operator(None);
         let mut det = ThresholdDetector::default();
         let diag = FixedDiagnoser("wall_collision", Nature::Persistent);
@@ -352,19 +361,26 @@ fn persistent_fault_learns_a_branch_once_and_reuses_it() {
         assert!(report.succeeded);
         assert_eq!(
             report.outcomes[0].resolved_by(),
-            Some(HumanInteraction::NAME)
+            Some(HUMAN_INTERACTION)
         );
         assert!(
             w.reversals.is_empty(),
             "persistent faults skip reverse execution"
         );
         demos += op.demos;
-        graph_branches = w.branches;
+        retrain_requests.extend(report.outcomes.iter().flat_map(|o| o.retrain.clone()));
     }
     assert_eq!(demos, 1, "one demonstration, then the learned branch");
     assert_eq!(human.reuses.get("wall_collision|pre_place"), Some(&4));
     // More than three recurrences: the branch's model was retrained once.
     assert_eq!(human.retrained.get("wall_collision|pre_place"), Some(&1));
+    // The request reached the supervisor's outcome, through the detector handle.
+    assert_eq!(retrain_requests, vec!["pre_place~wall_collision".to_string()]);
+    // The policy, not the world, holds what was learned: one branch, run 5 times,
+    // its goal offset T = P⁻¹ · E of Eq. 6.5 (demonstration end 5.1, nominal goal 5).
+    let b = &human.library.branches[0];
+    assert_eq!(b.runs, 5);
+    assert!((b.goal_offset.translation.vector.x - 0.1).abs() < 1e-12);
 }
 
 #[test]
@@ -386,7 +402,7 @@ fn rejected_alarms_are_false_alarms_and_the_task_goes_on() {
 
 #[test]
 fn an_unhandled_diagnosis_aborts_the_run() {
-    let mut human = HumanInteraction::default();
+    let mut human = human_interaction();
     let mut w = ScriptedWorld::new(Some(2), false, 0);
     let mut op = operator(None);
     let mut det = ThresholdDetector::default();
@@ -451,7 +467,7 @@ impl Detector for LateDetector {
 #[test]
 fn a_retry_is_judged_only_after_the_detector_has_settled() {
     let mut reverse = ReverseExecution::default();
-    let mut human = HumanInteraction::default();
+    let mut human = human_interaction();
     // A grasp fails in `pick` and stays failed until the robot goes back to
     // `pre_pick`. The late verdict on `pick` arrives in `lift`; the operator
     // redoes `lift` (0 back), which cannot help: its own late verdict arrives

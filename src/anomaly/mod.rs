@@ -50,6 +50,13 @@ pub trait Detector {
     /// Learn from the human's verdict on a detection (`real == false`: a false
     /// alarm, e.g. a negative example for a learned classifier). Default: ignore.
     fn learn(&mut self, _anomaly: &Anomaly, _real: bool) {}
+    /// A recovery policy asks for the introspection model of `behaviour` to be
+    /// relearned from its executions so far (the IMP book's "exploration of
+    /// exploration": a branch that keeps being taken gets a model of its own).
+    /// The [`Supervisor`] records every request in the [`Outcome`]
+    /// (`retrain`), so the learner that owns the models can act on it between
+    /// tasks. Default: ignore.
+    fn request_retraining(&mut self, _behaviour: &str) {}
     /// Samples after a behaviour ends during which a verdict on it can still
     /// come (e.g. a check of a skill's end state made on the next sample, or an
     /// alarm held back to fill its window). A retry is judged only after them.
@@ -154,6 +161,9 @@ impl<D: Detector + ?Sized> Detector for &mut D {
     }
     fn learn(&mut self, anomaly: &Anomaly, real: bool) {
         (**self).learn(anomaly, real)
+    }
+    fn request_retraining(&mut self, behaviour: &str) {
+        (**self).request_retraining(behaviour)
     }
     fn settle_steps(&self) -> usize {
         (**self).settle_steps()

@@ -137,6 +137,7 @@ impl<'a, W: World + ?Sized> Supervisor<'a, W> {
         let diagnosis = self.diagnoser.diagnose(&anomaly);
         let mut attempts = Vec::new();
         let mut retry_alarms = Vec::new();
+        let mut retrain = Vec::new();
         let mut current = self.policies.iter().position(|p| p.handles(&diagnosis));
         let mut resolved = false;
         while let Some(i) = current {
@@ -147,6 +148,7 @@ impl<'a, W: World + ?Sized> Supervisor<'a, W> {
             let mut recording = Recording {
                 inner: self.detector.as_mut(),
                 alarms: &mut retry_alarms,
+                retrain: &mut retrain,
             };
             let attempt = policy.recover(&anomaly, &diagnosis, world, human, &mut recording);
             attempts.push((policy.name().to_string(), attempt.clone()));
@@ -173,15 +175,17 @@ impl<'a, W: World + ?Sized> Supervisor<'a, W> {
             attempts,
             resolved,
             retry_alarms,
+            retrain,
         }
     }
 }
 
-/// The detector as the policies see it: every alarm raised during a retry is
-/// noted for the outcome.
+/// The detector as the policies see it: every alarm raised during a retry and
+/// every retraining request is noted for the outcome.
 struct Recording<'r, 'a> {
     inner: &'r mut (dyn Detector + 'a),
     alarms: &'r mut Vec<(f64, String)>,
+    retrain: &'r mut Vec<String>,
 }
 
 impl Detector for Recording<'_, '_> {
@@ -195,6 +199,10 @@ impl Detector for Recording<'_, '_> {
     }
     fn learn(&mut self, anomaly: &Anomaly, real: bool) {
         self.inner.learn(anomaly, real)
+    }
+    fn request_retraining(&mut self, behaviour: &str) {
+        self.retrain.push(behaviour.to_string());
+        self.inner.request_retraining(behaviour)
     }
     fn settle_steps(&self) -> usize {
         self.inner.settle_steps()

@@ -167,6 +167,10 @@ pub struct Outcome {
     /// started during the recovery.
     #[serde(default)]
     pub retry_alarms: Vec<(f64, String)>,
+    /// Behaviours whose introspection model a policy asked to relearn while
+    /// handling this anomaly ([`Detector::request_retraining`](super::Detector::request_retraining)).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub retrain: Vec<String>,
 }
 
 impl Outcome {

@@ -1,8 +1,9 @@
 //! `spair kitting run`: the end-to-end IMP/SPAIR pipeline on the simulated
-//! Baxter (see [`crate::kitting`]), its report and plots.
+//! Baxter (see [`crate::experiments::kitting`]), its report and plots.
 
-use crate::kitting::evaluate::{human_table, reverse_table, summarise, Summary, TrialRecord};
-use crate::kitting::{run_pipeline, KittingRunParams, PipelineOutput};
+use crate::experiments::kitting::evaluate::{Summary, TrialRecord};
+use crate::experiments::kitting::report::{write_trial_csvs, KittingReport};
+use crate::experiments::kitting::{run_pipeline, KittingRunParams, PipelineOutput};
 use crate::model_file::write_atomic;
 use crate::plot::{
     plot_alarms, plot_trajectories, AlarmPanel, Marker, SeriesKind, TrajectorySeries,
@@ -75,53 +76,20 @@ pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
             eprintln!("[{:6.1} s] {s}", start.elapsed().as_secs_f64());
         }
     };
-    let out = run_pipeline(&p, &a.out, &progress).map_err(anyhow::Error::msg)?;
-    let summary = summarise(&out.trials);
-    print_table(&summary, &out);
+    let out = run_pipeline(&p, &a.out, &progress)?;
+    let typed = KittingReport::new(&p, &out);
+    print_table(&typed.summary, &out);
     write_plots(&a.out, &out.trials)?;
     write_trajectories(&a.out.join("trajectories"), &out.trials)?;
     write_trial_csvs(&a.out.join("trials"), &out.trials)?;
-    let graph_svg = crate::task::svg::to_svg(&out.knowledge.graph)?;
+    let graph_svg = crate::task::svg::to_svg(&out.human.library.graph)?;
     write_atomic(&a.out.join("task_graph.svg"), graph_svg.as_bytes())?;
-    let report = serde_json::json!({
-        "spair_version": env!("CARGO_PKG_VERSION"),
-        "seed": a.seed,
-        "parameters": p,
-        "timings_s": out.timings,
-        "segmentation": out.segmentation,
-        "monitor": {
-            "skills": out.monitor.skills.iter().map(|s| serde_json::json!({
-                "skill": s.skill, "executions": s.executions,
-                "states": s.hmm.num_states(),
-            })).collect::<Vec<_>>(),
-            "unmonitored": out.monitor.unmonitored,
-        },
-        "nominal_training_cycles_successful": out.nominal_training_cycles,
-        "diagnoser_training_windows": out.diagnoser_training,
-        "diagnoser_skill_likelihood": out.skill_likelihood,
-        "detector_replay": out.detector_replay,
-        "training_alarms": out.training_alarms,
-        "outcome_check": out.outcome.skills.iter().map(|s| serde_json::json!({
-            "skill": s.skill, "executions": s.executions, "threshold": s.threshold,
-            "scale": s.scale,
-        })).collect::<Vec<_>>(),
-        "summary": summary,
-        "trials": out.trials,
-        "reverse_policy": reverse_table(&out.reverse),
-        "human_interaction": human_table(&out.human),
-        "retrained_branches": out.retrained_branches,
-        "branches": out.knowledge.branches.iter().map(|b| serde_json::json!({
-            "fault": b.fault, "behaviour": b.behaviour, "label": b.label,
-            "primitive": b.primitive, "node": b.node, "runs": b.runs,
-            "goal_offset_m": b.goal_offset.translation.vector.as_slice(),
-        })).collect::<Vec<_>>(),
-        "task_graph_dot": crate::task::dot::to_dot(&out.knowledge.graph),
-    });
+    let report = serde_json::to_value(&typed)?;
     write_atomic(
         &a.out.join("report.json"),
         serde_json::to_string_pretty(&report)?.as_bytes(),
     )?;
-    write_html(&a.out, &summary, &report)?;
+    write_html(&a.out, &typed.summary, &report)?;
     eprintln!("report: {}", a.out.join("report.json").display());
     Ok(std::process::ExitCode::SUCCESS)
 }
@@ -263,47 +231,6 @@ fn write_plots(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> {
         }
     }
     plot_alarms(&dir.join("alarms.svg"), &panels)?;
-    Ok(())
-}
-
-/// One CSV per trial: every sample with the monitor's L_t and θ(t).
-fn write_trial_csvs(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> {
-    use std::fmt::Write as _;
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    for tr in trials {
-        let mut csv = String::from("time,cycle,skill,anomaly,ee_x,ee_y,ee_z");
-        for n in crate::signal::IMP_FEATURE_NAMES {
-            let _ = write!(csv, ",{n}");
-        }
-        csv.push_str(",loglik,threshold\n");
-        let mut k = 0;
-        for r in &tr.log {
-            while k < tr.trace.len() && tr.trace[k].t < r.t - 1e-9 {
-                k += 1;
-            }
-            let (ll, th) = match tr.trace.get(k) {
-                Some(p) if (p.t - r.t).abs() < 1e-9 => (p.loglik, p.threshold),
-                _ => (f64::NAN, f64::NAN),
-            };
-            let _ = write!(
-                csv,
-                "{:.3},{},{},{},{:.4},{:.4},{:.4}",
-                r.t, r.cycle, r.label, r.anomaly as u8, r.ee[0], r.ee[1], r.ee[2]
-            );
-            for v in r.features {
-                let _ = write!(csv, ",{v:.4}");
-            }
-            if ll.is_finite() && th.is_finite() {
-                let _ = writeln!(csv, ",{ll:.3},{th:.3}");
-            } else {
-                csv.push_str(",,\n");
-            }
-        }
-        write_atomic(
-            &dir.join(format!("trial_{:02}.csv", tr.index)),
-            csv.as_bytes(),
-        )?;
-    }
     Ok(())
 }
 

@@ -2,43 +2,43 @@
 //!
 //! When a fault stays until the robot changes its motion (a wall in the
 //! transport path), or when reverse execution failed twice, the robot asks the
-//! human for a demonstration from the current start node. The world learns a new
-//! primitive from it, derives its goal by the transformation between the
-//! demonstration and the original movement (Eq. 6.5, `N_g^h = P · T`), and adds
-//! it as an exploring branch of the task graph. The next time the same fault
-//! occurs in the same behaviour, the branch is taken without asking. When the
-//! same persistent fault keeps recurring (more than `retrain_after` times), the
-//! branch's introspection model is retrained with the runs of the branch (the
-//! book's "exploration of exploration").
+//! human for a demonstration from the start of the faulty behaviour. The policy
+//! learns a branch from it ([`BranchLibrary::learn`]: a DMP, its goal by
+//! Eq. 6.5 `N_g^h = P · T`, an exploring node of the task graph) and has the
+//! world execute it in place of the behaviour. The next time the same fault
+//! occurs in the same behaviour the branch is taken without asking. When a
+//! branch keeps being taken (more than `retrain_after` times) the policy asks
+//! the detector it was handed to relearn the branch's introspection model
+//! ([`Detector::request_retraining`]; the book's "exploration of exploration").
 
-use super::{watch_retry, TaskProgress};
+use super::branch::{BehaviourSpan, BranchLibrary, JointDemonstration, ToolKinematics};
+use super::{watch_retry, CapabilityError, TaskProgress};
 use crate::anomaly::RecoveryPolicy;
 use crate::anomaly::{Anomaly, Attempt, Detector, Diagnosis, Human, Nature, Outcome};
-use serde::{Deserialize, Serialize};
+use crate::primitive::DmpParams;
 use std::collections::BTreeMap;
 
-/// A world that can learn and take exploring branches from demonstrations.
+/// A world that can execute a taught motion in place of one of its behaviours.
 pub trait Teachable: TaskProgress {
-    /// The learned branch for `fault` in `behaviour`, if any.
-    fn branch_for(&self, fault: &str, behaviour: &str) -> Option<usize>;
-    /// Learn a branch (new primitive, goal by Eq. 6.5, exploring node) from a
-    /// demonstration given at the current state; returns its id.
-    fn add_branch(
+    /// Where `behaviour` starts and nominally ends in the current execution of
+    /// the task, if it is part of it.
+    fn behaviour_span(&self, behaviour: &str) -> Option<BehaviourSpan>;
+    /// From the next step on, move back to the start of behaviour
+    /// `span.index` and run `path` (joint set-points every
+    /// [`sample_period`](Self::sample_period)) in its place, its samples
+    /// labelled `label`; the task continues after the behaviour.
+    fn execute_in_place(
         &mut self,
-        fault: &str,
-        behaviour: &str,
-        demonstration: Self::Demonstration,
-    ) -> Result<usize, String>;
-    /// Execute branch `id` in place of the current behaviour from the next step
-    /// on, then continue the task after it.
-    fn take_branch(&mut self, id: usize) -> Result<(), String>;
-    /// Retrain the introspection model of branch `id` from the runs it made.
-    fn retrain_branch(&mut self, id: usize) -> Result<(), String>;
+        span: &BehaviourSpan,
+        label: &str,
+        path: Vec<Vec<f64>>,
+    ) -> Result<(), CapabilityError>;
+    /// The world's sample (and control) period, s.
+    fn sample_period(&self) -> f64;
 }
 
-/// The human-interaction policy over any [`Teachable`] world.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct HumanInteraction {
+/// The human-interaction policy: it owns the branches it learned.
+pub struct HumanInteraction<A> {
     /// Recurrences of a branch before its introspection model is retrained.
     pub retrain_after: usize,
     /// World steps the branch may take before the attempt counts as failed.
@@ -49,30 +49,102 @@ pub struct HumanInteraction {
     pub reuses: BTreeMap<String, usize>,
     /// Branches retrained, per `fault|behaviour`.
     pub retrained: BTreeMap<String, usize>,
-    #[serde(skip)]
+    /// The learned branches and the task graph with their exploring nodes.
+    pub library: BranchLibrary,
+    /// Hyper-parameters of the branch DMPs.
+    pub dmp: DmpParams,
+    arm: A,
     failed_branch: Option<(String, usize)>,
 }
 
-impl Default for HumanInteraction {
-    /// Retrain after 3 recurrences; 20 000 steps per branch run.
-    fn default() -> Self {
+/// Name of the human-interaction policy in reports.
+pub const HUMAN_INTERACTION: &str = "human_interaction";
+
+impl<A: ToolKinematics> HumanInteraction<A> {
+    /// Name used in reports ([`HUMAN_INTERACTION`]).
+    pub const NAME: &'static str = HUMAN_INTERACTION;
+
+    /// A policy that learns into `library` with the arm's kinematics `arm`;
+    /// retrain after 3 recurrences, 20 000 steps per branch run, default DMPs.
+    pub fn new(library: BranchLibrary, arm: A) -> Self {
         Self {
             retrain_after: 3,
             max_retry_steps: 20_000,
             demonstrations: BTreeMap::new(),
             reuses: BTreeMap::new(),
             retrained: BTreeMap::new(),
+            library,
+            dmp: DmpParams::default(),
+            arm,
             failed_branch: None,
+        }
+    }
+
+    /// The branch to take for `pair`: a known one (asking for retraining when
+    /// it keeps recurring), or one learned from a new demonstration.
+    fn branch<W>(
+        &mut self,
+        pair: &str,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        span: Option<&BehaviourSpan>,
+        world: &mut W,
+        human: &mut dyn Human<W>,
+        detector: &mut dyn Detector,
+    ) -> Result<(usize, String), Attempt>
+    where
+        W: Teachable + crate::anomaly::World<Demonstration = JointDemonstration> + ?Sized,
+    {
+        let known = self
+            .library
+            .find(&diagnosis.label, &anomaly.skill)
+            .filter(|id| self.failed_branch.as_ref() != Some(&(pair.to_string(), *id)));
+        if let Some(id) = known {
+            let n = self.reuses.entry(pair.to_string()).or_insert(0);
+            *n += 1;
+            if *n > self.retrain_after && self.retrained.get(pair).copied().unwrap_or(0) == 0 {
+                detector.request_retraining(&self.library.branches[id].label);
+                *self.retrained.entry(pair.to_string()).or_insert(0) += 1;
+            }
+            return Ok((id, format!("take learned branch {id}")));
+        }
+        let Some(demo) = human.demonstrate(world, anomaly, diagnosis) else {
+            return Err(Attempt::Escalate {
+                reason: "no demonstration given".into(),
+            });
+        };
+        *self.demonstrations.entry(pair.to_string()).or_insert(0) += 1;
+        let Some(span) = span else {
+            return Err(Attempt::Failed {
+                action: format!("learn branch: {}", not_in_task(&anomaly.skill)),
+            });
+        };
+        let learned = self.library.learn(
+            &diagnosis.label,
+            &anomaly.skill,
+            span,
+            &demo,
+            &self.arm,
+            &self.dmp,
+        );
+        match learned {
+            Ok(id) => Ok((id, format!("learn branch {id} from a demonstration"))),
+            Err(e) => Err(Attempt::Failed {
+                action: format!("learn branch: {e}"),
+            }),
         }
     }
 }
 
-impl HumanInteraction {
-    /// Name used in reports.
-    pub const NAME: &'static str = "human_interaction";
+fn not_in_task(behaviour: &str) -> String {
+    format!("no primitive `{behaviour}` in the cycle")
 }
 
-impl<W: Teachable + ?Sized> RecoveryPolicy<W> for HumanInteraction {
+impl<W, A> RecoveryPolicy<W> for HumanInteraction<A>
+where
+    W: Teachable + crate::anomaly::World<Demonstration = JointDemonstration> + ?Sized,
+    A: ToolKinematics,
+{
     fn name(&self) -> &str {
         Self::NAME
     }
@@ -94,41 +166,29 @@ impl<W: Teachable + ?Sized> RecoveryPolicy<W> for HumanInteraction {
         detector: &mut dyn Detector,
     ) -> Attempt {
         let pair = format!("{}|{}", diagnosis.label, anomaly.skill);
-        let known = world
-            .branch_for(&diagnosis.label, &anomaly.skill)
-            .filter(|id| self.failed_branch.as_ref() != Some(&(pair.clone(), *id)));
-        let (id, action) = match known {
-            Some(id) => {
-                let n = self.reuses.entry(pair.clone()).or_insert(0);
-                *n += 1;
-                if *n > self.retrain_after && self.retrained.get(&pair).copied().unwrap_or(0) == 0 {
-                    if let Err(e) = world.retrain_branch(id) {
-                        return Attempt::Failed {
-                            action: format!("retrain branch {id}: {e}"),
-                        };
-                    }
-                    *self.retrained.entry(pair.clone()).or_insert(0) += 1;
-                }
-                (id, format!("take learned branch {id}"))
-            }
-            None => {
-                let Some(demo) = human.demonstrate(world, anomaly, diagnosis) else {
-                    return Attempt::Escalate {
-                        reason: "no demonstration given".into(),
-                    };
-                };
-                *self.demonstrations.entry(pair.clone()).or_insert(0) += 1;
-                match world.add_branch(&diagnosis.label, &anomaly.skill, demo) {
-                    Ok(id) => (id, format!("learn branch {id} from a demonstration")),
-                    Err(e) => {
-                        return Attempt::Failed {
-                            action: format!("learn branch: {e}"),
-                        }
-                    }
-                }
-            }
+        let span = world.behaviour_span(&anomaly.skill);
+        let (id, action) =
+            match self.branch(&pair, anomaly, diagnosis, span.as_ref(), world, human, detector) {
+                Ok(b) => b,
+                Err(attempt) => return attempt,
+            };
+        let Some(span) = span else {
+            return Attempt::Failed {
+                action: format!("{action}: {}", not_in_task(&anomaly.skill)),
+            };
         };
-        if let Err(e) = world.take_branch(id) {
+        let dt = world.sample_period();
+        let taken = self
+            .library
+            .motion(id, &span, &self.arm, dt)
+            .map_err(|e| e.to_string())
+            .and_then(|path| {
+                let label = self.library.branches[id].label.clone();
+                world
+                    .execute_in_place(&span, &label, path)
+                    .map_err(|e| e.to_string())
+            });
+        if let Err(e) = taken {
             return Attempt::Failed {
                 action: format!("{action}: {e}"),
             };

@@ -7,19 +7,45 @@
 //!   two failed reversals.
 //! * [`human`] — human interaction for persistent anomalies (§6.4): ask for a
 //!   demonstration, learn a new primitive and goal (Eq. 6.5), add it as an
-//!   exploring branch of the task graph and take that branch when the fault
-//!   recurs.
+//!   exploring branch of the task graph ([`branch`]) and take that branch when
+//!   the fault recurs.
 //!
 //! A policy states what it needs of a world as a trait bound ([`Reversible`],
 //! [`Teachable`], both on [`TaskProgress`]), so the same policy drives every
-//! world that offers it.
+//! world that offers it. What a policy learns (reverse tables, branches, the
+//! task graph's exploring nodes) lives in the policy; the world only executes
+//! and observes.
 
+pub mod branch;
 pub mod human;
 pub mod nav_gp;
 pub mod reverse;
 
-pub use human::{HumanInteraction, Teachable};
+pub use branch::{BehaviourSpan, Branch, BranchError, BranchLibrary, JointDemonstration};
+pub use branch::ToolKinematics;
+pub use human::{HumanInteraction, Teachable, HUMAN_INTERACTION};
 pub use reverse::{ReverseExecution, ReverseTable, Reversible};
+
+/// A world refused to do what a recovery policy asked of one of its
+/// capabilities (reverse to a behaviour, execute a taught motion).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{reason}")]
+pub struct CapabilityError {
+    /// The capability asked for (`reverse_to`, `execute_in_place`, …).
+    pub capability: &'static str,
+    /// Why the world refused, in its own words.
+    pub reason: String,
+}
+
+impl CapabilityError {
+    /// A refusal of `capability` for `reason`.
+    pub fn new(capability: &'static str, reason: impl std::fmt::Display) -> Self {
+        Self {
+            capability,
+            reason: reason.to_string(),
+        }
+    }
+}
 
 use crate::anomaly::{Detector, World};
 

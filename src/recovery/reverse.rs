@@ -18,7 +18,7 @@
 //! After `max_failures` failed reversals for one anomaly the policy escalates
 //! (to human interaction).
 
-use super::{watch_retry, TaskProgress};
+use super::{watch_retry, CapabilityError, TaskProgress};
 use crate::anomaly::RecoveryPolicy;
 use crate::anomaly::{Anomaly, Attempt, Detector, Diagnosis, Human, Nature, Outcome};
 use serde::{Deserialize, Serialize};
@@ -32,7 +32,7 @@ pub trait Reversible: TaskProgress {
     /// Move back to the start of behaviour `k` (index into
     /// [`behaviours_so_far`](Self::behaviours_so_far)) and continue the task from
     /// there on the next [`World::step`].
-    fn reverse_to(&mut self, k: usize) -> Result<(), String>;
+    fn reverse_to(&mut self, k: usize) -> Result<(), CapabilityError>;
 }
 
 /// Counts and prior of Eq. 6.3, per `(fault, behaviour)` pair.

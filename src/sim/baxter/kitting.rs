@@ -19,34 +19,31 @@
 //! object is no longer standing in the pick region (it fell, or rolled away), the
 //! co-worker puts it back there first, as a person working beside the robot would.
 //!
-//! # Branches (IMP book §6.4)
-//! A branch is a joint-space DMP learned from one human demonstration that
-//! replaces primitive `B_i` for a fault. Its goal for a new cycle follows Eq. 6.5,
-//! `N_g^h = P · T`: `P` is the nominal goal pose of `B_i` in this cycle and
-//! `T = P_demo⁻¹ · E_demo` the transformation from the nominal goal at the time
-//! of the demonstration to where the demonstration ended. Taking a branch first
-//! backs the arm off to the start of `B_i` (0.8 s), then runs the DMP.
+//! # Taught motions (IMP book §6.4)
+//! The world executes a motion the robot learned from a human demonstration
+//! in place of primitive `B_i` ([`Teachable::execute_in_place`]): it first backs
+//! the arm off to the start of `B_i` (0.8 s), then runs the given set-points.
+//! What was learned (the branch DMP, its goal by Eq. 6.5, the exploring node)
+//! lives in the policy ([`crate::recovery::BranchLibrary`]).
 
-use super::anomaly::{natural_failure, AnomalyEvent, AnomalyKind, AnomalyRates};
+use super::anomaly::{natural_failure, AnomalyEvent, AnomalyKind};
 use super::coworker::CoWorker;
-use super::record::{draw_bias, inject, update_disturbances, warm_up, Active, WALL_HALF};
-use super::sensors::{gauss, sense, SensorNoise};
+use super::record::{draw_bias, inject, update_disturbances, warm_up, Active, RunParams, WALL_HALF};
+use super::sensors::{gauss, sense};
 use super::task::{down_pose, home_joints, ik, plan_object, tool_position, SkillPlan};
 use super::world::{kitting_objects, ObjectSpec, World, PICK_CENTRE, TABLE_TOP};
 use super::{SimError, Skill};
 use crate::anomaly::{Sample, World as SupervisedWorld};
 use crate::primitive::cartesian::quat_to_xyzw;
-use crate::primitive::learn::fit_dmp;
-use crate::primitive::{CartesianDmp, Demo, Dmp, DmpParams};
+use crate::primitive::{CartesianDmp, Dmp};
+use crate::recovery::{BehaviourSpan, CapabilityError, JointDemonstration};
 use crate::recovery::{Reversible, TaskProgress, Teachable};
 use crate::robot::{Chain, RobotModel};
-use crate::task::TaskGraph;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rapier3d::prelude::*;
-use serde::{Deserialize, Serialize};
-use std::path::PathBuf;
+use serde::Serialize;
 
 /// Label of the samples while the arm returns to an earlier primitive.
 pub const REVERSE_LABEL: &str = "reverse";
@@ -120,99 +117,6 @@ impl Motion {
     }
 }
 
-/// A branch learned from a human demonstration.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Branch {
-    /// The fault it answers.
-    pub fault: String,
-    /// The primitive it replaces.
-    pub behaviour: String,
-    /// Label of its samples (`behaviour~fault`).
-    pub label: String,
-    /// The learned DMP.
-    pub dmp: Dmp,
-    /// `T` of Eq. 6.5 (demonstration end relative to the nominal goal).
-    pub goal_offset: Isometry3<f64>,
-    /// Primitive id of the branch in the task graph.
-    pub primitive: u32,
-    /// Its exploring node.
-    pub node: usize,
-    /// Times it ran.
-    pub runs: usize,
-    /// Whether its introspection model should be retrained.
-    pub retrain_requested: bool,
-}
-
-/// What the robot keeps from one trial to the next: learned branches and the
-/// task graph with its exploring nodes.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Knowledge {
-    /// Learned branches.
-    pub branches: Vec<Branch>,
-    /// The task graph.
-    pub graph: TaskGraph,
-}
-
-impl Knowledge {
-    /// The kitting task graph Home → … → Reset (skill ids as primitives), no branches.
-    pub fn new() -> Self {
-        let ids: Vec<u32> = Skill::ALL.iter().map(|s| s.id() as u32).collect();
-        Self {
-            branches: Vec::new(),
-            graph: TaskGraph::from_label_sequences(&[ids]),
-        }
-    }
-}
-
-impl Default for Knowledge {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-/// A human demonstration in the kitting world: joint positions every `dt`.
-#[derive(Debug, Clone)]
-pub struct KittingDemonstration {
-    /// Sample period, s.
-    pub dt: f64,
-    /// Joint positions, one row per sample.
-    pub joints: Vec<Vec<f64>>,
-}
-
-/// Parameters of a supervised kitting trial.
-#[derive(Debug, Clone, Serialize)]
-pub struct KittingParams {
-    /// URDF of the robot.
-    pub urdf: PathBuf,
-    /// Seed of everything random in the trial.
-    pub seed: u64,
-    /// Sensor (and control) rate, Hz.
-    pub rate: f64,
-    /// Physics steps per sample.
-    pub substeps: usize,
-    /// Objects (at most 6).
-    pub objects: usize,
-    /// Anomaly probabilities per object.
-    pub anomalies: AnomalyRates,
-    /// Sensor noise.
-    pub noise: SensorNoise,
-}
-
-impl KittingParams {
-    /// Defaults: 50 Hz sensing, 4 physics steps per sample (200 Hz physics), six objects.
-    pub fn new(urdf: PathBuf, seed: u64) -> Self {
-        Self {
-            urdf,
-            seed,
-            rate: 50.0,
-            substeps: 4,
-            objects: 6,
-            anomalies: AnomalyRates::default(),
-            noise: SensorNoise::default(),
-        }
-    }
-}
-
 /// One logged sample (for reports and plots).
 #[derive(Debug, Clone, Serialize)]
 pub struct LogRow {
@@ -236,13 +140,13 @@ enum Phase {
     Primitive,
     /// Returning to the start of primitive `target`.
     Returning { target: usize },
-    /// Executing branch `id` in place of primitive `skill_i`.
-    Branch { id: usize },
+    /// Executing a taught motion in place of primitive `skill_i`.
+    Taught,
 }
 
 /// The kitting task under supervision.
 pub struct KittingWorld {
-    params: KittingParams,
+    params: RunParams,
     executor: Executor,
     world: World,
     chain: Chain,
@@ -268,23 +172,13 @@ pub struct KittingWorld {
     pub placed: Vec<bool>,
     /// Every sample.
     pub log: Vec<LogRow>,
-    /// Learned branches and the task graph.
-    pub knowledge: Knowledge,
     finished: bool,
     dt: f64,
 }
 
-fn sim_err(e: impl std::fmt::Display) -> String {
-    e.to_string()
-}
-
 impl KittingWorld {
     /// Build the scene, move to home (not logged) and plan the first object.
-    pub fn new(
-        params: KittingParams,
-        executor: Executor,
-        knowledge: Knowledge,
-    ) -> Result<Self, SimError> {
+    pub fn new(params: RunParams, executor: Executor) -> Result<Self, SimError> {
         if !(params.rate > 0.0 && params.rate <= 1000.0)
             || params.substeps == 0
             || params.objects == 0
@@ -344,7 +238,6 @@ impl KittingWorld {
             events: Vec::new(),
             placed: Vec::new(),
             log: Vec::new(),
-            knowledge,
             finished: false,
             dt,
         };
@@ -564,7 +457,7 @@ impl KittingWorld {
                 self.begin_primitive(&from);
                 return Ok(());
             }
-            Phase::Branch { .. } | Phase::Primitive => {
+            Phase::Taught | Phase::Primitive => {
                 self.log_natural_failure();
                 self.phase = Phase::Primitive;
                 self.skill_i += 1;
@@ -717,7 +610,7 @@ impl KittingWorld {
 }
 
 impl SupervisedWorld for KittingWorld {
-    type Demonstration = KittingDemonstration;
+    type Demonstration = JointDemonstration;
 
     fn step(&mut self) -> Option<Sample> {
         match self.try_step() {
@@ -752,12 +645,10 @@ impl Reversible for KittingWorld {
             .collect()
     }
 
-    fn reverse_to(&mut self, k: usize) -> Result<(), String> {
+    fn reverse_to(&mut self, k: usize) -> Result<(), CapabilityError> {
         if k > self.skill_i || k >= self.plan.len() {
-            return Err(format!(
-                "cannot reverse to primitive {k} from {}",
-                self.skill_i
-            ));
+            let why = format!("cannot reverse to primitive {k} from {}", self.skill_i);
+            return Err(CapabilityError::new("reverse_to", why));
         }
         let now = self.motion.at(self.t_skill).to_vec();
         if k <= Skill::Pick.id() {
@@ -770,7 +661,8 @@ impl Reversible for KittingWorld {
                 let oy = PICK_CENTRE[1] + 0.02 * (self.rng.random::<f32>() - 0.5);
                 self.obj = self.world.spawn_object(&spec, ox, oy, TABLE_TOP);
             }
-            self.replan().map_err(sim_err)?;
+            self.replan()
+                .map_err(|e| CapabilityError::new("reverse_to", e))?;
         }
         let start = self.plan[k].path[0].clone();
         let mut via = vec![now.clone()];
@@ -787,127 +679,46 @@ impl Reversible for KittingWorld {
 }
 
 impl Teachable for KittingWorld {
-    fn branch_for(&self, fault: &str, behaviour: &str) -> Option<usize> {
-        self.knowledge
-            .branches
-            .iter()
-            .position(|b| b.fault == fault && b.behaviour == behaviour)
+    fn behaviour_span(&self, behaviour: &str) -> Option<BehaviourSpan> {
+        let index = self.plan.iter().position(|s| s.skill.name() == behaviour)?;
+        let path = &self.plan[index].path;
+        Some(BehaviourSpan {
+            index,
+            start: path.first()?.clone(),
+            goal: path.last()?.clone(),
+        })
     }
 
-    fn add_branch(
+    fn execute_in_place(
         &mut self,
-        fault: &str,
-        behaviour: &str,
-        demo: KittingDemonstration,
-    ) -> Result<usize, String> {
-        let i = self
-            .plan
-            .iter()
-            .position(|s| s.skill.name() == behaviour)
-            .ok_or_else(|| format!("no primitive `{behaviour}` in the cycle"))?;
-        let n = demo.joints.len();
-        if n < 3 || demo.joints.iter().any(|r| r.len() != 7) {
-            return Err(format!(
-                "demonstration has {n} samples of 7 joints; need ≥ 3"
-            ));
+        span: &BehaviourSpan,
+        label: &str,
+        taught: Vec<Vec<f64>>,
+    ) -> Result<(), CapabilityError> {
+        if span.index >= self.plan.len() {
+            let why = format!("no primitive {} in the cycle", span.index);
+            return Err(CapabilityError::new("execute_in_place", why));
         }
-        let time: Vec<f64> = (0..n).map(|k| k as f64 * demo.dt).collect();
-        let flat: Vec<f64> = demo.joints.iter().flatten().copied().collect();
-        let d = Demo::new(time, 7, flat)?;
-        let dmp = fit_dmp(&[d], &DmpParams::default()).map_err(sim_err)?;
-        // Eq. 6.5: T = P⁻¹ · E (nominal goal P, demonstrated end E).
-        let nominal_goal = self.plan[i].path.last().cloned().unwrap_or_default();
-        let p = self.chain.pose_unchecked(&nominal_goal);
-        let e = self.chain.pose_unchecked(&demo.joints[n - 1]);
-        let goal_offset = p.inverse() * e;
-        let primitive = (Skill::ALL.len() + self.knowledge.branches.len()) as u32;
-        let g = &mut self.knowledge.graph;
-        let from = if i > 0 {
-            g.behaviour((i - 1) as u32).unwrap_or(g.start())
-        } else {
-            g.start()
-        };
-        let to = g.behaviour((i + 1) as u32).unwrap_or(g.goal());
-        let node = g.add_exploring_node(from, primitive, to).map_err(sim_err)?;
-        self.knowledge.branches.push(Branch {
-            fault: fault.to_string(),
-            behaviour: behaviour.to_string(),
-            label: format!("{behaviour}~{fault}"),
-            dmp,
-            goal_offset,
-            primitive,
-            node,
-            runs: 0,
-            retrain_requested: false,
-        });
-        Ok(self.knowledge.branches.len() - 1)
-    }
-
-    fn take_branch(&mut self, id: usize) -> Result<(), String> {
-        let b = self
-            .knowledge
-            .branches
-            .get(id)
-            .ok_or_else(|| format!("no branch {id}"))?;
-        let i = self
-            .plan
-            .iter()
-            .position(|s| s.skill.name() == b.behaviour)
-            .ok_or_else(|| format!("no primitive `{}` in the cycle", b.behaviour))?;
-        let start = self.plan[i].path[0].clone();
-        let nominal_goal = self.plan[i].path.last().cloned().unwrap_or_default();
-        // Eq. 6.5: the branch goal of this cycle is N_g^h = P · T.
-        let goal_pose = self.chain.pose_unchecked(&nominal_goal) * b.goal_offset;
-        let p = goal_pose.translation.vector;
-        let goal = ik(
-            &self.chain,
-            "branch goal",
-            down_pose(p.x, p.y, p.z),
-            &nominal_goal,
-        )
-        .map_err(sim_err)?;
-        let tau = b.dmp.tau;
-        let roll = b
-            .dmp
-            .rollout(&start, &goal, tau, self.dt)
-            .map_err(sim_err)?;
         let now = self.motion.at(self.t_skill).to_vec();
-        let back = Motion::through("", &[now, start], 0.8, 0.0, self.dt);
+        let back = Motion::through("", &[now, span.start.clone()], 0.8, 0.0, self.dt);
         let mut path = back.path;
-        path.extend((0..roll.time.len()).map(|k| roll.row(k).to_vec()));
+        path.extend(taught);
         let move_time = path.len() as f64 * self.dt;
-        let label = b.label.clone();
-        if let Some(b) = self.knowledge.branches.get_mut(id) {
-            b.runs += 1;
-        }
-        let _ = self.knowledge.graph.record_transition(
-            self.knowledge.branches[id].node,
-            self.knowledge
-                .graph
-                .behaviour((i + 1) as u32)
-                .unwrap_or(self.knowledge.graph.goal()),
-        );
-        self.skill_i = i;
+        self.skill_i = span.index;
         self.world.reset_integrators();
         self.motion = Motion {
-            label,
+            label: label.to_string(),
             path,
             dt: self.dt,
             move_time,
             duration: move_time + 0.3,
         };
         self.t_skill = 0.0;
-        self.phase = Phase::Branch { id };
+        self.phase = Phase::Taught;
         Ok(())
     }
 
-    fn retrain_branch(&mut self, id: usize) -> Result<(), String> {
-        let b = self
-            .knowledge
-            .branches
-            .get_mut(id)
-            .ok_or_else(|| format!("no branch {id}"))?;
-        b.retrain_requested = true;
-        Ok(())
+    fn sample_period(&self) -> f64 {
+        self.dt
     }
 }

@@ -15,10 +15,11 @@
 //! * **Confirming**: the teacher trusts the robot's monitor (every alarm is acted
 //!   on, so a false alarm costs a needless recovery and is counted as such).
 
-use super::kitting::{KittingDemonstration, KittingWorld};
+use super::kitting::KittingWorld;
 use super::task::{down_pose, ik, tool_position};
 use super::{AnomalyKind, Skill};
 use crate::anomaly::{Anomaly, Diagnosis, Human};
+use crate::recovery::{JointDemonstration, Teachable};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
@@ -71,7 +72,7 @@ impl Human<KittingWorld> for ScriptedTeacher {
         world: &mut KittingWorld,
         anomaly: &Anomaly,
         _diagnosis: &Diagnosis,
-    ) -> Option<KittingDemonstration> {
+    ) -> Option<JointDemonstration> {
         let plan = world.plan();
         let sp = plan.iter().find(|s| s.skill.name() == anomaly.skill)?;
         let q0 = sp.path.first()?.clone();
@@ -103,8 +104,9 @@ impl Human<KittingWorld> for ScriptedTeacher {
             seed = q;
         }
         joints.push(q1);
-        // Minimum-jerk through the via points: 2.4 s in all, sampled at 50 Hz.
-        let dt = 0.02;
+        // Minimum-jerk through the via points: 2.4 s in all, sampled at the
+        // world's rate.
+        let dt = world.sample_period();
         let plan = super::task::SkillPlan {
             skill: sp.skill,
             path: joints,
@@ -113,7 +115,7 @@ impl Human<KittingWorld> for ScriptedTeacher {
         };
         let n = (plan.move_time / dt).round() as usize;
         self.demonstrations += 1;
-        Some(KittingDemonstration {
+        Some(JointDemonstration {
             dt,
             joints: (0..=n).map(|k| plan.at(k as f64 * dt)).collect(),
         })

@@ -17,8 +17,13 @@
 //! the live detector: once the live supervisor interrupted an execution, the
 //! samples a slower variant would have needed were never recorded.
 
+use super::detector::KittingDetector;
 use super::evaluate::TrialRecord;
+use super::trials::Evaluation;
+use super::{stage, KittingError, KittingRunParams};
 use crate::anomaly::{Detector, Observation};
+use crate::introspect::monitor::Detection;
+use crate::introspect::{train as train_monitor, MonitorParams, Spread};
 use serde::Serialize;
 
 /// The figures of one replayed variant.
@@ -44,8 +49,8 @@ pub struct ReplayFigures {
 pub fn replay<D: Detector>(
     variant: &str,
     trials: &[TrialRecord],
-    mut make: impl FnMut() -> Result<D, String>,
-) -> Result<ReplayFigures, String> {
+    mut make: impl FnMut() -> Result<D, KittingError>,
+) -> Result<ReplayFigures, KittingError> {
     let (mut n_occ, mut detected, mut fa, mut fa_nom, mut nom_cycles) = (0, 0, 0, 0, 0);
     let mut latencies = Vec::new();
     for tr in trials {
@@ -94,4 +99,40 @@ pub fn replay<D: Detector>(
         false_alarms_nominal_trials: fa_nom,
         nominal_cycles: nom_cycles,
     })
+}
+
+/// The trials replayed through the live detector's threshold estimator and
+/// the other one ([`Spread`]), each with persistence 0, 0.1 and 0.2 s, all
+/// trained on the runs the final monitor was trained on.
+pub fn replay_variants(
+    p: &KittingRunParams,
+    evaluation: &Evaluation,
+) -> Result<Vec<ReplayFigures>, KittingError> {
+    let live = &evaluation.detector;
+    let other_spread = match p.monitor.spread {
+        Spread::Moments => Spread::Robust,
+        Spread::Robust => Spread::Moments,
+    };
+    let other_params = MonitorParams {
+        spread: other_spread,
+        ..p.monitor.clone()
+    };
+    let other = train_monitor(&live.runs, &other_params).map_err(stage("replay"))?;
+    let mut figures = Vec::new();
+    for (model, spread) in [(&live.monitor, p.monitor.spread), (&other, other_spread)] {
+        for persistence in [0.0, 0.1, 0.2] {
+            let detection = Detection {
+                persistence,
+                ..model.params.detection()
+            };
+            let name = format!("{spread:?}, persistence {persistence:.2} s").to_lowercase();
+            figures.push(replay(&name, &evaluation.trials, || {
+                // Alarms are scored when raised, not held back to fill a window.
+                let mut d = KittingDetector::with_detection(model, &live.outcome, detection)?;
+                d.post = 0;
+                Ok(d)
+            })?);
+        }
+    }
+    Ok(figures)
 }

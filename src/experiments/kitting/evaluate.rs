@@ -14,16 +14,12 @@
 //! it (and not after it); an alarm that belongs to none is a false alarm.
 
 use crate::anomaly::{Anomaly, AnomalySource, Outcome, SupervisorReport};
-use crate::hmm::HdpVarHmmParams;
-use crate::kitting::models::TracePoint;
-use crate::recovery::{HumanInteraction, ReverseExecution};
-use crate::segment::{score_against_truth, segment, SegmentOptions, TruthScores};
-use crate::signal::{read_csv, CsvSpec, IMP_FEATURE_NAMES};
+use super::detector::TracePoint;
+use crate::recovery::ReverseExecution;
 use crate::sim::baxter::kitting::{KittingWorld, LogRow};
 use crate::sim::baxter::teacher::ScriptedTeacher;
 use crate::sim::baxter::{AnomalyEvent, AnomalyKind, Skill};
 use serde::Serialize;
-use std::path::PathBuf;
 
 /// Longest time from the start of an occurrence to an alarm that is credited to it, s.
 pub const MATCH_WINDOW_S: f64 = 4.0;
@@ -92,81 +88,6 @@ pub fn match_alarm(
     occurrences(events, log)
         .into_iter()
         .rfind(|o| o.credits(cycle, alarm.time))
-}
-
-/// Segmentation of the demonstrations against the demonstrator's skills.
-#[derive(Debug, Clone, Serialize)]
-pub struct SegmentationSummary {
-    /// Pooled scores.
-    pub overall: TruthScores,
-    /// Per demonstration.
-    pub per_demo: Vec<TruthScores>,
-    /// Settings used.
-    pub settings: String,
-}
-
-/// Segment the demonstrations' IMP features (standardised, 10 Hz block
-/// averages, 0.5 s minimum duration, truncation 12) and score against `skill_id`.
-pub fn segment_demos(files: &[PathBuf], seed: u64) -> Result<SegmentationSummary, String> {
-    let spec = CsvSpec {
-        columns: Some(IMP_FEATURE_NAMES.iter().map(|s| s.to_string()).collect()),
-        time_column: "time".into(),
-        label_columns: vec!["skill_id".into()],
-        text_columns: vec![],
-    };
-    let recs = files
-        .iter()
-        .map(|f| read_csv(f, &spec).map_err(|e| e.to_string()))
-        .collect::<Result<Vec<_>, _>>()?;
-    let period = recs
-        .first()
-        .map(|r| r.series.sample_period())
-        .unwrap_or(0.02);
-    let downsample = ((0.1 / period).round() as usize).max(1);
-    let opts = SegmentOptions {
-        standardize: true,
-        downsample,
-        min_duration_s: 0.5,
-    };
-    let params = HdpVarHmmParams::default()
-        .truncation(12)
-        .iterations(150)
-        .burn_in(50)
-        .chains(2)
-        .seed(seed);
-    let seg = segment(&recs, "time", &params, &opts, || {}).map_err(|e| e.to_string())?;
-    let mut per_demo = Vec::new();
-    let mut all_states = Vec::new();
-    let mut all_time = Vec::new();
-    let mut all_truth = Vec::new();
-    let mut offset = 0.0;
-    for (rec, lab) in recs.iter().zip(&seg.labelled) {
-        let name = rec.path.display().to_string();
-        per_demo.push(score_against_truth(
-            &name,
-            lab,
-            &rec.labels[0],
-            &[],
-            0.25,
-            &[],
-        ));
-        all_states.extend_from_slice(&lab.states);
-        all_time.extend(lab.time.iter().map(|t| t + offset));
-        all_truth.extend_from_slice(&rec.labels[0]);
-        offset = all_time.last().copied().unwrap_or(0.0) + 1.0;
-    }
-    let pooled = crate::segment::Labelled {
-        time: all_time,
-        states: all_states,
-    };
-    let overall = score_against_truth("overall", &pooled, &all_truth, &[], 0.25, &[]);
-    Ok(SegmentationSummary {
-        overall,
-        per_demo,
-        settings: format!(
-            "IMP features, standardised, block average {downsample}, min duration 0.5 s, L = 12, 150 iterations, 2 chains"
-        ),
-    })
 }
 
 /// What happened to one occurrence.
@@ -509,35 +430,4 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
             trials.len(),
         ),
     }
-}
-
-/// The learned reverse policy as a table: one row per (fault, behaviour) with
-/// the posterior probabilities over the candidate targets.
-pub fn reverse_table(policy: &ReverseExecution) -> Vec<serde_json::Value> {
-    policy
-        .table
-        .counts
-        .iter()
-        .map(|(key, counts)| {
-            let (fault, behaviour) = key.split_once('|').unwrap_or((key.as_str(), ""));
-            let n = counts.len();
-            let names: Vec<&str> = Skill::ALL.iter().take(n).map(|s| s.name()).collect();
-            serde_json::json!({
-                "fault": fault,
-                "behaviour": behaviour,
-                "targets": names,
-                "successes": counts,
-                "probabilities": policy.table.probabilities(fault, behaviour, n),
-            })
-        })
-        .collect()
-}
-
-/// The human-interaction policy's counters.
-pub fn human_table(policy: &HumanInteraction) -> serde_json::Value {
-    serde_json::json!({
-        "demonstrations": policy.demonstrations,
-        "reuses": policy.reuses,
-        "retrained": policy.retrained,
-    })
 }

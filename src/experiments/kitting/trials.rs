@@ -1,0 +1,180 @@
+//! Stage 6, evaluation: fresh trials under the
+//! [`Supervisor`](crate::anomaly::Supervisor), with reverse execution and
+//! human interaction; what the policies learn carries over from trial to trial,
+//! and the introspection models are retrained between trials for the branches
+//! a policy asked for (IMP book §6.4, "exploration of exploration").
+
+use super::arm::BaxterArm;
+use super::detector::{run_of_log, KittingDetector};
+use super::diagnose::WindowDiagnoser;
+use super::evaluate::TrialRecord;
+use super::train::{Diagnosis, Introspection};
+use super::{stage, stage_seed, KittingError, KittingRunParams};
+use crate::anomaly::{Diagnoser, Supervisor};
+use crate::recovery::{BranchLibrary, HumanInteraction, ReverseExecution};
+use crate::robot::RobotModel;
+use crate::sim::baxter::kitting::{Executor, KittingWorld, LogRow, SkillPrimitive};
+use crate::sim::baxter::teacher::ScriptedTeacher;
+use crate::sim::baxter::{AnomalyKind, AnomalyRates, Skill};
+use crate::task::TaskGraph;
+
+/// What the evaluation produced and what the robot learned during it.
+pub struct Evaluation {
+    /// The scored trials.
+    pub trials: Vec<TrialRecord>,
+    /// The introspection models after the last retraining.
+    pub detector: Introspection,
+    /// The reverse-execution policy after all trials.
+    pub reverse: ReverseExecution,
+    /// The human-interaction policy after all trials (branches, task graph).
+    pub human: HumanInteraction<BaxterArm>,
+    /// Branches whose introspection model was retrained, in order.
+    pub retrained: Vec<String>,
+}
+
+/// The kitting task graph Home → … → Reset (skill ids as primitives), no
+/// branches yet.
+pub fn kitting_task_graph() -> BranchLibrary {
+    let ids: Vec<u32> = Skill::ALL.iter().map(|s| s.id() as u32).collect();
+    let primitives = ids.len() as u32;
+    BranchLibrary::new(TaskGraph::from_label_sequences(&[ids]), primitives)
+}
+
+/// Run `p.trials` trials with anomalies and `p.nominal_trials` without.
+pub fn evaluate(
+    p: &KittingRunParams,
+    dmps: &[SkillPrimitive],
+    mut detector: Introspection,
+    diagnosis: &Diagnosis,
+    progress: &dyn Fn(&str),
+) -> Result<Evaluation, KittingError> {
+    let chain = RobotModel::load(&p.sim.urdf)
+        .and_then(|m| m.chain("base", "right_gripper"))
+        .map_err(stage("robot model"))?;
+    let mut reverse = ReverseExecution::default();
+    let mut human = HumanInteraction::new(kitting_task_graph(), BaxterArm { chain });
+    let persistent: Vec<String> = AnomalyKind::ALL
+        .iter()
+        .filter(|k| k.persistent())
+        .map(|k| k.name().to_string())
+        .collect();
+    let signals = WindowDiagnoser {
+        model: &diagnosis.model,
+        skills: None,
+        persistent,
+        sample_period: p.sample_period(),
+    };
+    let with_skill = WindowDiagnoser {
+        skills: Some(&diagnosis.skills),
+        ..signals.clone()
+    };
+    let live = if p.diagnose_with_skill { &with_skill } else { &signals };
+    let mut trials: Vec<TrialRecord> = Vec::new();
+    let mut retrained = Vec::new();
+    let total = p.trials + p.nominal_trials;
+    for k in 0..total {
+        let nominal = k >= p.trials;
+        let tag = if nominal { " (nominal)" } else { "" };
+        progress(&format!("evaluation trial {}/{total}{tag}", k + 1));
+        let rates = if nominal {
+            AnomalyRates::default()
+        } else {
+            p.anomalies.clone()
+        };
+        let seed = stage_seed(p.sim.seed, 4, k);
+        let world = KittingWorld::new(p.run(seed, rates), Executor::Dmp(dmps.to_vec()))
+            .map_err(stage("evaluation trial"))?;
+        let mut record = run_trial(k, seed, nominal, world, &detector, live, &mut reverse, &mut human)?;
+        for r in record.occurrences.iter_mut() {
+            let Some(a) = r.alarm.map(|i| &record.outcomes[i].anomaly) else {
+                continue;
+            };
+            for (name, d) in [("signals only", &signals), ("signals and skill", &with_skill)] {
+                r.diagnosis_variants.push((name.to_string(), d.diagnose(a).label));
+            }
+        }
+        trials.push(record);
+        let wanted = retraining_requests(&trials[trials.len() - 1], &human);
+        if !wanted.is_empty() {
+            progress(&format!(
+                "retraining the introspection models with branches {wanted:?}"
+            ));
+            detector.retrain(p, executions(&trials, &wanted)?)?;
+            retrained.extend(wanted);
+        }
+    }
+    Ok(Evaluation {
+        trials,
+        detector,
+        reverse,
+        human,
+        retrained,
+    })
+}
+
+/// One supervised trial, scored.
+#[allow(clippy::too_many_arguments)]
+fn run_trial(
+    k: usize,
+    seed: u64,
+    nominal: bool,
+    mut world: KittingWorld,
+    models: &Introspection,
+    diagnoser: &WindowDiagnoser<'_>,
+    reverse: &mut ReverseExecution,
+    human: &mut HumanInteraction<BaxterArm>,
+) -> Result<TrialRecord, KittingError> {
+    let mut teacher = ScriptedTeacher::new(seed ^ 0x5eed);
+    let mut detector = KittingDetector::new(&models.monitor, &models.outcome)?;
+    let report = Supervisor::new(Box::new(&mut detector), Box::new(diagnoser))
+        .with_policy(Box::new(reverse))
+        .with_policy(Box::new(human))
+        .run(&mut world, &mut teacher);
+    let resets = std::mem::take(&mut detector.resets);
+    let mut record = TrialRecord::new(k, seed, nominal, &world, report, detector.trace, &teacher);
+    record.detector_resets = resets;
+    Ok(record)
+}
+
+/// The branch labels whose retraining a policy asked for during `trial`, in
+/// the order the branches were learned.
+fn retraining_requests(trial: &TrialRecord, human: &HumanInteraction<BaxterArm>) -> Vec<String> {
+    human
+        .library
+        .branches
+        .iter()
+        .map(|b| b.label.clone())
+        .filter(|l| trial.outcomes.iter().any(|o| o.retrain.contains(l)))
+        .collect()
+}
+
+/// Every execution of a `wanted` behaviour in the trials so far (each
+/// contiguous stretch of its samples is one) as a training run.
+fn executions(
+    trials: &[TrialRecord],
+    wanted: &[String],
+) -> Result<Vec<crate::introspect::Run>, KittingError> {
+    let mut runs = Vec::new();
+    for (ti, tr) in trials.iter().enumerate() {
+        let mut start = None;
+        for (i, r) in tr.log.iter().enumerate() {
+            match (wanted.contains(&r.label), start) {
+                (true, None) => start = Some(i),
+                (false, Some(s)) => {
+                    runs.push(execution(ti, &tr.log[s..i])?);
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(s) = start {
+            runs.push(execution(ti, &tr.log[s..])?);
+        }
+    }
+    Ok(runs)
+}
+
+fn execution(trial: usize, block: &[LogRow]) -> Result<crate::introspect::Run, KittingError> {
+    let first = &block[0];
+    run_of_log(&format!("trial_{trial}_{}_{:.2}", first.label, first.t), block)
+}
