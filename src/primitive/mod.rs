@@ -29,6 +29,24 @@ pub use dmp::{Dmp, JointTrajectory};
 pub use learn::{Demo, SegmentStats};
 pub use movement::{MovementPrimitive, RolloutSpec, Trajectory};
 
+/// A robot's learned primitives as its controller runs them: the joint
+/// set-points of primitive `id` of the task, generalised to this execution's
+/// start and goal. A world that executes learned primitives calls this; what
+/// the primitives are (joint or Cartesian DMPs, the IK behind them) stays on
+/// the robot's side.
+pub trait PrimitiveExecutor: Send + Sync {
+    /// Set-points every `dt` s of primitive `id` from the configuration `from`
+    /// to `goal`, over `tau` s.
+    fn rollout(
+        &self,
+        id: usize,
+        from: &[f64],
+        goal: &[f64],
+        tau: f64,
+        dt: f64,
+    ) -> Result<Vec<Vec<f64>>, PrimitiveError>;
+}
+
 use serde::{Deserialize, Serialize};
 
 /// Errors from building, fitting or rolling out movement primitives.

@@ -47,12 +47,14 @@ use crate::introspect::diagnoser::Diagnoser as HmmDiagnoser;
 use crate::introspect::{MonitorModel, MonitorParams, OutcomeModel, OutcomeParams, Spread};
 use crate::primitive::DmpParams;
 use crate::recovery::{HumanInteraction, ReverseExecution};
+use crate::robot::RobotModel;
 use crate::sim::baxter::{AnomalyKind, AnomalyRates, RunParams};
 use arm::BaxterArm;
 use diagnose::SkillLikelihood;
 use evaluate::TrialRecord;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Errors of the kitting pipeline: the stage that failed and why.
 #[derive(Debug, thiserror::Error)]
@@ -252,7 +254,13 @@ pub fn run_pipeline(
     let segmentation = segment::segment_demos(&demo_files, p.sim.seed)?;
     lap("segmentation");
     progress("learning DMPs");
-    let dmps = primitives::learn_skill_primitives(&demo_files, &DmpParams::default())?;
+    let chain = RobotModel::load(&p.sim.urdf)
+        .and_then(|m| m.chain("base", "right_gripper"))
+        .map_err(stage("robot model"))?;
+    let dmps = Arc::new(primitives::SkillPrimitives {
+        primitives: primitives::learn_skill_primitives(&demo_files, &DmpParams::default())?,
+        chain,
+    });
     lap("primitives");
     progress("nominal runs and monitor training");
     let detector = train::train_detector(p, &dmps)?;

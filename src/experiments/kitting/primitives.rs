@@ -2,12 +2,94 @@
 //! demonstrations.
 
 use super::{stage, KittingError};
+use crate::primitive::cartesian::quat_to_xyzw;
 use crate::primitive::learn::fit_dmp;
-use crate::primitive::{CartesianDmp, Demo, DmpParams, PoseDemo};
+use crate::primitive::{CartesianDmp, Demo, Dmp, DmpParams, PoseDemo};
+use crate::primitive::{PrimitiveError, PrimitiveExecutor};
+use crate::robot::Chain;
 use crate::signal::{read_csv, CsvSpec};
-use crate::sim::baxter::kitting::SkillPrimitive;
+use crate::sim::baxter::task::ik;
 use crate::sim::baxter::world::ARM_JOINTS;
 use crate::sim::baxter::Skill;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+
+/// A learned primitive of one skill.
+#[derive(Debug, Clone)]
+pub enum SkillPrimitive {
+    /// A joint-space DMP (free-space motions).
+    Joint(Dmp),
+    /// A Cartesian DMP of the tool pose (Ude 2014), turned into joint
+    /// set-points by IK at every sample: the contact skills (Pick, Place),
+    /// whose straight approach line a joint-space DMP does not keep when the
+    /// goal moves.
+    Cartesian(CartesianDmp),
+}
+
+/// The robot's learned primitives, one per skill (index = skill id), with the
+/// arm's kinematic chain for the Cartesian ones.
+#[derive(Debug, Clone)]
+pub struct SkillPrimitives {
+    /// The primitives.
+    pub primitives: Vec<SkillPrimitive>,
+    /// The arm (base → right_gripper).
+    pub chain: Chain,
+}
+
+fn rollout_failed(problem: String) -> PrimitiveError {
+    PrimitiveError::BadParameter {
+        name: "rollout",
+        problem,
+    }
+}
+
+impl PrimitiveExecutor for SkillPrimitives {
+    fn rollout(
+        &self,
+        id: usize,
+        from: &[f64],
+        goal: &[f64],
+        tau: f64,
+        dt: f64,
+    ) -> Result<Vec<Vec<f64>>, PrimitiveError> {
+        match self.primitives.get(id) {
+            None => Err(rollout_failed(format!("no primitive {id}"))),
+            Some(SkillPrimitive::Joint(d)) => {
+                let tr = d.rollout(from, goal, tau, dt)?;
+                Ok((0..tr.time.len()).map(|k| tr.row(k).to_vec()).collect())
+            }
+            Some(SkillPrimitive::Cartesian(c)) => self.cartesian(c, from, goal, tau, dt),
+        }
+    }
+}
+
+impl SkillPrimitives {
+    /// A Cartesian DMP from the tool pose of `from` to that of `goal`, turned
+    /// into joint set-points by IK at every sample (seeded with the previous).
+    fn cartesian(
+        &self,
+        c: &CartesianDmp,
+        from: &[f64],
+        goal: &[f64],
+        tau: f64,
+        dt: f64,
+    ) -> Result<Vec<Vec<f64>>, PrimitiveError> {
+        let a = self.chain.pose_unchecked(from);
+        let b = self.chain.pose_unchecked(goal);
+        let (pa, qa) = (a.translation.vector, quat_to_xyzw(&a.rotation));
+        let (pb, qb) = (b.translation.vector, quat_to_xyzw(&b.rotation));
+        let tr = c.rollout(pa.as_slice(), &qa, pb.as_slice(), &qb, tau, dt)?;
+        let mut seed = from.to_vec();
+        let mut out = Vec::with_capacity(tr.time.len());
+        for (p, q) in tr.position.iter().zip(&tr.orientation) {
+            let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]));
+            let pose = Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rot);
+            seed = ik(&self.chain, "cartesian primitive", pose, &seed)
+                .map_err(|e| rollout_failed(e.to_string()))?;
+            out.push(seed.clone());
+        }
+        Ok(out)
+    }
+}
 
 /// Learn one primitive per skill from the demonstration CSVs (skill from
 /// `skill_id`; every contiguous execution of a skill is one demonstration):

@@ -11,7 +11,9 @@ use crate::hmm::HdpVarHmmParams;
 use crate::introspect::diagnoser::{Diagnoser as HmmDiagnoser, DiagnoserOptions, LabelledWindow};
 use crate::introspect::{train as train_monitor, train_outcome, MonitorModel, OutcomeModel, Run};
 use crate::signal::{TimeSeries, IMP_FEATURE_NAMES};
-use crate::sim::baxter::kitting::{Executor, KittingWorld, LogRow, SkillPrimitive};
+use super::primitives::SkillPrimitives;
+use crate::sim::baxter::kitting::{Executor, KittingWorld, LogRow};
+use std::sync::Arc;
 use crate::sim::baxter::{AnomalyKind, AnomalyRates};
 
 /// The robot's introspection models and the runs they were trained on.
@@ -51,7 +53,7 @@ fn run_world(world: &mut KittingWorld) {
 /// struck the object, and is not nominal).
 pub fn train_detector(
     p: &KittingRunParams,
-    dmps: &[SkillPrimitive],
+    dmps: &Arc<SkillPrimitives>,
 ) -> Result<Introspection, KittingError> {
     let mut runs = Vec::new();
     let mut cycles = (0usize, 0usize);
@@ -78,8 +80,8 @@ pub fn train_detector(
     })
 }
 
-fn executor(dmps: &[SkillPrimitive]) -> Executor {
-    Executor::Dmp(dmps.to_vec())
+fn executor(dmps: &Arc<SkillPrimitives>) -> Executor {
+    Executor::Learned(dmps.clone())
 }
 
 /// The trained diagnoser and what it was trained on.
@@ -106,7 +108,7 @@ struct Windows {
 /// window of the first alarm of each occurrence.
 pub fn train_diagnoser(
     p: &KittingRunParams,
-    dmps: &[SkillPrimitive],
+    dmps: &Arc<SkillPrimitives>,
     detector: &Introspection,
 ) -> Result<Diagnosis, KittingError> {
     let mut w = Windows {

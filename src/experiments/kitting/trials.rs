@@ -12,8 +12,9 @@ use super::train::{Diagnosis, Introspection};
 use super::{stage, stage_seed, KittingError, KittingRunParams};
 use crate::anomaly::{Diagnoser, Supervisor};
 use crate::recovery::{BranchLibrary, HumanInteraction, ReverseExecution};
-use crate::robot::RobotModel;
-use crate::sim::baxter::kitting::{Executor, KittingWorld, LogRow, SkillPrimitive};
+use super::primitives::SkillPrimitives;
+use crate::sim::baxter::kitting::{Executor, KittingWorld, LogRow};
+use std::sync::Arc;
 use crate::sim::baxter::teacher::ScriptedTeacher;
 use crate::sim::baxter::{AnomalyKind, AnomalyRates, Skill};
 use crate::task::TaskGraph;
@@ -43,16 +44,16 @@ pub fn kitting_task_graph() -> BranchLibrary {
 /// Run `p.trials` trials with anomalies and `p.nominal_trials` without.
 pub fn evaluate(
     p: &KittingRunParams,
-    dmps: &[SkillPrimitive],
+    dmps: &Arc<SkillPrimitives>,
     mut detector: Introspection,
     diagnosis: &Diagnosis,
     progress: &dyn Fn(&str),
 ) -> Result<Evaluation, KittingError> {
-    let chain = RobotModel::load(&p.sim.urdf)
-        .and_then(|m| m.chain("base", "right_gripper"))
-        .map_err(stage("robot model"))?;
+    let arm = BaxterArm {
+        chain: dmps.chain.clone(),
+    };
     let mut reverse = ReverseExecution::default();
-    let mut human = HumanInteraction::new(kitting_task_graph(), BaxterArm { chain });
+    let mut human = HumanInteraction::new(kitting_task_graph(), arm);
     let persistent: Vec<String> = AnomalyKind::ALL
         .iter()
         .filter(|k| k.persistent())
@@ -82,7 +83,7 @@ pub fn evaluate(
             p.anomalies.clone()
         };
         let seed = stage_seed(p.sim.seed, 4, k);
-        let world = KittingWorld::new(p.run(seed, rates), Executor::Dmp(dmps.to_vec()))
+        let world = KittingWorld::new(p.run(seed, rates), Executor::Learned(dmps.clone()))
             .map_err(stage("evaluation trial"))?;
         let mut record = run_trial(k, seed, nominal, world, &detector, live, &mut reverse, &mut human)?;
         for r in record.occurrences.iter_mut() {

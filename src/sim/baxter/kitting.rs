@@ -31,15 +31,13 @@ use super::coworker::CoWorker;
 use super::record::{draw_bias, inject, update_disturbances, warm_up, Active, RunParams, WALL_HALF};
 use super::sensors::{gauss, sense};
 use super::task::{down_pose, home_joints, ik, plan_object, tool_position, SkillPlan};
-use super::world::{kitting_objects, ObjectSpec, World, PICK_CENTRE, TABLE_TOP};
+use super::world::{kitting_objects, pick_spot, ObjectSpec, World, PICK_CENTRE, TABLE_TOP};
 use super::{SimError, Skill};
 use crate::anomaly::{Sample, World as SupervisedWorld};
-use crate::primitive::cartesian::quat_to_xyzw;
-use crate::primitive::{CartesianDmp, Dmp};
+use crate::primitive::PrimitiveExecutor;
 use crate::recovery::{BehaviourSpan, CapabilityError, JointDemonstration};
 use crate::recovery::{Reversible, TaskProgress, Teachable};
 use crate::robot::{Chain, RobotModel};
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rapier3d::prelude::*;
@@ -48,26 +46,14 @@ use serde::Serialize;
 /// Label of the samples while the arm returns to an earlier primitive.
 pub const REVERSE_LABEL: &str = "reverse";
 
-/// A learned primitive of one skill.
-#[derive(Debug, Clone)]
-pub enum SkillPrimitive {
-    /// A joint-space DMP (free-space motions).
-    Joint(Dmp),
-    /// A Cartesian DMP of the tool pose (Ude 2014), turned into joint
-    /// set-points by IK at every sample: the contact skills (Pick, Place),
-    /// whose straight approach line a joint-space DMP does not keep when the
-    /// goal moves.
-    Cartesian(CartesianDmp),
-}
-
 /// How the primitives are executed.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub enum Executor {
     /// The scripted demonstrator's plans (minimum-jerk through IK waypoints).
     Scripted,
-    /// One learned primitive per skill (index = skill id), generalised to each
-    /// cycle's start and goal.
-    Dmp(Vec<SkillPrimitive>),
+    /// The robot's learned primitives (primitive id = skill id), generalised
+    /// to each cycle's start and goal.
+    Learned(std::sync::Arc<dyn PrimitiveExecutor>),
 }
 
 /// One primitive as executed: joint set-points every `dt` from its start.
@@ -303,8 +289,7 @@ impl KittingWorld {
     }
 
     fn start_cycle(&mut self) -> Result<(), SimError> {
-        let ox = PICK_CENTRE[0] + 0.02 * (self.rng.random::<f32>() - 0.5);
-        let oy = PICK_CENTRE[1] + 0.02 * (self.rng.random::<f32>() - 0.5);
+        let (ox, oy) = pick_spot(&mut self.rng);
         self.obj = self
             .coworker
             .hand_over(&mut self.world, self.t, ox, oy)
@@ -366,13 +351,10 @@ impl KittingWorld {
         let sp = &self.plan[self.skill_i];
         self.motion = match &self.executor {
             Executor::Scripted => Motion::from_plan(sp, self.dt),
-            Executor::Dmp(prims) => {
+            Executor::Learned(prims) => {
                 let goal = sp.path.last().cloned().unwrap_or_else(|| from.to_vec());
-                match prims
-                    .get(sp.skill.id())
-                    .and_then(|p| self.roll(p, from, &goal, sp.move_time))
-                {
-                    Some(path) => Motion {
+                match prims.rollout(sp.skill.id(), from, &goal, sp.move_time, self.dt) {
+                    Ok(path) => Motion {
                         label: sp.skill.name().to_string(),
                         path,
                         dt: self.dt,
@@ -380,51 +362,11 @@ impl KittingWorld {
                         duration: sp.duration,
                     },
                     // A primitive that cannot roll out here falls back to the plan.
-                    None => Motion::from_plan(sp, self.dt),
+                    Err(_) => Motion::from_plan(sp, self.dt),
                 }
             }
         };
         self.t_skill = 0.0;
-    }
-
-    /// Joint set-points of a primitive from `from` to `goal` over `tau` s.
-    fn roll(
-        &self,
-        p: &SkillPrimitive,
-        from: &[f64],
-        goal: &[f64],
-        tau: f64,
-    ) -> Option<Vec<Vec<f64>>> {
-        match p {
-            SkillPrimitive::Joint(d) => {
-                let tr = d.rollout(from, goal, tau, self.dt).ok()?;
-                Some((0..tr.time.len()).map(|k| tr.row(k).to_vec()).collect())
-            }
-            SkillPrimitive::Cartesian(c) => {
-                let a = self.chain.pose_unchecked(from);
-                let b = self.chain.pose_unchecked(goal);
-                let tr = c
-                    .rollout(
-                        a.translation.vector.as_slice(),
-                        &quat_to_xyzw(&a.rotation),
-                        b.translation.vector.as_slice(),
-                        &quat_to_xyzw(&b.rotation),
-                        tau,
-                        self.dt,
-                    )
-                    .ok()?;
-                let mut seed = from.to_vec();
-                let mut out = Vec::with_capacity(tr.time.len());
-                for (p, q) in tr.position.iter().zip(&tr.orientation) {
-                    let rot =
-                        UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]));
-                    let pose = Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rot);
-                    seed = ik(&self.chain, "cartesian primitive", pose, &seed).ok()?;
-                    out.push(seed.clone());
-                }
-                Some(out)
-            }
-        }
     }
 
     fn object_standing_in_pick_region(&self) -> bool {
@@ -657,8 +599,7 @@ impl Reversible for KittingWorld {
             if !self.object_standing_in_pick_region() {
                 self.world.remove_object(self.obj);
                 let spec = self.specs[self.cycle].clone();
-                let ox = PICK_CENTRE[0] + 0.02 * (self.rng.random::<f32>() - 0.5);
-                let oy = PICK_CENTRE[1] + 0.02 * (self.rng.random::<f32>() - 0.5);
+                let (ox, oy) = pick_spot(&mut self.rng);
                 self.obj = self.world.spawn_object(&spec, ox, oy, TABLE_TOP);
             }
             self.replan()

@@ -4,7 +4,7 @@ use super::anomaly::{natural_failure, AnomalyEvent, AnomalyKind, AnomalyRates};
 use super::coworker::{Arrival, CoWorker};
 use super::sensors::{gauss, sense, SensorFrame, SensorNoise};
 use super::task::{home_joints, plan_object, tool_position, SkillPlan};
-use super::world::{kitting_objects, World, ARM_JOINTS, PICK_CENTRE};
+use super::world::{kitting_objects, pick_spot, World, ARM_JOINTS};
 use super::{SimError, Skill};
 use crate::robot::RobotModel;
 use crate::signal::IMP_FEATURE_NAMES;
@@ -205,8 +205,7 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
     );
     for (i, spec) in objects.iter().take(params.objects).enumerate() {
         // The co-worker slides the next object onto the pick spot.
-        let ox = PICK_CENTRE[0] + 0.02 * (rng.random::<f32>() - 0.5);
-        let oy = PICK_CENTRE[1] + 0.02 * (rng.random::<f32>() - 0.5);
+        let (ox, oy) = pick_spot(&mut rng);
         let Some(idx) = coworker.hand_over(&mut world, t, ox, oy) else {
             break;
         };

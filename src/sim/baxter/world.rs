@@ -604,3 +604,12 @@ impl World {
 pub const CONTAINER_CENTRE: [f32; 2] = [0.62, -0.68];
 /// Where the co-worker puts objects `(x, y)`, m.
 pub const PICK_CENTRE: [f32; 2] = [0.72, -0.30];
+
+/// Where the co-worker sets the next object down: [`PICK_CENTRE`] within
+/// ±1 cm in x and y (a person's placement, not a fixture's).
+pub fn pick_spot(rng: &mut impl rand::Rng) -> (f32, f32) {
+    use rand::RngExt;
+    let x = PICK_CENTRE[0] + 0.02 * (rng.random::<f32>() - 0.5);
+    let y = PICK_CENTRE[1] + 0.02 * (rng.random::<f32>() - 0.5);
+    (x, y)
+}
