@@ -17,17 +17,91 @@ fn baxter() -> RobotModel {
     RobotModel::load(crate_file("robots/baxter.urdf")).expect("robots/baxter.urdf loads")
 }
 
-/// The manufacturer's URDF, in `shared/reference` beside the checkout. Its absence
-/// is a failure, not a skip.
-fn reference() -> RobotModel {
-    let path = crate_file("../shared/reference/baxter.urdf");
-    assert!(
-        path.exists(),
-        "reference URDF {} is missing: the Baxter comparison needs the manufacturer's \
-         baxter.urdf in shared/reference/ beside the checkout",
-        path.display()
-    );
-    RobotModel::load(&path).expect("reference baxter.urdf loads")
+/// The manufacturer's Baxter description as fixtures (`tests/fixtures/`): its
+/// `spair robot info --json` output, and the pose of each of its links at the
+/// configurations of `baxter_reference_configs.txt`. Where they came from and how
+/// to regenerate them: `tests/fixtures/baxter_reference.sh`.
+struct Reference {
+    info: serde_json::Value,
+    configs: Vec<HashMap<String, f64>>,
+    /// (configuration, link, pose)
+    poses: Vec<(usize, String, Isometry3<f64>)>,
+}
+
+fn fixture(name: &str) -> String {
+    let path = crate_file("tests/fixtures").join(name);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn data_lines(text: &str) -> impl Iterator<Item = &str> {
+    text.lines().filter(|l| !l.is_empty() && !l.starts_with('#'))
+}
+
+fn parse_pose(json: &str) -> Isometry3<f64> {
+    let v: serde_json::Value = serde_json::from_str(json).unwrap();
+    let num = |key: &str, i: usize| v[key][i].as_f64().unwrap();
+    spair::robot::pose_from_xyz_xyzw(
+        [num("position", 0), num("position", 1), num("position", 2)],
+        std::array::from_fn(|i| num("orientation_xyzw", i)),
+    )
+    .unwrap()
+}
+
+fn reference() -> Reference {
+    let info = serde_json::from_str(&fixture("baxter_reference_info.json")).unwrap();
+    let configs = data_lines(&fixture("baxter_reference_configs.txt"))
+        .map(|l| {
+            l.split(',')
+                .map(|kv| {
+                    let (k, v) = kv.split_once('=').unwrap();
+                    (k.to_string(), v.parse().unwrap())
+                })
+                .collect()
+        })
+        .collect();
+    let poses = data_lines(&fixture("baxter_reference_fk.tsv"))
+        .map(|l| {
+            let f: Vec<&str> = l.split('\t').collect();
+            (f[0].parse().unwrap(), f[1].to_string(), parse_pose(f[2]))
+        })
+        .collect();
+    Reference {
+        info,
+        configs,
+        poses,
+    }
+}
+
+impl Reference {
+    fn links(&self) -> Vec<String> {
+        let links = self.info["links"].as_array().unwrap();
+        links.iter().map(|l| l["name"].as_str().unwrap().to_string()).collect()
+    }
+
+    fn joint(&self, name: &str) -> &serde_json::Value {
+        let joints = self.info["joints"].as_array().unwrap();
+        joints.iter().find(|j| j["name"] == name).unwrap()
+    }
+
+    /// Moving joints from the root to `link`, root first.
+    fn moving_joints_to(&self, link: &str) -> Vec<String> {
+        let links = self.info["links"].as_array().unwrap();
+        let mut out = Vec::new();
+        let mut at = link.to_string();
+        while let Some(j) = links
+            .iter()
+            .find(|l| l["name"] == at.as_str())
+            .and_then(|l| l["parent_joint"].as_str())
+        {
+            let joint = self.joint(j);
+            if joint["type"] != "fixed" {
+                out.push(j.to_string());
+            }
+            at = joint["parent"].as_str().unwrap().to_string();
+        }
+        out.reverse();
+        out
+    }
 }
 
 fn random_named(model: &RobotModel, rng: &mut StdRng) -> HashMap<String, f64> {
@@ -63,8 +137,7 @@ fn baxter_fk_matches_the_manufacturer_description() {
     // puts between the gripper pads.
     let links: Vec<String> = theirs
         .links()
-        .iter()
-        .map(|l| l.name.clone())
+        .into_iter()
         .filter(|n| ours.link_index(n).is_ok() && !n.ends_with("_gripper"))
         .collect();
     for must in [
@@ -76,40 +149,27 @@ fn baxter_fk_matches_the_manufacturer_description() {
     ] {
         assert!(links.iter().any(|l| l == must), "{must} not compared");
     }
-    let pairs: Vec<(Chain, Chain)> = links
-        .iter()
-        .map(|l| {
-            (
-                ours.chain("base", l).unwrap(),
-                theirs.chain("base", l).unwrap(),
-            )
-        })
-        .collect();
-    for (a, b) in &pairs {
-        assert_eq!(
-            a.joint_names(),
-            b.joint_names(),
-            "moving joints to {}",
-            a.to_link()
-        );
+    for l in &links {
+        let chain = ours.chain("base", l).unwrap();
+        assert_eq!(chain.joint_names(), theirs.moving_joints_to(l), "moving joints to {l}");
     }
-    let mut rng = StdRng::seed_from_u64(7);
+    let mut compared = 0;
     let mut worst = (0.0f64, 0.0f64);
-    for _ in 0..300 {
-        let named = random_named(&theirs, &mut rng);
-        for (a, b) in &pairs {
-            let (dp, dr) = pose_gap(
-                &a.pose(&values(a, &named)).unwrap(),
-                &b.pose(&values(b, &named)).unwrap(),
-            );
-            worst = (worst.0.max(dp), worst.1.max(dr));
-            assert!(
-                dp <= 1e-6 && dr <= 1e-6,
-                "{}: {dp} m, {dr} rad",
-                a.to_link()
-            );
+    for (config, link, expected) in &theirs.poses {
+        if !links.contains(link) {
+            continue;
         }
+        let chain = ours.chain("base", link).unwrap();
+        let pose = chain.pose(&values(&chain, &theirs.configs[*config])).unwrap();
+        let (dp, dr) = pose_gap(&pose, expected);
+        worst = (worst.0.max(dp), worst.1.max(dr));
+        assert!(
+            dp <= 1e-6 && dr <= 1e-6,
+            "configuration {config}, {link}: {dp} m, {dr} rad"
+        );
+        compared += 1;
     }
+    assert_eq!(compared, links.len() * theirs.configs.len());
     assert!(worst.0 < 1e-9, "worst position gap {worst:?}");
     // At zero the right hand sits where pinocchio and rapier put it.
     let hand = ours
@@ -131,10 +191,15 @@ fn baxter_joints_and_limits_match_the_manufacturer_description() {
             let a = ours
                 .joint(&name)
                 .unwrap_or_else(|| panic!("{name} missing"));
-            let b = theirs.joint(&name).unwrap();
+            let b = theirs.joint(&name);
             assert_eq!(a.kind, JointKind::Revolute);
-            assert_eq!(a.limits, b.limits, "{name}");
-            assert_eq!(a.axis, b.axis, "{name}");
+            assert_eq!(b["type"], "revolute", "{name}");
+            let num = |key: &str| b[key].as_f64().unwrap();
+            let limits = (a.limits.lower, a.limits.upper, a.limits.velocity, a.limits.effort);
+            let expected = (num("lower"), num("upper"), num("velocity"), num("effort"));
+            assert_eq!(limits, expected, "{name}");
+            let axis: Vec<f64> = (0..3).map(|i| b["axis"][i].as_f64().unwrap()).collect();
+            assert_eq!(a.axis.as_slice(), &axis[..], "{name}");
         }
     }
     for l in [
