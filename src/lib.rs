@@ -37,6 +37,36 @@
 //!
 //! Robots ([`robot`]: URDF kinematics) and simulators ([`sim`]) sit beside the
 //! pipeline.
+//!
+//! ## Glossary
+//!
+//! * **Skill** — a named stretch of a task that runs and is monitored as one unit:
+//!   a kitting phase (Home, Pre-pick, Pick, Lift, Pre-place, Place, Reset) or a
+//!   topological edge in navigation. Every observation carries its skill's label;
+//!   the monitor keeps one model per skill; an alarm names its skill.
+//! * **Primitive** — the learned motion that executes a skill: a DMP (joint space,
+//!   or Cartesian for contact skills), learned from every execution of the skill
+//!   in the demonstrations.
+//! * **Behaviour** — a task-graph node that runs one primitive (the IMP book's
+//!   `B`); recovery is stated in behaviours ("reverse to behaviour k").
+//! * **Milestone** — the start and goal nodes of the task graph (nodes 0 and 1).
+//! * **Exploring node** — a task-graph node added by recovery: it runs a new
+//!   primitive from one node and rejoins the task at another.
+//! * **Branch** — what human interaction learns for a persistent fault: a DMP from
+//!   one demonstration, its goal offset (IMP book Eq. 6.5), the behaviour it
+//!   replaces and its exploring node; taken without asking when the fault recurs.
+//! * **Anomaly**, **diagnosis**, **outcome** — an alarm with its window; its type,
+//!   confidence and nature (*accidental*: retrying works; *persistent*: the motion
+//!   must change); how the episode ended, which every policy learns from.
+//! * **Cycle** — one object's pass through the kitting task, Home → … → Reset.
+//! * **Trial** — one evaluation run of six cycles on an unseen seed under the
+//!   `Supervisor`, with or without injected anomalies.
+//! * **Occurrence** — one instance of an anomaly that alarms are scored against: an
+//!   injection, a recurrence of a standing wall, or a natural failure; an alarm is
+//!   credited to the latest occurrence of its cycle that started at most 4 s before
+//!   it, otherwise it is a false alarm.
+//!
+//! The same glossary, with the types that implement each term, is `docs/glossary.md`.
 
 // Numeric kernels index several arrays with the same subscript, as the equations do.
 #![allow(clippy::needless_range_loop)]
