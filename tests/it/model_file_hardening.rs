@@ -129,7 +129,12 @@ fn killed_writer_leaves_the_previous_file_valid() {
     let mut killed_mid_write = 0;
     for _trial in 0..5 {
         let mut child = Command::new(std::env::current_exe().unwrap())
-            .args(["model_file_hardening::writer_child", "--exact", "--ignored", "--test-threads=1"])
+            .args([
+                "model_file_hardening::writer_child",
+                "--exact",
+                "--ignored",
+                "--test-threads=1",
+            ])
             .env(CHILD_ENV, &path)
             .stdout(Stdio::null())
             .stderr(Stdio::null())

@@ -34,7 +34,8 @@ fn fixture(name: &str) -> String {
 }
 
 fn data_lines(text: &str) -> impl Iterator<Item = &str> {
-    text.lines().filter(|l| !l.is_empty() && !l.starts_with('#'))
+    text.lines()
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
 }
 
 fn parse_pose(json: &str) -> Isometry3<f64> {
@@ -75,7 +76,10 @@ fn reference() -> Reference {
 impl Reference {
     fn links(&self) -> Vec<String> {
         let links = self.info["links"].as_array().unwrap();
-        links.iter().map(|l| l["name"].as_str().unwrap().to_string()).collect()
+        links
+            .iter()
+            .map(|l| l["name"].as_str().unwrap().to_string())
+            .collect()
     }
 
     fn joint(&self, name: &str) -> &serde_json::Value {
@@ -151,7 +155,11 @@ fn baxter_fk_matches_the_manufacturer_description() {
     }
     for l in &links {
         let chain = ours.chain("base", l).unwrap();
-        assert_eq!(chain.joint_names(), theirs.moving_joints_to(l), "moving joints to {l}");
+        assert_eq!(
+            chain.joint_names(),
+            theirs.moving_joints_to(l),
+            "moving joints to {l}"
+        );
     }
     let mut compared = 0;
     let mut worst = (0.0f64, 0.0f64);
@@ -160,7 +168,9 @@ fn baxter_fk_matches_the_manufacturer_description() {
             continue;
         }
         let chain = ours.chain("base", link).unwrap();
-        let pose = chain.pose(&values(&chain, &theirs.configs[*config])).unwrap();
+        let pose = chain
+            .pose(&values(&chain, &theirs.configs[*config]))
+            .unwrap();
         let (dp, dr) = pose_gap(&pose, expected);
         worst = (worst.0.max(dp), worst.1.max(dr));
         assert!(
@@ -195,7 +205,12 @@ fn baxter_joints_and_limits_match_the_manufacturer_description() {
             assert_eq!(a.kind, JointKind::Revolute);
             assert_eq!(b["type"], "revolute", "{name}");
             let num = |key: &str| b[key].as_f64().unwrap();
-            let limits = (a.limits.lower, a.limits.upper, a.limits.velocity, a.limits.effort);
+            let limits = (
+                a.limits.lower,
+                a.limits.upper,
+                a.limits.velocity,
+                a.limits.effort,
+            );
             let expected = (num("lower"), num("upper"), num("velocity"), num("effort"));
             assert_eq!(limits, expected, "{name}");
             let axis: Vec<f64> = (0..3).map(|i| b["axis"][i].as_f64().unwrap()).collect();
