@@ -20,10 +20,11 @@
 //! in contact with something while the gripper is open, which no training run shows.
 
 use spair::anomaly::{Anomaly, Detector, Observation};
-use spair::introspect::{train, MonitorParams, MonitorRunner, Run};
+use spair::introspect::{train, MonitorModel, MonitorParams, MonitorRunner, Run};
 use spair::signal::{read_csv, CsvSpec, StreamParser};
 use std::error::Error;
-use std::io::BufRead;
+use std::fs::File;
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 /// Nominal runs to train on (paths relative to the crate root).
@@ -50,8 +51,25 @@ const C: f64 = 5.0;
 /// Seconds the score must stay below the threshold before an alarm (debounce).
 const PERSISTENCE: f64 = 0.1;
 
-/// The simulated push of the demo stream: (start s, end s, added N on `f_norm`).
-const DEMO_PUSH: (f64, f64, f64) = (20.0, 21.0, 8.0);
+/// A simulated push added to the demo stream.
+#[derive(Clone, Copy)]
+struct Push {
+    /// Column it is added to.
+    column: &'static str,
+    /// Start and end (s).
+    from: f64,
+    to: f64,
+    /// Added force (N).
+    newtons: f64,
+}
+
+/// The push of the demo stream.
+const DEMO_PUSH: Push = Push {
+    column: "f_norm",
+    from: 20.0,
+    to: 21.0,
+    newtons: 8.0,
+};
 
 fn crate_path(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
@@ -81,9 +99,9 @@ fn print_alarm(a: &Anomaly) {
     );
 }
 
-fn main() -> Result<(), Box<dyn Error>> {
-    // 1. Train: one sticky HDP-VAR-HMM per skill, thresholds μ − c·σ calibrated on
-    //    held-out folds (defaults: L = 5, c = 3, 3 folds).
+/// Train: one sticky HDP-VAR-HMM per skill, thresholds μ − c·σ calibrated on
+/// held-out folds (L = 5, 3 folds by default).
+fn train_monitor() -> Result<MonitorModel, Box<dyn Error>> {
     let runs = TRAINING_RUNS
         .iter()
         .map(|p| read_run(&crate_path(p)))
@@ -103,39 +121,50 @@ fn main() -> Result<(), Box<dyn Error>> {
     for (skill, why) in &model.unmonitored {
         eprintln!("not monitored: `{skill}` ({why})");
     }
+    Ok(model)
+}
 
-    // 2. Open the stream: a file, stdin (`-`), or the demo run with a push.
-    let arg = std::env::args().nth(1);
-    let (reader, push): (Box<dyn BufRead>, Option<(f64, f64, f64)>) = match arg.as_deref() {
+/// A stream to monitor, and the push to add to it (demo only).
+type Stream = (Box<dyn BufRead>, Option<Push>);
+
+/// The stream named on the command line: a file, stdin (`-`), or (no argument)
+/// the demo run with its push.
+fn open_stream(arg: Option<&str>) -> Result<Stream, Box<dyn Error>> {
+    Ok(match arg {
         Some("-") => (Box::new(std::io::stdin().lock()), None),
-        Some(file) => (
-            Box::new(std::io::BufReader::new(std::fs::File::open(file)?)),
-            None,
-        ),
+        Some(file) => (Box::new(BufReader::new(File::open(file)?)), None),
         None => {
             let demo = crate_path("demos/kitting/run_002.csv");
+            let p = DEMO_PUSH;
             eprintln!(
-                "streaming {} with +{} N on f_norm from {} s to {} s",
+                "streaming {} with +{} N on {} from {} s to {} s",
                 demo.display(),
-                DEMO_PUSH.2,
-                DEMO_PUSH.0,
-                DEMO_PUSH.1
+                p.newtons,
+                p.column,
+                p.from,
+                p.to
             );
-            let file = std::fs::File::open(demo)?;
-            (Box::new(std::io::BufReader::new(file)), Some(DEMO_PUSH))
+            (Box::new(BufReader::new(File::open(demo)?)), Some(p))
         }
-    };
+    })
+}
 
-    // 3. Monitor it line by line: a bad line is reported and skipped.
+/// Monitor a stream line by line through the [`Detector`] trait; a bad line is
+/// reported and skipped. Returns (rows monitored, alarms).
+fn monitor_stream(
+    model: &MonitorModel,
+    reader: Box<dyn BufRead>,
+    push: Option<Push>,
+) -> Result<(usize, usize), Box<dyn Error>> {
     let mut lines = reader.lines();
     let header = lines
         .next()
         .ok_or("the stream is empty (no header line)")??;
     let mut parser =
         StreamParser::from_header(&header, &model.columns, TIME_COLUMN, Some(SKILL_COLUMN))?;
-    let mut monitor = MonitorRunner::new(&model)?;
-    let pushed = model.columns.iter().position(|c| c == "f_norm");
-    let (mut rows, mut alarms) = (0usize, 0usize);
+    let mut monitor = MonitorRunner::new(model)?;
+    let push = push.and_then(|p| Some((p, model.columns.iter().position(|c| c == p.column)?)));
+    let (mut rows, mut alarms) = (0, 0);
     let mut values = Vec::new();
     for (i, line) in lines.enumerate() {
         let line = line?;
@@ -149,9 +178,9 @@ fn main() -> Result<(), Box<dyn Error>> {
         rows += 1;
         values.clear();
         values.extend_from_slice(row.values);
-        if let (Some((from, to, newtons)), Some(col)) = (push, pushed) {
-            if (from..to).contains(&row.time) {
-                values[col] += newtons;
+        if let Some((p, col)) = push {
+            if (p.from..p.to).contains(&row.time) {
+                values[col] += p.newtons;
             }
         }
         let obs = Observation {
@@ -164,6 +193,14 @@ fn main() -> Result<(), Box<dyn Error>> {
             print_alarm(&anomaly);
         }
     }
+    Ok((rows, alarms))
+}
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let model = train_monitor()?;
+    let arg = std::env::args().nth(1);
+    let (reader, push) = open_stream(arg.as_deref())?;
+    let (rows, alarms) = monitor_stream(&model, reader, push)?;
     println!("{rows} rows monitored, {alarms} alarm(s)");
     Ok(())
 }
