@@ -276,6 +276,7 @@ pub fn run_pipeline(
     Ok(PipelineOutput {
         detector_replay,
         segmentation,
+        retrained_branches: evaluation.detector.retrained.clone(),
         monitor: evaluation.detector.monitor,
         outcome: evaluation.detector.outcome,
         diagnoser: diagnosis.model,
@@ -286,7 +287,6 @@ pub fn run_pipeline(
         trials: evaluation.trials,
         reverse: evaluation.reverse,
         human: evaluation.human,
-        retrained_branches: evaluation.retrained,
         timings,
     })
 }

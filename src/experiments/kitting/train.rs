@@ -22,20 +22,29 @@ pub struct Introspection {
     pub monitor: MonitorModel,
     /// The skill-outcome check.
     pub outcome: OutcomeModel,
-    /// The runs both were trained on.
+    /// The anomaly-free runs of the learned primitives.
+    pub nominal: Vec<Run>,
+    /// The runs both models were trained on: the nominal runs and every
+    /// execution of the behaviours in `retrained`.
     pub runs: Vec<Run>,
+    /// Behaviours (branch labels) whose executions the models were retrained
+    /// with, in the order they were asked for.
+    pub retrained: Vec<String>,
     /// Successful cycles / cycles of the nominal training runs.
     pub nominal_cycles: (usize, usize),
 }
 
 impl Introspection {
-    /// Retrain both models on the training runs plus `executions` (IMP book
-    /// §6.4: a branch that keeps being taken gets a model of its own).
+    /// Retrain both models on the nominal runs plus `executions`, every
+    /// execution so far of the behaviours in `retrained` (IMP book §6.4: a
+    /// branch that keeps being taken gets a model of its own, and keeps it when
+    /// another one is added).
     pub fn retrain(
         &mut self,
         p: &KittingRunParams,
         executions: Vec<Run>,
     ) -> Result<(), KittingError> {
+        self.runs = self.nominal.clone();
         self.runs.extend(executions);
         self.monitor = train_monitor(&self.runs, &p.monitor).map_err(stage("retraining"))?;
         self.outcome = train_outcome(&self.runs, &p.outcome).map_err(stage("retraining"))?;
@@ -75,7 +84,9 @@ pub fn train_detector(
     Ok(Introspection {
         monitor: train_monitor(&runs, &p.monitor).map_err(stage("monitor"))?,
         outcome: train_outcome(&runs, &p.outcome).map_err(stage("outcome check"))?,
+        nominal: runs.clone(),
         runs,
+        retrained: Vec::new(),
         nominal_cycles: cycles,
     })
 }

@@ -29,8 +29,6 @@ pub struct Evaluation {
     pub reverse: ReverseExecution,
     /// The human-interaction policy after all trials (branches, task graph).
     pub human: HumanInteraction<BaxterArm>,
-    /// Branches whose introspection model was retrained, in order.
-    pub retrained: Vec<String>,
 }
 
 /// The kitting task graph Home → … → Reset (skill ids as primitives), no
@@ -71,7 +69,6 @@ pub fn evaluate(
     };
     let live = if p.diagnose_with_skill { &with_skill } else { &signals };
     let mut trials: Vec<TrialRecord> = Vec::new();
-    let mut retrained = Vec::new();
     let total = p.trials + p.nominal_trials;
     for k in 0..total {
         let nominal = k >= p.trials;
@@ -95,13 +92,14 @@ pub fn evaluate(
             }
         }
         trials.push(record);
-        let wanted = retraining_requests(&trials[trials.len() - 1], &human);
+        let wanted = retraining_requests(&trials[trials.len() - 1], &human, &detector);
         if !wanted.is_empty() {
             progress(&format!(
                 "retraining the introspection models with branches {wanted:?}"
             ));
-            detector.retrain(p, executions(&trials, &wanted)?)?;
-            retrained.extend(wanted);
+            detector.retrained.extend(wanted);
+            let runs = executions(&trials, &detector.retrained)?;
+            detector.retrain(p, runs)?;
         }
     }
     Ok(Evaluation {
@@ -109,7 +107,6 @@ pub fn evaluate(
         detector,
         reverse,
         human,
-        retrained,
     })
 }
 
@@ -137,16 +134,22 @@ fn run_trial(
     Ok(record)
 }
 
-/// The branch labels whose retraining a policy asked for during `trial`, in
-/// the order the branches were learned.
-fn retraining_requests(trial: &TrialRecord, human: &HumanInteraction<BaxterArm>) -> Vec<String> {
-    human
-        .library
-        .branches
-        .iter()
-        .map(|b| b.label.clone())
-        .filter(|l| trial.outcomes.iter().any(|o| o.retrain.contains(l)))
-        .collect()
+/// The branch labels whose retraining a policy asked for during `trial` and
+/// that the models were not yet retrained with, once each, in the order the
+/// branches were learned.
+fn retraining_requests(
+    trial: &TrialRecord,
+    human: &HumanInteraction<BaxterArm>,
+    models: &Introspection,
+) -> Vec<String> {
+    let mut wanted: Vec<String> = Vec::new();
+    for b in &human.library.branches {
+        let asked = trial.outcomes.iter().any(|o| o.retrain.contains(&b.label));
+        if asked && !wanted.contains(&b.label) && !models.retrained.contains(&b.label) {
+            wanted.push(b.label.clone());
+        }
+    }
+    wanted
 }
 
 /// Every execution of a `wanted` behaviour in the trials so far (each
