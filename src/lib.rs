@@ -73,12 +73,12 @@
 
 pub mod anomaly;
 pub mod cli;
+pub mod experiments;
 #[doc(hidden)]
 pub mod fuzz_harness;
 pub mod gp;
 pub mod hmm;
 pub mod introspect;
-pub mod experiments;
 pub mod model_file;
 pub mod ms2l;
 pub mod nav;

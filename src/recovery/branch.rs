@@ -20,7 +20,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, thiserror::Error)]
 pub enum BranchError {
     /// The demonstration cannot be learned from.
-    #[error("demonstration has {samples} samples of {joints} joints; need ≥ 3 samples of {expected}")]
+    #[error(
+        "demonstration has {samples} samples of {joints} joints; need ≥ 3 samples of {expected}"
+    )]
     BadDemonstration {
         /// Samples given.
         samples: usize,

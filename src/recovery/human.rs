@@ -84,7 +84,6 @@ impl<A: ToolKinematics> HumanInteraction<A> {
     /// it keeps recurring), or one learned from a new demonstration.
     fn branch<W>(
         &mut self,
-        pair: &str,
         anomaly: &Anomaly,
         diagnosis: &Diagnosis,
         span: Option<&BehaviourSpan>,
@@ -95,6 +94,7 @@ impl<A: ToolKinematics> HumanInteraction<A> {
     where
         W: Teachable + crate::anomaly::World<Demonstration = JointDemonstration> + ?Sized,
     {
+        let pair = &format!("{}|{}", diagnosis.label, anomaly.skill);
         let known = self
             .library
             .find(&diagnosis.label, &anomaly.skill)
@@ -168,7 +168,7 @@ where
         let pair = format!("{}|{}", diagnosis.label, anomaly.skill);
         let span = world.behaviour_span(&anomaly.skill);
         let (id, action) =
-            match self.branch(&pair, anomaly, diagnosis, span.as_ref(), world, human, detector) {
+            match self.branch(anomaly, diagnosis, span.as_ref(), world, human, detector) {
                 Ok(b) => b,
                 Err(attempt) => return attempt,
             };

@@ -21,8 +21,8 @@ pub mod human;
 pub mod nav_gp;
 pub mod reverse;
 
-pub use branch::{BehaviourSpan, Branch, BranchError, BranchLibrary, JointDemonstration};
 pub use branch::ToolKinematics;
+pub use branch::{BehaviourSpan, Branch, BranchError, BranchLibrary, JointDemonstration};
 pub use human::{HumanInteraction, Teachable, HUMAN_INTERACTION};
 pub use reverse::{ReverseExecution, ReverseTable, Reversible};
 

@@ -8,7 +8,9 @@ use spair::anomaly::{
     Sample, Supervisor, World,
 };
 use spair::recovery::{BehaviourSpan, BranchError, BranchLibrary, CapabilityError};
-use spair::recovery::{HumanInteraction, ReverseExecution, ReverseTable, Reversible, HUMAN_INTERACTION};
+use spair::recovery::{
+    HumanInteraction, ReverseExecution, ReverseTable, Reversible, HUMAN_INTERACTION,
+};
 use spair::recovery::{JointDemonstration, TaskProgress, Teachable, ToolKinematics};
 use spair::task::TaskGraph;
 
@@ -232,7 +234,9 @@ impl Human<ScriptedWorld> for Operator {
     ) -> Option<JointDemonstration> {
         self.demos += 1;
         // Around the obstacle: out and back along the line, ending 0.1 past the goal.
-        let joints = (0..=10).map(|k| vec![4.0 + 1.1 * k as f64 / 10.0]).collect();
+        let joints = (0..=10)
+            .map(|k| vec![4.0 + 1.1 * k as f64 / 10.0])
+            .collect();
         Some(JointDemonstration { dt: 0.1, joints })
     }
 }
@@ -359,10 +363,7 @@ fn persistent_fault_learns_a_branch_once_and_reuses_it() {
             .with_policy(Box::new(&mut human))
             .run(&mut w, &mut op);
         assert!(report.succeeded);
-        assert_eq!(
-            report.outcomes[0].resolved_by(),
-            Some(HUMAN_INTERACTION)
-        );
+        assert_eq!(report.outcomes[0].resolved_by(), Some(HUMAN_INTERACTION));
         assert!(
             w.reversals.is_empty(),
             "persistent faults skip reverse execution"
@@ -375,7 +376,10 @@ fn persistent_fault_learns_a_branch_once_and_reuses_it() {
     // More than three recurrences: the branch's model was retrained once.
     assert_eq!(human.retrained.get("wall_collision|pre_place"), Some(&1));
     // The request reached the supervisor's outcome, through the detector handle.
-    assert_eq!(retrain_requests, vec!["pre_place~wall_collision".to_string()]);
+    assert_eq!(
+        retrain_requests,
+        vec!["pre_place~wall_collision".to_string()]
+    );
     // The policy, not the world, holds what was learned: one branch, run 5 times,
     // its goal offset T = P⁻¹ · E of Eq. 6.5 (demonstration end 5.1, nominal goal 5).
     let b = &human.library.branches[0];

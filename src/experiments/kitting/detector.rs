@@ -131,4 +131,3 @@ impl Detector for KittingDetector<'_> {
         self.post + 1
     }
 }
-

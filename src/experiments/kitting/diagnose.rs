@@ -123,4 +123,3 @@ impl Diagnoser for WindowDiagnoser<'_> {
         }
     }
 }
-

@@ -13,8 +13,8 @@
 //! latest occurrence of cycle `c` that started at most `MATCH_WINDOW_S` before
 //! it (and not after it); an alarm that belongs to none is a false alarm.
 
-use crate::anomaly::{Anomaly, AnomalySource, Outcome, SupervisorReport};
 use super::detector::TracePoint;
+use crate::anomaly::{Anomaly, AnomalySource, Outcome, SupervisorReport};
 use crate::recovery::ReverseExecution;
 use crate::sim::baxter::kitting::{KittingWorld, LogRow};
 use crate::sim::baxter::teacher::ScriptedTeacher;

@@ -165,10 +165,16 @@ impl KittingRunParams {
             return bad("demos, nominal runs and anomaly runs must be ≥ 1".into());
         }
         if self.sim.objects == 0 || self.sim.objects > 6 {
-            return bad(format!("objects must be in 1..=6, got {}", self.sim.objects));
+            return bad(format!(
+                "objects must be in 1..=6, got {}",
+                self.sim.objects
+            ));
         }
         if !(self.sim.rate > 0.0 && self.sim.rate <= 500.0) {
-            return bad(format!("rate must be in (0, 500] Hz, got {}", self.sim.rate));
+            return bad(format!(
+                "rate must be in (0, 500] Hz, got {}",
+                self.sim.rate
+            ));
         }
         if self.nominal_runs * self.sim.objects < 3 {
             return bad("the monitor needs ≥ 3 nominal executions per skill".into());

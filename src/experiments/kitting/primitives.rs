@@ -161,4 +161,3 @@ pub fn learn_skill_primitives(
         })
         .collect()
 }
-

@@ -1,10 +1,10 @@
 //! The report of `spair kitting run` (`report.json`) as typed records, and the
 //! per-trial CSV files.
 
+use super::diagnose::SkillLikelihood;
 use super::evaluate::{summarise, Summary, TrialRecord};
 use super::replay::ReplayFigures;
 use super::segment::SegmentationSummary;
-use super::diagnose::SkillLikelihood;
 use super::{stage, KittingError, KittingRunParams, PipelineOutput};
 use crate::model_file::write_atomic;
 use crate::recovery::{HumanInteraction, ReverseExecution, ToolKinematics};

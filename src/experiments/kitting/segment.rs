@@ -82,4 +82,3 @@ pub fn segment_demos(files: &[PathBuf], seed: u64) -> Result<SegmentationSummary
         ),
     })
 }
-

@@ -5,16 +5,16 @@
 use super::detector::{run_of_log, KittingDetector};
 use super::diagnose::SkillLikelihood;
 use super::evaluate::match_alarm;
+use super::primitives::SkillPrimitives;
 use super::{stage, stage_seed, KittingError, KittingRunParams};
 use crate::anomaly::{Detector, Observation, World};
 use crate::hmm::HdpVarHmmParams;
 use crate::introspect::diagnoser::{Diagnoser as HmmDiagnoser, DiagnoserOptions, LabelledWindow};
 use crate::introspect::{train as train_monitor, train_outcome, MonitorModel, OutcomeModel, Run};
 use crate::signal::{TimeSeries, IMP_FEATURE_NAMES};
-use super::primitives::SkillPrimitives;
 use crate::sim::baxter::kitting::{Executor, KittingWorld, LogRow};
-use std::sync::Arc;
 use crate::sim::baxter::{AnomalyKind, AnomalyRates};
+use std::sync::Arc;
 
 /// The robot's introspection models and the runs they were trained on.
 pub struct Introspection {
@@ -130,8 +130,9 @@ pub fn train_diagnoser(
     for (ti, &kind) in AnomalyKind::ALL.iter().enumerate() {
         for k in 0..p.anomaly_runs {
             let seed = stage_seed(p.sim.seed, 3, ti * 100 + k);
-            let mut world = KittingWorld::new(p.run(seed, AnomalyRates(vec![(kind, 1.0)])), executor(dmps))
-                .map_err(stage("anomaly runs"))?;
+            let mut world =
+                KittingWorld::new(p.run(seed, AnomalyRates(vec![(kind, 1.0)])), executor(dmps))
+                    .map_err(stage("anomaly runs"))?;
             run_world(&mut world);
             collect_windows(p, kind, k, &world, detector, &mut w)?;
         }
@@ -180,8 +181,12 @@ fn collect_windows(
             continue;
         };
         let matched = match_alarm(&world.events, &world.log, row.cycle, &a);
-        w.alarms
-            .push((kind.name().to_string(), a.skill.clone(), a.time, matched.is_some()));
+        w.alarms.push((
+            kind.name().to_string(),
+            a.skill.clone(),
+            a.time,
+            matched.is_some(),
+        ));
         // Only the first alarm of each occurrence is a training window.
         let matched = matched.filter(|o| {
             let key = (o.cycle, o.start.to_bits());

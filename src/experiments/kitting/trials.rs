@@ -8,16 +8,16 @@ use super::arm::BaxterArm;
 use super::detector::{run_of_log, KittingDetector};
 use super::diagnose::WindowDiagnoser;
 use super::evaluate::TrialRecord;
+use super::primitives::SkillPrimitives;
 use super::train::{Diagnosis, Introspection};
 use super::{stage, stage_seed, KittingError, KittingRunParams};
 use crate::anomaly::{Diagnoser, Supervisor};
 use crate::recovery::{BranchLibrary, HumanInteraction, ReverseExecution};
-use super::primitives::SkillPrimitives;
 use crate::sim::baxter::kitting::{Executor, KittingWorld, LogRow};
-use std::sync::Arc;
 use crate::sim::baxter::teacher::ScriptedTeacher;
 use crate::sim::baxter::{AnomalyKind, AnomalyRates, Skill};
 use crate::task::TaskGraph;
+use std::sync::Arc;
 
 /// What the evaluation produced and what the robot learned during it.
 pub struct Evaluation {
@@ -67,7 +67,11 @@ pub fn evaluate(
         skills: Some(&diagnosis.skills),
         ..signals.clone()
     };
-    let live = if p.diagnose_with_skill { &with_skill } else { &signals };
+    let live = if p.diagnose_with_skill {
+        &with_skill
+    } else {
+        &signals
+    };
     let mut trials: Vec<TrialRecord> = Vec::new();
     let total = p.trials + p.nominal_trials;
     for k in 0..total {
@@ -82,13 +86,26 @@ pub fn evaluate(
         let seed = stage_seed(p.sim.seed, 4, k);
         let world = KittingWorld::new(p.run(seed, rates), Executor::Learned(dmps.clone()))
             .map_err(stage("evaluation trial"))?;
-        let mut record = run_trial(k, seed, nominal, world, &detector, live, &mut reverse, &mut human)?;
+        let mut record = run_trial(
+            k,
+            seed,
+            nominal,
+            world,
+            &detector,
+            live,
+            &mut reverse,
+            &mut human,
+        )?;
         for r in record.occurrences.iter_mut() {
             let Some(a) = r.alarm.map(|i| &record.outcomes[i].anomaly) else {
                 continue;
             };
-            for (name, d) in [("signals only", &signals), ("signals and skill", &with_skill)] {
-                r.diagnosis_variants.push((name.to_string(), d.diagnose(a).label));
+            for (name, d) in [
+                ("signals only", &signals),
+                ("signals and skill", &with_skill),
+            ] {
+                r.diagnosis_variants
+                    .push((name.to_string(), d.diagnose(a).label));
             }
         }
         trials.push(record);
@@ -180,5 +197,8 @@ fn executions(
 
 fn execution(trial: usize, block: &[LogRow]) -> Result<crate::introspect::Run, KittingError> {
     let first = &block[0];
-    run_of_log(&format!("trial_{trial}_{}_{:.2}", first.label, first.t), block)
+    run_of_log(
+        &format!("trial_{trial}_{}_{:.2}", first.label, first.t),
+        block,
+    )
 }

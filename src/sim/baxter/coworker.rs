@@ -12,7 +12,7 @@
 //! spot. The queue spots lie on the side away from the container and below every
 //! arm path, so waiting objects never touch the robot (tested).
 
-use super::world::{ObjectSpec, World, TABLE_TOP};
+use super::world::{BaxterScene, ObjectSpec, TABLE_TOP};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rapier3d::prelude::*;
@@ -48,7 +48,7 @@ pub struct CoWorker {
     rng: StdRng,
     /// Objects brought so far (the next to bring is `brought`).
     brought: usize,
-    /// World indices of the waiting objects, head first, with their spots.
+    /// Scene indices of the waiting objects, head first, with their spots.
     waiting: VecDeque<(usize, usize)>,
     /// Time the next object is brought, s.
     next_at: f64,
@@ -85,7 +85,7 @@ impl CoWorker {
 
     /// Called once per sample at time `t`: if the next object is due and a queue
     /// spot is free, set it down there.
-    pub fn tick(&mut self, world: &mut World, t: f64) {
+    pub fn tick(&mut self, world: &mut BaxterScene, t: f64) {
         if self.brought == 0 || self.brought >= self.specs.len() || t < self.next_at {
             return;
         }
@@ -109,7 +109,7 @@ impl CoWorker {
 
     /// Start of a cycle at time `t`: put the next object on the pick spot at
     /// `(x, y)` and return its world index (`None` when all were handed over).
-    pub fn hand_over(&mut self, world: &mut World, t: f64, x: f32, y: f32) -> Option<usize> {
+    pub fn hand_over(&mut self, world: &mut BaxterScene, t: f64, x: f32, y: f32) -> Option<usize> {
         let handed = self
             .arrivals
             .iter()

@@ -28,10 +28,12 @@
 
 use super::anomaly::{natural_failure, AnomalyEvent, AnomalyKind};
 use super::coworker::CoWorker;
-use super::record::{draw_bias, inject, update_disturbances, warm_up, Active, RunParams, WALL_HALF};
+use super::record::{
+    draw_bias, inject, update_disturbances, warm_up, Active, RunParams, WALL_HALF,
+};
 use super::sensors::{gauss, sense};
 use super::task::{down_pose, home_joints, ik, plan_object, tool_position, SkillPlan};
-use super::world::{kitting_objects, pick_spot, ObjectSpec, World, PICK_CENTRE, TABLE_TOP};
+use super::world::{kitting_objects, pick_spot, BaxterScene, ObjectSpec, PICK_CENTRE, TABLE_TOP};
 use super::{SimError, Skill};
 use crate::anomaly::{Sample, World as SupervisedWorld};
 use crate::primitive::PrimitiveExecutor;
@@ -134,7 +136,7 @@ enum Phase {
 pub struct KittingWorld {
     params: RunParams,
     executor: Executor,
-    world: World,
+    world: BaxterScene,
     chain: Chain,
     rng: StdRng,
     bias: Vec<f64>,
@@ -179,7 +181,7 @@ impl KittingWorld {
         let model = RobotModel::load(&params.urdf)?;
         let chain = model.chain("base", "right_gripper")?;
         let dt = 1.0 / params.rate;
-        let mut world = World::new(&params.urdf, (dt / params.substeps as f64) as f32)?;
+        let mut world = BaxterScene::new(&params.urdf, (dt / params.substeps as f64) as f32)?;
         let q_home = home_joints(&chain)?;
         warm_up(&mut world, &q_home);
         let bias = draw_bias(&params.noise, &mut rng);

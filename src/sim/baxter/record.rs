@@ -4,7 +4,7 @@ use super::anomaly::{natural_failure, AnomalyEvent, AnomalyKind, AnomalyRates};
 use super::coworker::{Arrival, CoWorker};
 use super::sensors::{gauss, sense, SensorFrame, SensorNoise};
 use super::task::{home_joints, plan_object, tool_position, SkillPlan};
-use super::world::{kitting_objects, pick_spot, World, ARM_JOINTS};
+use super::world::{kitting_objects, pick_spot, BaxterScene, ARM_JOINTS};
 use super::{SimError, Skill};
 use crate::robot::RobotModel;
 use crate::signal::IMP_FEATURE_NAMES;
@@ -113,7 +113,7 @@ pub(super) struct Active {
 
 /// Apply the active disturbances at time `t` (the push of a human collision)
 /// and end those whose time is over (remove a tool moved into the path).
-pub(super) fn update_disturbances(world: &mut World, active: &mut Vec<Active>, t: f64) {
+pub(super) fn update_disturbances(world: &mut BaxterScene, active: &mut Vec<Active>, t: f64) {
     active.retain(|a| {
         if t >= a.end {
             if a.kind == AnomalyKind::HumanCollision {
@@ -140,7 +140,7 @@ pub const WALL_HALF: [f32; 3] = [0.06, 0.01, 0.12];
 pub const WALL_LIFT: f32 = 0.05;
 
 /// Move from zero joints to `q_home` in 1.5 s and settle 0.5 s (not recorded).
-pub(super) fn warm_up(world: &mut World, q_home: &[f64]) {
+pub(super) fn warm_up(world: &mut BaxterScene, q_home: &[f64]) {
     let warm = SkillPlan {
         skill: Skill::Home,
         path: vec![vec![0.0; 7], q_home.to_vec()],
@@ -183,7 +183,7 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
     let chain = model.chain("base", "right_gripper")?;
     let dt_sample = 1.0 / params.rate;
     let dt = (dt_sample / params.substeps as f64) as f32;
-    let mut world = World::new(&params.urdf, dt)?;
+    let mut world = BaxterScene::new(&params.urdf, dt)?;
     let q_home = home_joints(&chain)?;
     // Warm-up (not recorded): from zero joints to home in 1.5 s, settle 0.5 s.
     warm_up(&mut world, &q_home);
@@ -350,7 +350,7 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
 }
 
 pub(super) fn inject(
-    world: &mut World,
+    world: &mut BaxterScene,
     chain: &crate::robot::Chain,
     kind: AnomalyKind,
     sp: &SkillPlan,

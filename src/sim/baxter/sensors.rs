@@ -1,7 +1,7 @@
 //! Sensor models: wrist F/T, tactile pads, end-effector pose and twist.
 //! See the module doc of [`super`] for what each measures.
 
-use super::world::World;
+use super::world::BaxterScene;
 use rand::rngs::StdRng;
 use rand::RngExt;
 use rapier3d::prelude::*;
@@ -50,7 +50,7 @@ pub fn gauss(rng: &mut StdRng) -> f64 {
 }
 
 fn pair_forces(
-    world: &World,
+    world: &BaxterScene,
     c: ColliderHandle,
     mut f: impl FnMut(ColliderHandle, Vector, Vector),
 ) {
@@ -82,7 +82,7 @@ fn pair_forces(
 /// True wrench `[fx, fy, fz, mx, my, mz]` on the distal side of the wrist, in the
 /// `right_hand` frame about its origin (N, N·m). `held_prev_vel` is the held
 /// object's linear velocity one physics step ago.
-pub fn wrist_wrench(world: &World, held_prev_vel: Option<Vector>) -> [f64; 6] {
+pub fn wrist_wrench(world: &BaxterScene, held_prev_vel: Option<Vector>) -> [f64; 6] {
     let Some(hand) = world.pw.bodies.get(world.hand) else {
         return [0.0; 6];
     };
@@ -132,7 +132,7 @@ pub fn wrist_wrench(world: &World, held_prev_vel: Option<Vector>) -> [f64; 6] {
 }
 
 /// True taxel forces of pad `k` (0 = l, 1 = r), row-major `r * 4 + c`, N.
-pub fn tactile(world: &World, k: usize) -> [f64; 28] {
+pub fn tactile(world: &BaxterScene, k: usize) -> [f64; 28] {
     let mut out = [0.0f64; 28];
     let Some(pad) = world.pw.bodies.get(world.pads[k]) else {
         return out;
@@ -170,7 +170,7 @@ pub fn tactile(world: &World, k: usize) -> [f64; 28] {
 
 /// End-effector (`right_gripper`) pose `[x, y, z, qx, qy, qz, qw]` and twist
 /// `[vx, vy, vz, wx, wy, wz]` in the base frame.
-pub fn ee_pose_twist(world: &World) -> ([f64; 7], [f64; 6]) {
+pub fn ee_pose_twist(world: &BaxterScene) -> ([f64; 7], [f64; 6]) {
     let Some(t) = world.pw.bodies.get(world.tool) else {
         return ([0.0; 7], [0.0; 6]);
     };
@@ -219,7 +219,7 @@ pub struct SensorFrame {
 /// draws come in a fixed order (wrench, left pad, right pad), so a seeded run
 /// is reproducible.
 pub fn sense(
-    world: &World,
+    world: &BaxterScene,
     held_prev_vel: Option<Vector>,
     bias: &[f64],
     noise: &SensorNoise,

@@ -145,8 +145,9 @@ pub struct Object {
     pub collider: ColliderHandle,
 }
 
-/// The physics world.
-pub struct World {
+/// The physics scene of the kitting cell: the Baxter multibody, the table,
+/// the container and the objects in rapier.
+pub struct BaxterScene {
     /// rapier's world (bodies, colliders, joints, pipelines).
     pub pw: PhysicsWorld,
     arm: Vec<MotorJoint>,
@@ -215,7 +216,7 @@ fn find_joint(
         .ok_or_else(|| SimError::Physics(format!("joint `{name}` is not in the multibody")))
 }
 
-impl World {
+impl BaxterScene {
     /// Load the robot from `urdf_path`, build the table and the container.
     /// `dt` is the physics step (s).
     pub fn new(urdf_path: &Path, dt: f32) -> Result<Self, SimError> {
@@ -306,7 +307,7 @@ impl World {
                 "the finger pads have no colliders".into(),
             ));
         };
-        let mut world = World {
+        let mut world = BaxterScene {
             hand: link_body("right_hand")?,
             gripper: link_body("right_gripper_base")?,
             tool: link_body("right_gripper")?,
