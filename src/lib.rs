@@ -36,13 +36,15 @@
 //!   (MS2L: DAgger with a sensor-policy supervisor and a recording policy).
 //!
 //! Robots ([`robot`]: URDF kinematics) and simulators ([`sim`]) sit beside the
-//! pipeline.
+//! pipeline; the experiment harnesses that compose them ([`experiments`]) sit
+//! on top.
 
 // Numeric kernels index several arrays with the same subscript, as the equations do.
 #![allow(clippy::needless_range_loop)]
 
 pub mod anomaly;
 pub mod cli;
+pub mod experiments;
 #[doc(hidden)]
 pub mod fuzz_harness;
 pub mod gp;

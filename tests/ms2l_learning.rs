@@ -2,11 +2,12 @@
 //! error metric and its label, the recording rule, DAgger aggregation, and a
 //! seeded smoke run of the whole experiment with one short iteration.
 
+use spair::experiments::ms2l::{run_experiment, Ms2lParams};
 use spair::ms2l::dagger::{
     error_label, imitation_error, scaled_command, should_record, Dataset, LabelSource, Sample,
 };
 use spair::ms2l::sensor_policy::Branch;
-use spair::ms2l::{run_experiment, Command, Ms2lParams, SensorPolicy, SensorPolicyParams};
+use spair::ms2l::{Command, SensorPolicy, SensorPolicyParams};
 use spair::sim::ms2l::{DepthImage, Observation, WorldKind};
 
 /// A 30 × 6 image whose left / middle / right thirds hold the given depths

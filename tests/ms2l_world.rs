@@ -5,7 +5,7 @@ use rand::rngs::StdRng;
 use rand::SeedableRng;
 use spair::nav::OccupancyGrid;
 use spair::sim::ms2l::{
-    maps, write_demo_maps, StereoCamera, StereoParams, Ultrasonic, World, WorldKind,
+    maps, write_demo_maps, Ms2lWorld, StereoCamera, StereoParams, Ultrasonic, WorldKind,
 };
 use std::path::PathBuf;
 
@@ -45,7 +45,7 @@ fn shipped_maps_are_reproducible() {
 #[test]
 fn routes_and_starts_are_collision_free() {
     for wk in WorldKind::ALL {
-        let w = World::new(wk);
+        let w = Ms2lWorld::new(wk);
         let r = w.base.radius;
         let route = &w.maps.route;
         for i in 0..route.len() {
@@ -183,8 +183,8 @@ fn sonar_ranges_and_limits() {
 
 #[test]
 fn controller_noise_only_in_the_noisy_hallway() {
-    let quiet = World::new(WorldKind::Hallway);
-    let noisy = World::new(WorldKind::HallwayNoise);
+    let quiet = Ms2lWorld::new(WorldKind::Hallway);
+    let noisy = Ms2lWorld::new(WorldKind::HallwayNoise);
     assert_eq!(quiet.noise.sigma_w, 0.0);
     assert!(noisy.noise.sigma_w > 0.0);
     let mut rng = StdRng::seed_from_u64(6);

@@ -4,12 +4,13 @@
 
 use spair::anomaly::World;
 use spair::anomaly::{Anomaly, AnomalySource, Detector, Observation};
+use spair::experiments::navigation::{
+    learn_online, record_run, run_pair, ExperimentConfig, Scenario,
+};
 use spair::nav::{Costmap, InflationParams, OccupancyGrid, TopoMap};
 use spair::recovery::nav_gp::{place_of, DetectorParams, GpFailureDetector};
 use spair::sim::diff_drive::DiffDriveParams;
 use spair::sim::scitos::dwa::{admissible, distance_to_collision, dynamic_window};
-use spair::sim::scitos::experiment::{record_run, run_pair, ExperimentConfig, Scenario};
-use spair::sim::scitos::online::learn_online;
 use spair::sim::scitos::{Dwa, DwaParams, NavEnv, NavLimits, ScitosBase, ScitosConfig};
 use std::path::PathBuf;
 

@@ -1,11 +1,12 @@
-//! `spair ms2l`: MS2L self-supervised navigation (see `spair::ms2l`) — DAgger
+//! `spair ms2l`: MS2L self-supervised navigation (see `spair::ms2l` and
+//! `spair::experiments::ms2l`) — DAgger
 //! iterations, β ablation and the sensor / human / learned comparison, written
 //! to `DIR/report.json` with SVG figures.
 
+use crate::experiments::ms2l::plot::{plot_histograms, plot_paths};
+use crate::experiments::ms2l::{run_experiment, Ms2lParams};
 use crate::model_file::write_atomic;
-use crate::ms2l::plot::{plot_histograms, plot_paths};
-use crate::ms2l::{run_experiment, Ms2lParams};
-use crate::sim::ms2l::{World, WorldKind};
+use crate::sim::ms2l::{Ms2lWorld, WorldKind};
 use anyhow::Context;
 use clap::Args;
 use std::path::PathBuf;
@@ -71,7 +72,7 @@ pub fn run(a: Ms2lArgs) -> anyhow::Result<std::process::ExitCode> {
     plot_histograms(&a.out.join("recorded_velocities.svg"), &report.iterations)?;
     plot_paths(
         &a.out.join("test_paths.svg"),
-        &World::new(a.world).maps,
+        &Ms2lWorld::new(a.world).maps,
         &report.paths,
     )?;
 

@@ -17,11 +17,10 @@
 
 use super::dagger::{scaled_command, should_record, LabelSource, Sample};
 use super::features::features;
-use super::human::{HumanPolicy, Route};
 use super::net::{NavPolicy, RecordingPolicy};
 use super::sensor_policy::SensorPolicy;
 use super::{Command, Ms2lError};
-use crate::sim::ms2l::World;
+use crate::sim::ms2l::{HumanPolicy, Ms2lWorld, Route};
 use rand::rngs::StdRng;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
@@ -121,7 +120,7 @@ pub struct EpisodeResult {
 
 /// Run `driver` in `world` from `start` (`iteration` tags recorded samples).
 pub fn run_episode(
-    world: &World,
+    world: &Ms2lWorld,
     driver: &mut Driver<'_>,
     sensor: &SensorPolicy,
     start: (f64, f64, f64),

@@ -11,7 +11,8 @@
 //!   Inputs are standardised with the training set's mean and deviation; the
 //!   kernel is `1 + s² x·x'/D` with `s` chosen from {0.3, 1, 3, 10} by the
 //!   Laplace evidence (GPML Eq. 3.32).
-//! * [`NavGpRecovery`] — a [`RecoveryPolicy`] over [`ScitosWorld`]: per place
+//! * [`NavGpRecovery`] — a [`RecoveryPolicy`] over any [`MobileBase`] (the
+//!   capability "drive a command, read the scan window"): per place
 //!   (topological edge), GP regression with a squared-exponential kernel from
 //!   the window to `(v, ω)`, length-scale, signal and noise by maximising the
 //!   marginal likelihood ([`crate::gp::GpRegression`]). It drives step by step
@@ -23,15 +24,16 @@
 //! * [`PlaceDiagnoser`] — one failure kind per place: the label is the place
 //!   ([`place_of`] the edge: both directions of a door are one place).
 
+mod base;
 mod detector;
 
+pub use base::{MobileBase, NavDemonstration, VelocityCommand};
 pub use detector::{DetectorParams, GpFailureDetector};
 
 use crate::anomaly::{
     Anomaly, Attempt, Detector, Diagnoser, Diagnosis, Human, Nature, Outcome, RecoveryPolicy,
 };
 use crate::gp::{GpError, GpRegression, GpRegressionParams, SquaredExponential};
-use crate::sim::scitos::{Driver, NavDemonstration, ScitosWorld};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -173,6 +175,26 @@ fn median_distance(x: &[Vec<f64>]) -> f64 {
     d[d.len() / 2].max(1e-3)
 }
 
+/// How one GP-driven recovery went.
+struct GpDrive {
+    /// Positions driven, from the start.
+    path: Vec<(f64, f64)>,
+    /// Distance driven, m.
+    driven: f64,
+    /// How it ended.
+    end: GpEnd,
+}
+
+/// Why a GP-driven recovery stopped.
+enum GpEnd {
+    /// The goal was reached or the commands settled: hand back (what happened).
+    HandBack(String),
+    /// The regressor could not go on (why).
+    Unsure(String),
+    /// `max_steps` passed.
+    OutOfSteps,
+}
+
 impl NavGpRecovery {
     /// Name in reports.
     pub const NAME: &'static str = "nav_gp";
@@ -201,7 +223,7 @@ impl NavGpRecovery {
             for (f, c) in d.features.iter().zip(&d.commands).step_by(stride.max(1)) {
                 if f.len() >= take {
                     x.push(f[f.len() - take..].to_vec());
-                    y.push(c.to_vec());
+                    y.push(vec![c.v, c.w]);
                 }
             }
         }
@@ -283,10 +305,73 @@ impl NavGpRecovery {
         );
     }
 
-    fn ask(
+    /// Drive with the regressor's mean command while its variance stays below
+    /// `tau`, until the edge's goal is reached, the commands settle near zero,
+    /// or `max_steps` pass.
+    fn drive_gp<W: MobileBase>(
         &mut self,
-        world: &mut ScitosWorld,
-        human: &mut dyn Human<ScitosWorld>,
+        world: &mut W,
+        gp: &GpRegression<SquaredExponential>,
+        tau: f64,
+        place: &str,
+    ) -> GpDrive {
+        let p = self.params;
+        let edge = world.edge_index();
+        let mut run = GpDrive {
+            path: vec![world.position()],
+            driven: 0.0,
+            end: GpEnd::OutOfSteps,
+        };
+        let mut settled = 0;
+        for step in 0..p.max_steps {
+            let Some(f) = world.scan_window(p.window) else {
+                run.end = GpEnd::Unsure("no feature window".to_string());
+                break;
+            };
+            let Ok((mean, var)) = gp.predict_one(&f) else {
+                run.end = GpEnd::Unsure("prediction failed".to_string());
+                break;
+            };
+            if var >= tau {
+                run.end = GpEnd::Unsure(format!(
+                    "variance {var:.3} > τ = {tau:.3} after {step} steps"
+                ));
+                break;
+            }
+            let cmd = VelocityCommand::new(mean[0], mean[1]);
+            let before = world.position();
+            world.drive_command(cmd);
+            self.stats.gp_steps += 1;
+            let now = world.position();
+            run.driven += (now.0 - before.0).hypot(now.1 - before.1);
+            run.path.push(now);
+            if world.edge_index() != edge || world.route_finished() {
+                run.end = GpEnd::HandBack(format!(
+                    "GP reached the goal of {place} in {} steps",
+                    step + 1
+                ));
+                break;
+            }
+            settled = if cmd.v.abs() < 0.03 && cmd.w.abs() < 0.05 {
+                settled + 1
+            } else {
+                0
+            };
+            if settled >= p.settle_steps {
+                run.end = GpEnd::HandBack(format!(
+                    "GP settled after {} steps; navigation resumes",
+                    step + 1
+                ));
+                break;
+            }
+        }
+        run
+    }
+
+    fn ask<W: MobileBase>(
+        &mut self,
+        world: &mut W,
+        human: &mut dyn Human<W>,
         anomaly: &Anomaly,
         diagnosis: &Diagnosis,
         why: String,
@@ -296,7 +381,7 @@ impl NavGpRecovery {
             return Attempt::Escalate { reason: why };
         }
         self.stats.demonstrations_asked += 1;
-        let n_rays = world.n_rays();
+        let n_rays = world.scan_rays();
         match human.demonstrate(world, anomaly, diagnosis) {
             Some(demo) => {
                 let reached = demo.reached;
@@ -306,7 +391,7 @@ impl NavGpRecovery {
                         action: format!("demonstration not learned: {e}"),
                     };
                 }
-                world.resume();
+                world.hand_back();
                 if reached {
                     Attempt::Resolved {
                         action: format!("demonstration ({steps} steps; {why})"),
@@ -324,7 +409,7 @@ impl NavGpRecovery {
     }
 }
 
-impl RecoveryPolicy<ScitosWorld> for NavGpRecovery {
+impl<W: MobileBase> RecoveryPolicy<W> for NavGpRecovery {
     fn name(&self) -> &str {
         Self::NAME
     }
@@ -337,11 +422,10 @@ impl RecoveryPolicy<ScitosWorld> for NavGpRecovery {
         &mut self,
         anomaly: &Anomaly,
         diagnosis: &Diagnosis,
-        world: &mut ScitosWorld,
-        human: &mut dyn Human<ScitosWorld>,
+        world: &mut W,
+        human: &mut dyn Human<W>,
         _detector: &mut dyn Detector,
     ) -> Attempt {
-        let p = self.params;
         let place = diagnosis.label.clone();
         let Some((gp, tau)) = self
             .places
@@ -357,71 +441,27 @@ impl RecoveryPolicy<ScitosWorld> for NavGpRecovery {
             );
         };
         self.stats.recoveries += 1;
-        let leg = world.leg();
-        let (x0, y0, _) = world.true_pose();
-        let mut path = vec![(x0, y0)];
-        let mut driven = 0.0;
-        let mut settled = 0;
-        let mut result = None;
-        for step in 0..p.max_steps {
-            let Some(f) = world.features(p.window) else {
-                result = Some(Err("no feature window".to_string()));
-                break;
-            };
-            let Ok((mean, var)) = gp.predict_one(&f) else {
-                result = Some(Err("prediction failed".to_string()));
-                break;
-            };
-            if var >= tau {
-                result = Some(Err(format!(
-                    "variance {var:.3} > τ = {tau:.3} after {step} steps"
-                )));
-                break;
-            }
-            let (v, w) = (mean[0], mean[1]);
-            let before = world.true_pose();
-            world.drive(v, w, Driver::Recovery);
-            self.stats.gp_steps += 1;
-            let now = world.true_pose();
-            driven += (now.0 - before.0).hypot(now.1 - before.1);
-            path.push((now.0, now.1));
-            if world.leg() != leg || world.finished() {
-                result = Some(Ok(format!(
-                    "GP reached the goal of {place} in {} steps",
-                    step + 1
-                )));
-                break;
-            }
-            settled = if v.abs() < 0.03 && w.abs() < 0.05 {
-                settled + 1
-            } else {
-                0
-            };
-            if settled >= p.settle_steps {
-                result = Some(Ok(format!(
-                    "GP settled after {} steps; navigation resumes",
-                    step + 1
-                )));
-                break;
-            }
-        }
-        self.stats.recovered_paths.push((place.clone(), path));
-        match result {
-            Some(Ok(action)) => {
-                world.resume();
+        let run = self.drive_gp(world, &gp, tau, &place);
+        self.stats.recovered_paths.push((place, run.path));
+        match run.end {
+            GpEnd::HandBack(action) => {
+                world.hand_back();
                 Attempt::Resolved { action }
             }
-            Some(Err(why)) if driven >= p.min_progress => {
-                world.resume();
+            GpEnd::Unsure(why) if run.driven >= self.params.min_progress => {
+                world.hand_back();
                 Attempt::Resolved {
-                    action: format!("GP drove {driven:.2} m, then {why}; navigation resumes"),
+                    action: format!(
+                        "GP drove {:.2} m, then {why}; navigation resumes",
+                        run.driven
+                    ),
                 }
             }
-            Some(Err(why)) => self.ask(world, human, anomaly, diagnosis, why),
-            None => {
-                world.resume();
+            GpEnd::Unsure(why) => self.ask(world, human, anomaly, diagnosis, why),
+            GpEnd::OutOfSteps => {
+                world.hand_back();
                 Attempt::Failed {
-                    action: format!("GP drove {} steps without finishing", p.max_steps),
+                    action: format!("GP drove {} steps without finishing", self.params.max_steps),
                 }
             }
         }

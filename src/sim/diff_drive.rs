@@ -17,6 +17,20 @@ use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
+/// Invalid parameters of a differential-drive base.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DiffDriveError {
+    /// A limit or the radius is NaN or infinite.
+    #[error("diff-drive parameters must be finite")]
+    NonFinite,
+    /// The velocity range does not contain 0.
+    #[error("v_range must satisfy min ≤ 0 < max, got {0:?}")]
+    VelocityRange([f64; 2]),
+    /// A limit or the radius is not positive.
+    #[error("w_max, a_v, a_w and radius must be positive")]
+    NonPositive,
+}
+
 /// Limits and size of a differential-drive base.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DiffDriveParams {
@@ -34,7 +48,7 @@ pub struct DiffDriveParams {
 
 impl DiffDriveParams {
     /// Check the values: finite, `v_range[0] ≤ 0 ≤ v_range[1]`, positive limits and radius.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), DiffDriveError> {
         let all = [
             self.v_range[0],
             self.v_range[1],
@@ -44,16 +58,13 @@ impl DiffDriveParams {
             self.radius,
         ];
         if all.iter().any(|v| !v.is_finite()) {
-            return Err("diff-drive parameters must be finite".into());
+            return Err(DiffDriveError::NonFinite);
         }
         if !(self.v_range[0] <= 0.0 && self.v_range[1] > 0.0) {
-            return Err(format!(
-                "v_range must satisfy min ≤ 0 < max, got {:?}",
-                self.v_range
-            ));
+            return Err(DiffDriveError::VelocityRange(self.v_range));
         }
         if self.w_max <= 0.0 || self.a_v <= 0.0 || self.a_w <= 0.0 || self.radius <= 0.0 {
-            return Err("w_max, a_v, a_w and radius must be positive".into());
+            return Err(DiffDriveError::NonPositive);
         }
         Ok(())
     }
@@ -192,7 +203,12 @@ pub struct DiffDrive {
 
 impl DiffDrive {
     /// A base at rest at `(x, y, θ)`.
-    pub fn new(params: DiffDriveParams, x: f64, y: f64, theta: f64) -> Result<Self, String> {
+    pub fn new(
+        params: DiffDriveParams,
+        x: f64,
+        y: f64,
+        theta: f64,
+    ) -> Result<Self, DiffDriveError> {
         params.check()?;
         Ok(Self {
             params,

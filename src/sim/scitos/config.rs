@@ -110,8 +110,8 @@ impl NavEnv {
         base: ScitosBase,
         mut cfg: ScitosConfig,
     ) -> Result<Self, ScitosError> {
-        cfg.laser.check().map_err(ScitosError::Config)?;
-        cfg.dwa.check().map_err(ScitosError::Config)?;
+        cfg.laser.check()?;
+        cfg.dwa.check()?;
         if !(cfg.dt > 0.0 && cfg.persistence >= 1 && cfg.feature_history >= 1) {
             return Err(ScitosError::Config(
                 "dt > 0, persistence ≥ 1 and feature_history ≥ 1 required".into(),
@@ -184,20 +184,4 @@ pub enum NavMode {
     External,
     /// Route finished or timed out.
     Done,
-}
-
-/// A teleoperated demonstration: the robot's features before each command and
-/// the command, with the true path (for figures).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct NavDemonstration {
-    /// Edge (skill) it was given on.
-    pub skill: String,
-    /// Stacked virtual-scan window before each command (oldest scan first).
-    pub features: Vec<Vec<f64>>,
-    /// Commands `(v, ω)`.
-    pub commands: Vec<[f64; 2]>,
-    /// True positions along the demonstration.
-    pub path: Vec<(f64, f64)>,
-    /// Whether the demonstration reached the edge's goal.
-    pub reached: bool,
 }

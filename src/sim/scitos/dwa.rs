@@ -19,6 +19,7 @@
 //!   occdist_scale · (highest cost along the trajectory)`.
 
 use super::super::diff_drive::{integrate_pose, DiffDriveParams};
+use super::ScitosError;
 use crate::nav::costmap::{Costmap, INSCRIBED, NO_INFORMATION};
 use serde::{Deserialize, Serialize};
 
@@ -74,12 +75,14 @@ impl Default for DwaParams {
 
 impl DwaParams {
     /// Validate.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), ScitosError> {
         if !(self.sim_time > 0.0 && self.sim_dt > 0.0 && self.control_period > 0.0) {
-            return Err("DWA times must be positive".into());
+            return Err(ScitosError::Config("DWA times must be positive".into()));
         }
         if self.vx_samples < 2 || self.vth_samples < 2 {
-            return Err("DWA needs at least 2 samples per velocity".into());
+            return Err(ScitosError::Config(
+                "DWA needs at least 2 samples per velocity".into(),
+            ));
         }
         Ok(())
     }

@@ -12,6 +12,7 @@
 //!
 //! Ranges beyond `max_range` are "no return" (`None`).
 
+use super::ScitosError;
 use crate::nav::{cast_ray, OccupancyGrid};
 use rand::rngs::StdRng;
 use rand::RngExt;
@@ -51,15 +52,20 @@ impl Default for LaserParams {
 
 impl LaserParams {
     /// Validate.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), ScitosError> {
         if !(self.fov > 0.0 && self.fov <= std::f64::consts::TAU) {
-            return Err(format!("laser fov {} must be in (0, 2π]", self.fov));
+            return Err(ScitosError::Config(format!(
+                "laser fov {} must be in (0, 2π]",
+                self.fov
+            )));
         }
         if self.n_beams < 2 {
-            return Err("laser needs at least 2 beams".into());
+            return Err(ScitosError::Config("laser needs at least 2 beams".into()));
         }
         if !(self.max_range > 0.0 && self.range_noise >= 0.0 && self.beam_width >= 0.0) {
-            return Err("laser max_range > 0, range_noise ≥ 0, beam_width ≥ 0".into());
+            return Err(ScitosError::Config(
+                "laser max_range > 0, range_noise ≥ 0, beam_width ≥ 0".into(),
+            ));
         }
         Ok(())
     }

@@ -14,7 +14,8 @@
 //!   IEEE RAM 1997) with `base_local_planner`'s trajectory scoring;
 //! * [`world`] — [`ScitosWorld`]: base + laser + local (rolling, laser-marked) and
 //!   global (static) costmaps + planners + `move_base`'s recovery behaviours,
-//!   driving a route of topological edges; it is an [`anomaly::World`](crate::anomaly::World);
+//!   driving a route of topological edges; it is an [`anomaly::World`](crate::anomaly::World)
+//!   and the [`MobileBase`](crate::recovery::nav_gp::MobileBase) the GP recovery drives;
 //! * [`operator`] — the simulated human operator ([`ScitosOperator`], an
 //!   [`anomaly::Human`](crate::anomaly::Human)) and its privileged teleoperation
 //!   controller.
@@ -24,9 +25,7 @@
 
 pub mod config;
 pub mod dwa;
-pub mod experiment;
 pub mod laser;
-pub mod online;
 pub mod operator;
 pub mod planner;
 pub mod world;
@@ -35,7 +34,7 @@ pub use dwa::{Dwa, DwaParams, DwaResult};
 pub use laser::{FrontLaser, LaserParams};
 pub use operator::{OperatorParams, ScitosOperator};
 pub use planner::plan_path;
-pub use world::{Driver, NavDemonstration, NavEnv, NavMode, ScitosConfig, ScitosWorld, TracePoint};
+pub use world::{Driver, NavEnv, NavMode, ScitosConfig, ScitosWorld, TracePoint};
 
 use super::diff_drive::DiffDriveParams;
 use crate::robot::RobotModel;
@@ -59,6 +58,9 @@ pub enum ScitosError {
     /// A map or topological map problem.
     #[error(transparent)]
     Nav(#[from] crate::nav::NavError),
+    /// Invalid base parameters.
+    #[error(transparent)]
+    DiffDrive(#[from] crate::sim::diff_drive::DiffDriveError),
     /// Invalid configuration.
     #[error("invalid configuration: {0}")]
     Config(String),
@@ -165,7 +167,7 @@ impl ScitosBase {
             a_w: limits.acc_lim_th,
             radius: footprint,
         };
-        drive.check().map_err(ScitosError::Config)?;
+        drive.check()?;
         Ok(Self {
             drive,
             wheel_radius,

@@ -11,10 +11,11 @@
 //!   delay before the first command and Ornstein–Uhlenbeck noise on the commands.
 
 use super::planner::plan_path;
-use super::world::{Driver, NavDemonstration, ScitosWorld};
+use super::world::{Driver, ScitosWorld};
 use crate::anomaly::{Anomaly, Diagnosis, Human};
 use crate::nav::costmap::Costmap;
 use crate::nav::InflationParams;
+use crate::recovery::nav_gp::{NavDemonstration, VelocityCommand};
 use crate::sim::diff_drive::wrap_angle;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -205,12 +206,12 @@ impl ScitosOperator {
             );
             nv = 0.8 * nv + p.teleop_noise.0 * a;
             nw = 0.8 * nw + p.teleop_noise.1 * b;
-            let cmd = [if v > 0.0 { (v + nv).max(0.0) } else { v }, w + nw];
+            let cmd = VelocityCommand::new(if v > 0.0 { (v + nv).max(0.0) } else { v }, w + nw);
             if let Some(f) = world.features(hist) {
                 demo.features.push(f);
                 demo.commands.push(cmd);
             }
-            world.drive(cmd[0], cmd[1], Driver::Teleop)?;
+            world.drive(cmd.v, cmd.w, Driver::Teleop)?;
             let (x, y, _) = world.true_pose();
             demo.path.push((x, y));
             if world.leg() != leg || world.finished() {

@@ -34,13 +34,14 @@ use super::ScitosError;
 use crate::anomaly::{Sample, World};
 use crate::nav::costmap::Costmap;
 use crate::nav::map::OccupancyGrid;
+use crate::recovery::nav_gp::{MobileBase, NavDemonstration, VelocityCommand};
 use crate::sim::diff_drive::{wrap_angle, DiffDrive};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use std::collections::VecDeque;
 
-pub use super::config::{Driver, NavDemonstration, NavEnv, NavMode, ScitosConfig, TracePoint};
+pub use super::config::{Driver, NavEnv, NavMode, ScitosConfig, TracePoint};
 
 /// The simulated Scitos world.
 #[derive(Debug, Clone)]
@@ -102,7 +103,7 @@ impl ScitosWorld {
         let x = start.x + nrm(sp, &mut rng);
         let y = start.y + nrm(sp, &mut rng);
         let th = start.yaw + nrm(sa, &mut rng);
-        let mut base = DiffDrive::new(env.base.drive, x, y, th).map_err(ScitosError::Config)?;
+        let mut base = DiffDrive::new(env.base.drive, x, y, th)?;
         base.noise = env.cfg.odometry_noise;
         let cfg = env.cfg;
         let local = Costmap::from_grid(
@@ -493,5 +494,36 @@ impl World for ScitosWorld {
 
     fn succeeded(&self) -> bool {
         self.succeeded
+    }
+}
+
+impl MobileBase for ScitosWorld {
+    fn scan_rays(&self) -> usize {
+        self.n_rays()
+    }
+
+    fn scan_window(&self, window: usize) -> Option<Vec<f64>> {
+        self.features(window)
+    }
+
+    fn drive_command(&mut self, cmd: VelocityCommand) {
+        self.drive(cmd.v, cmd.w, Driver::Recovery);
+    }
+
+    fn hand_back(&mut self) {
+        self.resume();
+    }
+
+    fn position(&self) -> (f64, f64) {
+        let (x, y, _) = self.true_pose();
+        (x, y)
+    }
+
+    fn edge_index(&self) -> usize {
+        self.leg()
+    }
+
+    fn route_finished(&self) -> bool {
+        self.finished()
     }
 }

@@ -2,9 +2,9 @@
 //! the paper's Tables I–III, the velocity histograms of Fig. 10, test paths and
 //! the target checks.
 
-use super::dagger::TrainStats;
-use super::episode::EndReason;
-use super::experiment::Ms2lParams;
+use super::params::Ms2lParams;
+use crate::ms2l::dagger::TrainStats;
+use crate::ms2l::episode::EndReason;
 use crate::sim::ms2l::WorldKind;
 use serde::{Deserialize, Serialize};
 

@@ -23,7 +23,7 @@
 //!
 //! Used only to label the pre-training iteration and as the baseline.
 
-use super::{invalid, Command, Ms2lError};
+use super::{invalid, Command, Ms2lSimError};
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
@@ -39,7 +39,7 @@ pub struct Route {
 
 impl Route {
     /// A closed route through `points` (≥ 2 distinct points).
-    pub fn new(points: Vec<[f64; 2]>) -> Result<Self, Ms2lError> {
+    pub fn new(points: Vec<[f64; 2]>) -> Result<Self, Ms2lSimError> {
         if points.len() < 2 {
             return Err(invalid("route", points.len() as f64, "≥ 2 points"));
         }
@@ -157,7 +157,7 @@ impl Default for HumanParams {
 
 impl HumanParams {
     /// Check the values.
-    pub fn check(&self) -> Result<(), Ms2lError> {
+    pub fn check(&self) -> Result<(), Ms2lSimError> {
         for (n, v) in [
             ("human.lookahead", self.lookahead),
             ("human.k_w", self.k_w),
@@ -196,7 +196,7 @@ pub struct HumanPolicy {
 
 impl HumanPolicy {
     /// A human that follows `route`.
-    pub fn new(params: HumanParams, route: Route) -> Result<Self, Ms2lError> {
+    pub fn new(params: HumanParams, route: Route) -> Result<Self, Ms2lSimError> {
         params.check()?;
         Ok(Self {
             params,

@@ -2,7 +2,7 @@
 //! angular velocities per iteration (the paper's Fig. 10), and the path of the
 //! first test run of each policy on the training world's map.
 
-use super::experiment::{IterationReport, PathReport};
+use super::report::{IterationReport, PathReport};
 use crate::plot::{PlotError, PALETTE};
 use crate::sim::ms2l::WorldMaps;
 use plotters::prelude::*;

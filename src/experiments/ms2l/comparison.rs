@@ -1,0 +1,118 @@
+//! The comparison (Table III): the sensor policy, the human and the final
+//! learned policy, `test_runs` test runs each in each of the three worlds, and
+//! the target checks.
+
+use super::iterations::Models;
+use super::params::Ms2lParams;
+use super::report::{ComparisonReport, IterationReport, PathReport, Targets};
+use super::runs::{mean, test_runs};
+use crate::ms2l::episode::Driver;
+use crate::ms2l::{Ms2lError, SensorPolicy};
+use crate::sim::ms2l::{HumanPolicy, Ms2lWorld, Route, WorldKind};
+
+/// The policies compared, in the table's order.
+const POLICIES: [&str; 3] = ["sensor", "human", "learned"];
+
+/// The test runs of `policy` in world `w` (route `wroute`): its row, and the
+/// first run's path when `w` is the training world.
+fn compare_one(
+    (w, wroute): (&Ms2lWorld, &Route),
+    policy: &str,
+    (pi_p, pi_r): &Models,
+    sensor: &SensorPolicy,
+    p: &Ms2lParams,
+    training: WorldKind,
+) -> Result<(ComparisonReport, Option<PathReport>), Ms2lError> {
+    let wk = w.kind;
+    let mut make = || -> Result<Driver<'_>, Ms2lError> {
+        Ok(match policy {
+            "sensor" => Driver::Sensor(SensorPolicy::new(p.sensor)?),
+            "human" => Driver::Human(HumanPolicy::new(p.human, wroute.clone())?),
+            _ => Driver::Learned {
+                pi_p,
+                pi_r,
+                beta: p.beta,
+            },
+        })
+    };
+    let runs = test_runs(w, &mut make, sensor, p)?;
+    let distances: Vec<f64> = runs.iter().map(|r| r.distance).collect();
+    let times: Vec<f64> = runs.iter().map(|r| r.time).collect();
+    let row = ComparisonReport {
+        world: wk,
+        policy: policy.into(),
+        mean_distance: mean(&distances),
+        mean_time: mean(&times),
+        distances,
+        times,
+        ends: runs.iter().map(|r| r.end).collect(),
+    };
+    let path = runs.first().filter(|_| wk == training).map(|r| PathReport {
+        policy: policy.into(),
+        world: wk,
+        points: r.path.iter().step_by(5).copied().collect(),
+        end: r.end,
+    });
+    Ok((row, path))
+}
+
+/// Every policy in every world; `log` receives one line per row.
+pub fn compare_policies(
+    training: WorldKind,
+    models: &Models,
+    sensor: &SensorPolicy,
+    p: &Ms2lParams,
+    log: &mut dyn FnMut(&str),
+) -> Result<(Vec<ComparisonReport>, Vec<PathReport>), Ms2lError> {
+    let mut comparison = Vec::new();
+    let mut paths = Vec::new();
+    for wk in WorldKind::ALL {
+        let w = Ms2lWorld::new(wk);
+        let wroute = Route::new(w.maps.route.clone())?;
+        for policy in POLICIES {
+            let (row, path) = compare_one((&w, &wroute), policy, models, sensor, p, training)?;
+            log(&format!(
+                "{} {}: mean distance {:.1} m, mean time {:.1} s, runs {:?}",
+                wk.name(),
+                policy,
+                row.mean_distance,
+                row.mean_time,
+                row.distances
+                    .iter()
+                    .map(|d| (d * 10.0).round() / 10.0)
+                    .collect::<Vec<_>>()
+            ));
+            comparison.push(row);
+            paths.extend(path);
+        }
+    }
+    Ok((comparison, paths))
+}
+
+/// The target checks: learned over sensor in the hallway, learned over human
+/// in the noisy hallway, and the largest self-supervised recorded ratio.
+pub fn targets(comparison: &[ComparisonReport], iterations: &[IterationReport]) -> Targets {
+    let dist = |wk: WorldKind, pol: &str| {
+        comparison
+            .iter()
+            .find(|c| c.world == wk && c.policy == pol)
+            .map(|c| c.mean_distance)
+            .unwrap_or(0.0)
+    };
+    let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { f64::INFINITY };
+    Targets {
+        hallway_learned_over_sensor: ratio(
+            dist(WorldKind::Hallway, "learned"),
+            dist(WorldKind::Hallway, "sensor"),
+        ),
+        noisy_learned_over_human: ratio(
+            dist(WorldKind::HallwayNoise, "learned"),
+            dist(WorldKind::HallwayNoise, "human"),
+        ),
+        max_recorded_ratio: iterations
+            .iter()
+            .skip(1)
+            .map(|r| r.ratio)
+            .fold(0.0, f64::max),
+    }
+}

@@ -1,0 +1,100 @@
+//! The hyper-parameters of an MS2L experiment.
+
+use crate::ms2l::net::NetParams;
+use crate::ms2l::{invalid, Ms2lError, SensorPolicyParams};
+use crate::sim::ms2l::HumanParams;
+use serde::{Deserialize, Serialize};
+
+/// Hyper-parameters of an MS2L experiment (defaults: the paper's).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Ms2lParams {
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// DAgger iterations (1 human pre-training + the rest self-supervised).
+    pub iterations: usize,
+    /// Length of each collection run, s.
+    pub iteration_seconds: f64,
+    /// Length of each test run, s.
+    pub test_seconds: f64,
+    /// Test runs per policy and world.
+    pub test_runs: usize,
+    /// Weight γ of the human term in Eq. 3.
+    pub gamma: f64,
+    /// Error threshold τ of Eq. 4.
+    pub tau: f64,
+    /// Recording threshold β.
+    pub beta: f64,
+    /// β values of the ablation.
+    pub ablation_betas: Vec<f64>,
+    /// The ablation starts from the models after this iteration.
+    pub ablation_after: usize,
+    /// Networks.
+    pub net: NetParams,
+    /// Algorithm 1.
+    pub sensor: SensorPolicyParams,
+    /// The human.
+    pub human: HumanParams,
+    /// Histogram bins.
+    pub bins: usize,
+}
+
+impl Default for Ms2lParams {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            iterations: 5,
+            iteration_seconds: 250.0,
+            test_seconds: 250.0,
+            test_runs: 3,
+            gamma: 0.8,
+            tau: 0.00025,
+            beta: 0.99,
+            ablation_betas: vec![0.99, 0.5, 0.1],
+            ablation_after: 3,
+            net: NetParams::default(),
+            sensor: SensorPolicyParams::default(),
+            human: HumanParams::default(),
+            bins: 20,
+        }
+    }
+}
+
+impl Ms2lParams {
+    /// Check the values.
+    pub fn check(&self) -> Result<(), Ms2lError> {
+        if self.iterations == 0 {
+            return Err(invalid("iterations", 0.0, "≥ 1"));
+        }
+        for (n, v) in [
+            ("iteration_seconds", self.iteration_seconds),
+            ("test_seconds", self.test_seconds),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(invalid(n, v, "a positive duration"));
+            }
+        }
+        if self.test_runs == 0 {
+            return Err(invalid("test_runs", 0.0, "≥ 1"));
+        }
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return Err(invalid("gamma", self.gamma, "in [0, 1]"));
+        }
+        if !(self.tau >= 0.0 && self.tau.is_finite()) {
+            return Err(invalid("tau", self.tau, "≥ 0"));
+        }
+        for &b in std::iter::once(&self.beta).chain(&self.ablation_betas) {
+            if !(0.0..=1.0).contains(&b) {
+                return Err(invalid("beta", b, "in [0, 1]"));
+            }
+        }
+        if self.ablation_after == 0 {
+            return Err(invalid("ablation_after", 0.0, "≥ 1"));
+        }
+        if self.bins == 0 {
+            return Err(invalid("bins", 0.0, "≥ 1"));
+        }
+        self.net.check()?;
+        self.sensor.check()?;
+        Ok(self.human.check()?)
+    }
+}

@@ -1,0 +1,205 @@
+//! Stage 4: demonstrations from the training failure states, the GP regressor
+//! fitted on them, and the recovery of every test failure (the recovery curve
+//! and the nominal-stack baseline).
+
+use super::report::RecoveryPoint;
+use super::runs::RunRecord;
+use super::NavExperimentError;
+use crate::anomaly::{Anomaly, AnomalySource, Detector, Observation, Supervisor, World};
+use crate::recovery::nav_gp::{
+    place_of, NavDemonstration, NavGpParams, NavGpRecovery, PlaceDiagnoser,
+};
+use crate::sim::scitos::{Driver, OperatorParams, ScitosOperator, ScitosWorld};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// The operator's teleoperated demonstrations from the failure states of (at
+/// most `max_demos` of) the training failure runs.
+pub fn demonstrate(train_fail: &[&RunRecord], max_demos: usize) -> Vec<NavDemonstration> {
+    train_fail
+        .par_iter()
+        .take(max_demos)
+        .filter_map(|r| {
+            let mut w = r.snapshot.clone()?;
+            let mut op = ScitosOperator::new(OperatorParams::default(), r.seed ^ 0xde30);
+            op.teleoperate(&mut w)
+        })
+        .collect()
+}
+
+/// A recovery policy fitted on demonstrations, with what the report shows of
+/// its regressor.
+#[derive(Debug, Clone)]
+pub struct FittedRecovery {
+    /// The policy (asking disabled), holding the regressor of the place.
+    pub policy: NavGpRecovery,
+    /// Fit time (with ML-II), s.
+    pub fit_seconds: f64,
+    /// Training samples of the regressor.
+    pub training_points: usize,
+    /// Fitted length-scale.
+    pub length_scale: f64,
+    /// Fitted noise σ (normalised).
+    pub noise_std: f64,
+    /// Variance threshold in force.
+    pub tau: f64,
+}
+
+/// Fit the GP recovery of the demonstrations' place (non-empty `demos`), with
+/// demonstrations on request disabled.
+pub fn train_regressor(
+    demos: &[NavDemonstration],
+    window: usize,
+    n_rays: usize,
+) -> Result<FittedRecovery, NavExperimentError> {
+    let mut policy = NavGpRecovery::new(NavGpParams {
+        window,
+        ask_human: false,
+        ..NavGpParams::default()
+    });
+    let t0 = Instant::now();
+    let (gp, tau) = policy
+        .fit_demonstrations(demos, n_rays)
+        .map_err(NavExperimentError::Recovery)?;
+    let fit_seconds = t0.elapsed().as_secs_f64();
+    let training_points = gp.n_train();
+    let (length_scale, noise_std) = (gp.kernel().length_scale, gp.noise_std());
+    let place = demos
+        .first()
+        .map(|d| place_of(&d.skill))
+        .unwrap_or_default();
+    policy.set_place(&place, demos.to_vec(), gp, tau);
+    Ok(FittedRecovery {
+        policy,
+        fit_seconds,
+        training_points,
+        length_scale,
+        noise_std,
+        tau,
+    })
+}
+
+/// A detector that never fires (the operator signals every failure).
+struct OperatorOnly;
+
+impl Detector for OperatorOnly {
+    fn observe(&mut self, _obs: Observation<'_>) -> Option<Anomaly> {
+        None
+    }
+    fn reset(&mut self) {}
+}
+
+/// The operator's anomaly at a recorded failure.
+fn noticed_anomaly(world: &ScitosWorld) -> Anomaly {
+    Anomaly {
+        time: world.time(),
+        skill: world.skill(),
+        skill_time: world.leg_time(),
+        score: 0.0,
+        threshold: 0.0,
+        margin: 0.0,
+        columns: Vec::new(),
+        window: Vec::new(),
+        source: AnomalySource::Human,
+    }
+}
+
+/// Recover one test failure from its failure state with `policy` through the
+/// [`Supervisor`] (demonstrations disabled), then let the stack finish the
+/// route: whether the goal was reached, and the path the recovery drove.
+/// `None` for a run without a failure state.
+pub fn recover_failure(policy: &NavGpRecovery, run: &RunRecord) -> Option<(bool, Vec<(f64, f64)>)> {
+    let mut world = run.snapshot.clone()?;
+    let start = world.trace.len();
+    let mut op = ScitosOperator::new(
+        OperatorParams {
+            allow_demonstrations: false,
+            ..OperatorParams::default()
+        },
+        run.seed ^ 0xe7a1,
+    );
+    let mut sup: Supervisor<'_, ScitosWorld> =
+        Supervisor::new(Box::new(OperatorOnly), Box::new(PlaceDiagnoser))
+            .with_policy(Box::new(policy.clone()))
+            .max_attempts(3);
+    let outcome = sup.handle(noticed_anomaly(&world), &mut world, &mut op);
+    let ok = outcome.resolved && {
+        let rep = sup.run(&mut world, &mut op);
+        rep.succeeded || (world.succeeded() && !rep.aborted)
+    };
+    let path = world.trace[start..]
+        .iter()
+        .filter(|t| t.driver == Driver::Recovery)
+        .map(|t| (t.x, t.y))
+        .collect();
+    Some((ok, path))
+}
+
+/// One point of the recovery curve, and the recovered paths: the first `m`
+/// demonstrations' regressor recovering every test failure.
+pub fn evaluate_recovery(
+    demos: &[NavDemonstration],
+    m: usize,
+    test_fail: &[&RunRecord],
+    window: usize,
+    n_rays: usize,
+) -> Result<(RecoveryPoint, Vec<Vec<(f64, f64)>>), NavExperimentError> {
+    let fitted = train_regressor(&demos[..m], window, n_rays)?;
+    let results: Vec<(bool, Vec<(f64, f64)>)> = test_fail
+        .par_iter()
+        .filter_map(|r| recover_failure(&fitted.policy, r))
+        .collect();
+    let successes = results.iter().filter(|r| r.0).count();
+    let point = RecoveryPoint {
+        demonstrations: m,
+        training_points: fitted.training_points,
+        successes,
+        runs: test_fail.len(),
+        success: successes as f64 / test_fail.len().max(1) as f64,
+        fit_seconds: fitted.fit_seconds,
+        length_scale: fitted.length_scale,
+        noise_std: fitted.noise_std,
+        tau: fitted.tau,
+    };
+    Ok((point, results.into_iter().map(|r| r.1).collect()))
+}
+
+/// The recovery curve over `sizes` (sizes of 0 or above the demonstrations
+/// available are skipped), with the recovered paths of the largest model.
+pub fn recovery_curve(
+    demos: &[NavDemonstration],
+    test_fail: &[&RunRecord],
+    sizes: &[usize],
+    window: usize,
+    n_rays: usize,
+) -> Result<(Vec<RecoveryPoint>, Vec<Vec<(f64, f64)>>), NavExperimentError> {
+    let largest = sizes.iter().filter(|&&k| k <= demos.len()).max();
+    let mut curve = Vec::new();
+    let mut recovered_paths = Vec::new();
+    for &m in sizes {
+        if m > demos.len() || m == 0 {
+            continue;
+        }
+        let (point, paths) = evaluate_recovery(demos, m, test_fail, window, n_rays)?;
+        if Some(&m) == largest {
+            recovered_paths = paths;
+        }
+        curve.push(point);
+    }
+    Ok((curve, recovered_paths))
+}
+
+/// The baseline: the share of test failures the nominal stack, left alone
+/// from the failure state, still completes.
+pub fn baseline_success(test_fail: &[&RunRecord]) -> f64 {
+    let ok = test_fail
+        .par_iter()
+        .filter(|r| {
+            r.snapshot.clone().is_some_and(|mut w| {
+                while w.step().is_some() {}
+                w.succeeded()
+            })
+        })
+        .count();
+    ok as f64 / test_fail.len().max(1) as f64
+}

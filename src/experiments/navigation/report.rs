@@ -1,0 +1,149 @@
+//! Stage 5: the typed reports of the navigation experiments (`report.json`
+//! of `spair navigate experiment`, `run.json` of `spair navigate run`).
+
+use super::config::{ExperimentConfig, Scenario};
+use serde::{Deserialize, Serialize};
+
+/// Failure frequency of one direction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Frequency {
+    /// Edge `a->b`.
+    pub edge: String,
+    /// Runs.
+    pub runs: usize,
+    /// Runs the operator signalled as failed.
+    pub failures: usize,
+}
+
+/// One point of the detection curve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DetectionPoint {
+    /// Failure observations learned.
+    pub train_failures: usize,
+    /// Positive / negative windows.
+    pub positives: usize,
+    /// Negative windows.
+    pub negatives: usize,
+    /// True positives (failure runs detected before the operator's signal).
+    pub tp: usize,
+    /// False alarms.
+    pub fp: usize,
+    /// Missed failure runs.
+    pub missed: usize,
+    /// tp / failure runs.
+    pub sensitivity: f64,
+    /// tp / (tp + fp) (1 when no alarm at all and no failure).
+    pub precision: f64,
+    /// Mean lead of the detection over the operator's signal, s.
+    pub mean_lead: f64,
+    /// Classifier fit time, s.
+    pub fit_seconds: f64,
+}
+
+/// One point of the recovery curve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecoveryPoint {
+    /// Demonstrations used.
+    pub demonstrations: usize,
+    /// Training samples of the regressor.
+    pub training_points: usize,
+    /// Successful recoveries.
+    pub successes: usize,
+    /// Test failures.
+    pub runs: usize,
+    /// successes / runs.
+    pub success: f64,
+    /// Regressor fit time (with ML-II), s.
+    pub fit_seconds: f64,
+    /// Fitted length-scale.
+    pub length_scale: f64,
+    /// Fitted noise σ (normalised).
+    pub noise_std: f64,
+    /// Variance threshold in force.
+    pub tau: f64,
+}
+
+/// Everything measured for one pair.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PairReport {
+    /// Pair `a-b`.
+    pub pair: String,
+    /// Scan window.
+    pub window: usize,
+    /// Failure frequency per direction over all runs drawn (training and test).
+    pub frequency: Vec<Frequency>,
+    /// Training failures available.
+    pub train_failures: usize,
+    /// Test failure runs / test runs without failure.
+    pub test_failures: usize,
+    /// Test runs without a failure (false alarms are counted on them too).
+    pub test_nominal: usize,
+    /// Detection curve.
+    pub detection: Vec<DetectionPoint>,
+    /// Demonstrations that reached the goal / given.
+    pub demonstrations_reached: usize,
+    /// Demonstrations given.
+    pub demonstrations_given: usize,
+    /// Recovery curve.
+    pub recovery: Vec<RecoveryPoint>,
+    /// Nominal stack alone from the failure states: successes / runs.
+    pub baseline_success: Option<f64>,
+    /// Demonstrated paths (for figures).
+    #[serde(skip)]
+    pub demo_paths: Vec<Vec<(f64, f64)>>,
+    /// GP-driven paths of the largest model (for figures).
+    #[serde(skip)]
+    pub recovered_paths: Vec<Vec<(f64, f64)>>,
+    /// Nominal paths of the test failures up to the signal.
+    #[serde(skip)]
+    pub failure_paths: Vec<Vec<(f64, f64)>>,
+}
+
+/// One lap of [`learn_online`](super::online::learn_online).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LapReport {
+    /// Lap number.
+    pub lap: usize,
+    /// Route completed.
+    pub succeeded: bool,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Anomalies handled.
+    pub anomalies: usize,
+    /// Failures the operator had to signal.
+    pub noticed_by_operator: usize,
+    /// Robot detections the operator confirmed.
+    pub detected_confirmed: usize,
+    /// Robot detections the operator rejected.
+    pub detected_rejected: usize,
+    /// Demonstrations given.
+    pub demonstrations: usize,
+    /// Anomalies resolved by the learned GP commands.
+    pub gp_recoveries: usize,
+}
+
+/// `report.json` of the detection and recovery experiments.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ExperimentReport {
+    /// The configuration.
+    pub config: ExperimentConfig,
+    /// One report per waypoint pair.
+    pub pairs: Vec<PairReport>,
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Wall-clock time of the whole experiment, s.
+    pub wall_seconds: f64,
+}
+
+/// `run.json` of online learning on a route.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RouteReport {
+    /// One report per lap.
+    pub laps: Vec<LapReport>,
+    /// The route (waypoint names).
+    pub route: Vec<String>,
+    /// Seed.
+    pub seed: u64,
+    /// Scan window of the detector and the regressor.
+    pub window: usize,
+}

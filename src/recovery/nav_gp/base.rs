@@ -1,0 +1,66 @@
+//! What the navigation recovery needs of a robot ([`MobileBase`]), and the data
+//! that crosses that interface: the velocity command and the teleoperated
+//! demonstration.
+
+use crate::anomaly::World;
+use serde::{Deserialize, Serialize};
+
+/// A velocity command of a differential-drive base (a ROS `Twist` in the plane).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct VelocityCommand {
+    /// Linear velocity, m/s.
+    pub v: f64,
+    /// Angular velocity, rad/s.
+    pub w: f64,
+}
+
+impl VelocityCommand {
+    /// A command `(v, ω)`.
+    pub fn new(v: f64, w: f64) -> Self {
+        Self { v, w }
+    }
+}
+
+/// A teleoperated demonstration: the robot's scan window before each command
+/// and the command, with the path driven (for figures).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NavDemonstration {
+    /// Edge (skill) it was given on.
+    pub skill: String,
+    /// Stacked virtual-scan window before each command (oldest scan first).
+    pub features: Vec<Vec<f64>>,
+    /// The commands.
+    pub commands: Vec<VelocityCommand>,
+    /// Positions along the demonstration.
+    pub path: Vec<(f64, f64)>,
+    /// Whether the demonstration reached the edge's goal.
+    pub reached: bool,
+}
+
+/// The capability the GP recovery drives: a mobile base following a route of
+/// topological edges whose navigation stack can be overridden step by step.
+/// A simulated world (`sim::scitos::ScitosWorld`) or a real robot implements it.
+pub trait MobileBase: World<Demonstration = NavDemonstration> {
+    /// Rays per virtual scan (the width of one scan in a window).
+    fn scan_rays(&self) -> usize;
+
+    /// The last `window` virtual scans stacked, oldest first; `None` until
+    /// `window` scans exist.
+    fn scan_window(&self, window: usize) -> Option<Vec<f64>>;
+
+    /// Drive one control step with `cmd` instead of the navigation stack.
+    fn drive_command(&mut self, cmd: VelocityCommand);
+
+    /// Hand control back to the navigation stack (it replans from here).
+    fn hand_back(&mut self);
+
+    /// Position `(x, y)` in the map frame, m (progress and recorded paths).
+    fn position(&self) -> (f64, f64);
+
+    /// Index of the current edge of the route (it advances when the edge's
+    /// goal is reached).
+    fn edge_index(&self) -> usize;
+
+    /// Whether the route has ended (completed or timed out).
+    fn route_finished(&self) -> bool;
+}
