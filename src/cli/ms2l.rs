@@ -4,7 +4,7 @@
 //! to `DIR/report.json` with SVG figures.
 
 use crate::experiments::ms2l::plot::{plot_histograms, plot_paths};
-use crate::experiments::ms2l::{run_experiment, Ms2lParams};
+use crate::experiments::ms2l::{run_experiment, Ms2lParams, Report};
 use crate::model_file::write_atomic;
 use crate::sim::ms2l::{Ms2lWorld, WorldKind};
 use anyhow::Context;
@@ -82,6 +82,14 @@ pub fn run(a: Ms2lArgs) -> anyhow::Result<std::process::ExitCode> {
         a.seed,
         wall.elapsed().as_secs_f64()
     );
+    print_iterations(&report, &p);
+    print_comparison(&report, &p);
+    println!("wrote {}", a.out.display());
+    Ok(std::process::ExitCode::SUCCESS)
+}
+
+/// Table I and Table II on the terminal.
+fn print_iterations(report: &Report, p: &Ms2lParams) {
     println!(
         "iteration | driver  | distance (m) | time (s) | end        | recorded / seen | ratio"
     );
@@ -111,6 +119,10 @@ pub fn run(a: Ms2lArgs) -> anyhow::Result<std::process::ExitCode> {
             );
         }
     }
+}
+
+/// Table III and the target checks on the terminal.
+fn print_comparison(report: &Report, p: &Ms2lParams) {
     println!(
         "mean distance before collision (m), {} test runs:",
         p.test_runs
@@ -140,6 +152,4 @@ pub fn run(a: Ms2lArgs) -> anyhow::Result<std::process::ExitCode> {
         t.noisy_learned_over_human,
         100.0 * t.max_recorded_ratio
     );
-    println!("wrote {}", a.out.display());
-    Ok(std::process::ExitCode::SUCCESS)
 }

@@ -20,7 +20,8 @@ use super::features::features;
 use super::net::{NavPolicy, RecordingPolicy};
 use super::sensor_policy::SensorPolicy;
 use super::{Command, Ms2lError};
-use crate::sim::ms2l::{HumanPolicy, Ms2lWorld, Route};
+use crate::sim::diff_drive::DiffDrive;
+use crate::sim::ms2l::{HumanPolicy, Ms2lWorld, Observation, Route};
 use rand::rngs::StdRng;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
@@ -118,6 +119,157 @@ pub struct EpisodeResult {
     pub mean_p_r: f64,
 }
 
+/// What a collection run records, and π_r's running sum.
+struct Recorder<'s> {
+    sensor: &'s SensorPolicy,
+    collect: bool,
+    iteration: usize,
+    recorded: Vec<Sample>,
+    sum_p: f64,
+}
+
+impl Recorder<'_> {
+    /// The driver's command for observation `obs` (features `x`) at `pose`,
+    /// recording the sample when the driver's rule says so.
+    fn act(
+        &mut self,
+        driver: &mut Driver<'_>,
+        (obs, x): (&Observation, Vec<f32>),
+        pose: (f64, f64, f64),
+        dt: f64,
+        rng: &mut StdRng,
+    ) -> Result<Command, Ms2lError> {
+        Ok(match driver {
+            Driver::Sensor(p) => p.act(obs),
+            Driver::Human(h) => {
+                let c = h.act(pose, dt, rng);
+                if self.collect {
+                    self.recorded.push(Sample {
+                        x,
+                        label: c,
+                        sensor: self.sensor.act(obs),
+                        source: LabelSource::Human,
+                        iteration: self.iteration,
+                    });
+                }
+                c
+            }
+            Driver::Learned { pi_p, pi_r, beta } => {
+                let (a, f) = pi_p.predict_one(&x)?;
+                let p_r = pi_r.prob_one(&f)?;
+                self.sum_p += p_r;
+                if self.collect && should_record(p_r, *beta) {
+                    let label = self.sensor.act(obs);
+                    self.recorded.push(Sample {
+                        x,
+                        label,
+                        sensor: label,
+                        source: LabelSource::Sensor,
+                        iteration: self.iteration,
+                    });
+                }
+                scaled_command(Command::from_normalised(a), p_r)
+            }
+        })
+    }
+}
+
+/// Route progress (unwrapped arc length) and distance travelled per step,
+/// for the loop and stuck detection.
+struct Progress {
+    route: Route,
+    window: usize,
+    s_prev: f64,
+    unwrapped: f64,
+    progress: Vec<f64>,
+    travelled: Vec<f64>,
+    seg_start_step: usize,
+}
+
+impl Progress {
+    /// Tracking from `start`, judged over `window` steps.
+    fn new(route: Route, start: (f64, f64, f64), window: usize, steps: usize) -> Self {
+        let s_prev = route.project(start.0, start.1).0;
+        let mut progress = Vec::with_capacity(steps + 1);
+        progress.push(0.0);
+        Self {
+            route,
+            window,
+            s_prev,
+            unwrapped: 0.0,
+            progress,
+            travelled: vec![0.0],
+            seg_start_step: 0,
+        }
+    }
+
+    /// Record the step from `from` to `(x, y)`; returns whether the route
+    /// progress over the window is below `ep.loop_progress`, and the distance
+    /// travelled in the window.
+    fn step(&mut self, from: (f64, f64, f64), x: f64, y: f64, ep: &EpisodeParams) -> (bool, f64) {
+        let lap = self.route.length();
+        let (s_now, _) = self.route.project(x, y);
+        let mut ds = s_now - self.s_prev;
+        if ds > 0.5 * lap {
+            ds -= lap;
+        } else if ds < -0.5 * lap {
+            ds += lap;
+        }
+        self.unwrapped += ds;
+        self.s_prev = s_now;
+        self.progress.push(self.unwrapped);
+        let last = self.travelled[self.travelled.len() - 1];
+        self.travelled.push(last + (x - from.0).hypot(y - from.1));
+        let (k, window) = (self.progress.len() - 1, self.window);
+        let no_progress = k - self.seg_start_step >= window
+            && (self.progress[k] - self.progress[k - window]).abs() < ep.loop_progress;
+        let moved = self.travelled[k] - self.travelled[k.saturating_sub(window)];
+        (no_progress, moved)
+    }
+
+    /// A new segment from route arc length `s`.
+    fn restart(&mut self, s: f64) {
+        self.s_prev = s;
+        self.seg_start_step = self.progress.len() - 1;
+    }
+}
+
+/// How a step ended the segment, if it did.
+fn end_reason(
+    collided: bool,
+    no_progress: bool,
+    moved: f64,
+    ep: &EpisodeParams,
+) -> Option<EndReason> {
+    if collided {
+        Some(EndReason::Collision)
+    } else if no_progress && moved >= ep.loop_min_travel {
+        Some(EndReason::Looping)
+    } else if no_progress {
+        Some(EndReason::Stuck)
+    } else {
+        None
+    }
+}
+
+/// Put the robot back at a random route point, heading along the route
+/// (±0.2 rad); returns the base and the point's arc length.
+fn respawn(
+    world: &Ms2lWorld,
+    route: &Route,
+    driver: &mut Driver<'_>,
+    rng: &mut StdRng,
+) -> Result<(DiffDrive, f64), Ms2lError> {
+    let s = rng.random_range(0.0..route.length());
+    let p = route.point_at(s);
+    let th = route.heading_at(s) + rng.random_range(-0.2..0.2);
+    let base = world.spawn((p[0], p[1], th))?;
+    if let Driver::Human(h) = driver {
+        h.reset();
+    }
+    Ok((base, s))
+}
+
 /// Run `driver` in `world` from `start` (`iteration` tags recorded samples).
 pub fn run_episode(
     world: &Ms2lWorld,
@@ -128,91 +280,35 @@ pub fn run_episode(
     iteration: usize,
     rng: &mut StdRng,
 ) -> Result<EpisodeResult, Ms2lError> {
-    let route = Route::new(world.maps.route.clone())?;
-    let lap = route.length();
     let steps = (ep.seconds / world.dt).round() as usize;
     let window = (ep.loop_window / world.dt).round().max(1.0) as usize;
+    let mut track = Progress::new(Route::new(world.maps.route.clone())?, start, window, steps);
     let mut base = world.spawn(start)?;
-    let mut progress: Vec<f64> = Vec::with_capacity(steps + 1);
-    let mut s_prev = route.project(start.0, start.1).0;
-    let mut unwrapped = 0.0;
-    progress.push(0.0);
-    let mut travelled: Vec<f64> = vec![0.0];
-    let mut seg_start_step = 0usize;
     let mut first: Option<(f64, f64, EndReason)> = None;
     let mut path = vec![[start.0, start.1]];
-    let mut recorded = Vec::new();
-    let (mut resets, mut sum_p, mut seen) = (0usize, 0.0, 0usize);
-    let cam = world.camera.params;
-    let sonar = world.sonar.params;
+    let mut rec = Recorder {
+        sensor,
+        collect: ep.collect,
+        iteration,
+        recorded: Vec::new(),
+        sum_p: 0.0,
+    };
+    let (mut resets, mut seen) = (0usize, 0usize);
+    let (cam, sonar) = (world.camera.params, world.sonar.params);
     for step in 0..steps {
         let st = base.state;
         let pose = (st.x, st.y, st.theta);
         let obs = world.sense(pose, rng);
         let x = features(&obs, &cam, &sonar);
-        let cmd = match driver {
-            Driver::Sensor(p) => p.act(&obs),
-            Driver::Human(h) => {
-                let c = h.act(pose, world.dt, rng);
-                if ep.collect {
-                    recorded.push(Sample {
-                        x,
-                        label: c,
-                        sensor: sensor.act(&obs),
-                        source: LabelSource::Human,
-                        iteration,
-                    });
-                }
-                c
-            }
-            Driver::Learned { pi_p, pi_r, beta } => {
-                let (a, f) = pi_p.predict_one(&x)?;
-                let p_r = pi_r.prob_one(&f)?;
-                sum_p += p_r;
-                if ep.collect && should_record(p_r, *beta) {
-                    let label = sensor.act(&obs);
-                    recorded.push(Sample {
-                        x,
-                        label,
-                        sensor: label,
-                        source: LabelSource::Sensor,
-                        iteration,
-                    });
-                }
-                scaled_command(Command::from_normalised(a), p_r)
-            }
-        };
+        let cmd = rec.act(driver, (&obs, x), pose, world.dt, rng)?;
         seen += 1;
         let collided = world.step(&mut base, cmd.v, cmd.w, rng);
         let st = base.state;
-        let (s_now, _) = route.project(st.x, st.y);
-        let mut ds = s_now - s_prev;
-        if ds > 0.5 * lap {
-            ds -= lap;
-        } else if ds < -0.5 * lap {
-            ds += lap;
-        }
-        unwrapped += ds;
-        s_prev = s_now;
-        progress.push(unwrapped);
-        travelled.push(travelled[travelled.len() - 1] + (st.x - pose.0).hypot(st.y - pose.1));
-        let k = progress.len() - 1;
-        let no_progress = k - seg_start_step >= window
-            && (progress[k] - progress[k - window]).abs() < ep.loop_progress;
-        let moved = travelled[k] - travelled[k.saturating_sub(window)];
+        let (no_progress, moved) = track.step(pose, st.x, st.y, ep);
         if first.is_none() {
             path.push([st.x, st.y]);
         }
-        let ended = if collided {
-            Some(EndReason::Collision)
-        } else if no_progress && moved >= ep.loop_min_travel {
-            Some(EndReason::Looping)
-        } else if no_progress {
-            Some(EndReason::Stuck)
-        } else {
-            None
-        };
-        if let Some(reason) = ended {
+        if let Some(reason) = end_reason(collided, no_progress, moved, ep) {
             if first.is_none() {
                 first = Some((base.distance, (step + 1) as f64 * world.dt, reason));
             }
@@ -220,15 +316,9 @@ pub fn run_episode(
                 break;
             }
             resets += 1;
-            let s = rng.random_range(0.0..lap);
-            let p = route.point_at(s);
-            let th = route.heading_at(s) + rng.random_range(-0.2..0.2);
-            base = world.spawn((p[0], p[1], th))?;
-            if let Driver::Human(h) = driver {
-                h.reset();
-            }
-            s_prev = s;
-            seg_start_step = k;
+            let (b, s) = respawn(world, &track.route, driver, rng)?;
+            base = b;
+            track.restart(s);
         }
     }
     let (distance, time, end) =
@@ -239,8 +329,12 @@ pub fn run_episode(
         end,
         seen,
         resets,
-        recorded,
+        recorded: rec.recorded,
         path,
-        mean_p_r: if seen > 0 { sum_p / seen as f64 } else { 0.0 },
+        mean_p_r: if seen > 0 {
+            rec.sum_p / seen as f64
+        } else {
+            0.0
+        },
     })
 }

@@ -25,7 +25,7 @@
 //!
 //! What the robot learns lives here; the simulated world and the scripted
 //! human are in [`crate::sim::ms2l`], the experiments (Tables I–III, Fig. 10)
-//! in [`crate::experiments::ms2l`].
+//! in `spair::experiments::ms2l`.
 
 pub mod dagger;
 pub mod episode;

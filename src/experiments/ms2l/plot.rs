@@ -2,7 +2,7 @@
 //! angular velocities per iteration (the paper's Fig. 10), and the path of the
 //! first test run of each policy on the training world's map.
 
-use super::report::{IterationReport, PathReport};
+use super::report::{Histogram, IterationReport, PathReport};
 use crate::plot::{PlotError, PALETTE};
 use crate::sim::ms2l::WorldMaps;
 use plotters::prelude::*;
@@ -34,16 +34,11 @@ pub fn plot_histograms(path: &Path, its: &[IterationReport]) -> Result<(), PlotE
             continue;
         };
         let (lo, hi) = (first.lo, first.hi);
-        let mut ymax: f64 = 0.05;
-        for r in its {
-            let h = hist(r);
-            let n: usize = h.counts.iter().sum();
-            if n > 0 {
-                for &c in &h.counts {
-                    ymax = ymax.max(c as f64 / n as f64);
-                }
-            }
-        }
+        let ymax = its
+            .iter()
+            .filter_map(|r| outline(&hist(r)))
+            .flat_map(|(pts, _)| pts.into_iter().map(|p| p.1))
+            .fold(0.05, f64::max);
         let mut chart = ChartBuilder::on(area)
             .caption(
                 if k == 0 {
@@ -66,18 +61,9 @@ pub fn plot_histograms(path: &Path, its: &[IterationReport]) -> Result<(), PlotE
             .draw()
             .map_err(|e| err(e.to_string()))?;
         for (i, r) in its.iter().enumerate() {
-            let h = hist(r);
-            let n: usize = h.counts.iter().sum();
-            if n == 0 {
+            let Some((pts, n)) = outline(&hist(r)) else {
                 continue;
-            }
-            let bw = (h.hi - h.lo) / h.counts.len() as f64;
-            let mut pts = Vec::new();
-            for (b, &c) in h.counts.iter().enumerate() {
-                let y = c as f64 / n as f64;
-                pts.push((h.lo + b as f64 * bw, y));
-                pts.push((h.lo + (b + 1) as f64 * bw, y));
-            }
+            };
             let (cr, cg, cb) = PALETTE[i % PALETTE.len()];
             chart
                 .draw_series(LineSeries::new(pts, RGBColor(cr, cg, cb).stroke_width(2)))
@@ -115,7 +101,50 @@ pub fn plot_paths(path: &Path, maps: &WorldMaps, paths: &[PathReport]) -> Result
         .margin(6)
         .build_cartesian_2d(0.0..w_m, 0.0..h_m)
         .map_err(|e| err(e.to_string()))?;
-    // Obstacles, drawn in 0.1 m blocks (2 × 2 cells) to keep the SVG small.
+    let blocks = obstacle_blocks(maps);
+    chart.draw_series(blocks).map_err(|e| err(e.to_string()))?;
+    for (i, p) in paths.iter().enumerate() {
+        let (cr, cg, cb) = PALETTE[i % PALETTE.len()];
+        let pts: Vec<(f64, f64)> = p.points.iter().map(|q| (q[0], q[1])).collect();
+        chart
+            .draw_series(LineSeries::new(pts, RGBColor(cr, cg, cb).stroke_width(2)))
+            .map_err(|e| err(e.to_string()))?
+            .label(format!("{} ({:?})", p.policy, p.end))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 14, y)], RGBColor(cr, cg, cb))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 11))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    root.present().map_err(|e| err(e.to_string()))
+}
+
+/// A histogram's outline as fractions of its total (steps over each bin), and
+/// the total; `None` for an empty histogram.
+fn outline(h: &Histogram) -> Option<(Vec<(f64, f64)>, usize)> {
+    let n: usize = h.counts.iter().sum();
+    if n == 0 {
+        return None;
+    }
+    let bw = (h.hi - h.lo) / h.counts.len() as f64;
+    let mut pts = Vec::new();
+    for (b, &c) in h.counts.iter().enumerate() {
+        let y = c as f64 / n as f64;
+        pts.push((h.lo + b as f64 * bw, y));
+        pts.push((h.lo + (b + 1) as f64 * bw, y));
+    }
+    Some((pts, n))
+}
+
+/// The obstacles, in 0.1 m blocks (2 × 2 cells) to keep the SVG small:
+/// untextured surfaces orange, the others dark grey.
+fn obstacle_blocks(maps: &WorldMaps) -> Vec<Rectangle<(f64, f64)>> {
+    let g = &maps.grid.geometry;
     let step = 2usize;
     let r = g.resolution;
     let mut blocks = Vec::new();
@@ -144,24 +173,5 @@ pub fn plot_paths(path: &Path, maps: &WorldMaps, paths: &[PathReport]) -> Result
             }
         }
     }
-    chart.draw_series(blocks).map_err(|e| err(e.to_string()))?;
-    for (i, p) in paths.iter().enumerate() {
-        let (cr, cg, cb) = PALETTE[i % PALETTE.len()];
-        let pts: Vec<(f64, f64)> = p.points.iter().map(|q| (q[0], q[1])).collect();
-        chart
-            .draw_series(LineSeries::new(pts, RGBColor(cr, cg, cb).stroke_width(2)))
-            .map_err(|e| err(e.to_string()))?
-            .label(format!("{} ({:?})", p.policy, p.end))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 14, y)], RGBColor(cr, cg, cb))
-            });
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 11))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    root.present().map_err(|e| err(e.to_string()))
+    blocks
 }

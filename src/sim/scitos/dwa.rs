@@ -180,23 +180,7 @@ impl Dwa {
             for j in 0..p.vth_samples {
                 let w = wr[0] + (wr[1] - wr[0]) * j as f64 / (p.vth_samples - 1) as f64;
                 n += 1;
-                // Roll out; stop at the first blocked cell.
-                let mut end = pose;
-                let mut max_cost = 0u8;
-                let mut hit = None;
-                for k in 0..=steps {
-                    let t = k as f64 * p.sim_dt;
-                    let q = integrate_pose(pose.0, pose.1, pose.2, v, w, t);
-                    let c = costmap.cost_at_world(q.0, q.1);
-                    if blocked(c) {
-                        hit = Some((v.abs() * t, w.abs() * t));
-                        break;
-                    }
-                    if let Some(c) = c.filter(|&c| c != NO_INFORMATION) {
-                        max_cost = max_cost.max(c);
-                    }
-                    end = q;
-                }
+                let (end, max_cost, hit) = self.rollout(costmap, pose, (v, w), steps);
                 if let Some((d, a)) = hit {
                     if !admissible(v, w, d, a, self.limits.a_v, self.limits.a_w) {
                         continue;
@@ -209,25 +193,7 @@ impl Dwa {
                 if v >= p.min_trans_vel {
                     can_translate = true;
                 }
-                let pd = path
-                    .iter()
-                    .map(|q| (q.0 - end.0).hypot(q.1 - end.1))
-                    .fold(f64::INFINITY, f64::min);
-                let pd = if pd.is_finite() { pd } else { 0.0 };
-                let fx = end.0 + p.forward_point_distance * end.2.cos();
-                let fy = end.1 + p.forward_point_distance * end.2.sin();
-                let gd = (end.0 - local_goal.0).hypot(end.1 - local_goal.1);
-                let fd = (fx - local_goal.0).hypot(fy - local_goal.1);
-                // 0 when the end heading points at the local goal, 1 when away.
-                let heading = if gd > p.forward_point_distance {
-                    (fd - gd + p.forward_point_distance) / (2.0 * p.forward_point_distance)
-                } else {
-                    0.0
-                };
-                let cost = p.path_distance_bias * pd
-                    + p.goal_distance_bias * gd
-                    + p.heading_bias * heading
-                    + p.occdist_scale * max_cost as f64 / 252.0;
+                let cost = self.score(end, max_cost, path, local_goal);
                 if best.is_none_or(|(b, _)| cost < b) {
                     best = Some((cost, (v, w)));
                 }
@@ -239,5 +205,63 @@ impl Dwa {
             samples: n,
             can_translate,
         }
+    }
+
+    /// Roll `(v, ω)` out from `pose` over `steps` steps of `sim_dt`, stopping at
+    /// the first blocked cell: the last free pose, the highest cost passed, and
+    /// the arc length and angle driven before the blocked cell (if one was hit).
+    fn rollout(
+        &self,
+        costmap: &Costmap,
+        pose: (f64, f64, f64),
+        (v, w): (f64, f64),
+        steps: usize,
+    ) -> ((f64, f64, f64), u8, Option<(f64, f64)>) {
+        let mut end = pose;
+        let mut max_cost = 0u8;
+        for k in 0..=steps {
+            let t = k as f64 * self.params.sim_dt;
+            let q = integrate_pose(pose.0, pose.1, pose.2, v, w, t);
+            let c = costmap.cost_at_world(q.0, q.1);
+            if blocked(c) {
+                return (end, max_cost, Some((v.abs() * t, w.abs() * t)));
+            }
+            if let Some(c) = c.filter(|&c| c != NO_INFORMATION) {
+                max_cost = max_cost.max(c);
+            }
+            end = q;
+        }
+        (end, max_cost, None)
+    }
+
+    /// `base_local_planner`'s trajectory cost of a rollout ending at `end`:
+    /// distance to the path, to the local goal, heading and obstacle cost.
+    fn score(
+        &self,
+        end: (f64, f64, f64),
+        max_cost: u8,
+        path: &[(f64, f64)],
+        local_goal: (f64, f64),
+    ) -> f64 {
+        let p = &self.params;
+        let pd = path
+            .iter()
+            .map(|q| (q.0 - end.0).hypot(q.1 - end.1))
+            .fold(f64::INFINITY, f64::min);
+        let pd = if pd.is_finite() { pd } else { 0.0 };
+        let fx = end.0 + p.forward_point_distance * end.2.cos();
+        let fy = end.1 + p.forward_point_distance * end.2.sin();
+        let gd = (end.0 - local_goal.0).hypot(end.1 - local_goal.1);
+        let fd = (fx - local_goal.0).hypot(fy - local_goal.1);
+        // 0 when the end heading points at the local goal, 1 when away.
+        let heading = if gd > p.forward_point_distance {
+            (fd - gd + p.forward_point_distance) / (2.0 * p.forward_point_distance)
+        } else {
+            0.0
+        };
+        p.path_distance_bias * pd
+            + p.goal_distance_bias * gd
+            + p.heading_bias * heading
+            + p.occdist_scale * max_cost as f64 / 252.0
     }
 }

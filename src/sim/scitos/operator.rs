@@ -143,70 +143,66 @@ impl ScitosOperator {
         self.teleop_map.clone()
     }
 
-    /// Teleoperate from the current state to the current edge's goal, recording
-    /// the robot's feature window and the command at every step.
-    pub fn teleoperate(&mut self, world: &mut ScitosWorld) -> Option<NavDemonstration> {
+    /// The reaction delay before the first teleoperation command: the robot
+    /// stands still (not part of the demonstration). `None` if the route ended.
+    fn react(&mut self, world: &mut ScitosWorld) -> Option<()> {
         let p = self.params;
         let dt = world.env().cfg.dt;
-        let hist = world.env().cfg.feature_history;
-        let skill = world.skill();
-        let leg = world.leg();
-        let (gx, gy, gyaw) = world.leg_goal();
-        let map = self.teleop_costmap(world)?;
-        let (x0, y0, _) = world.true_pose();
-        let path = plan_path(&map, (x0, y0), (gx, gy)).unwrap_or_else(|| vec![(x0, y0), (gx, gy)]);
-        // Reaction delay (not part of the demonstration).
         let delay = self
             .rng
             .random_range(p.teleop_reaction.0..p.teleop_reaction.1.max(p.teleop_reaction.0 + 1e-9));
         for _ in 0..(delay / dt).round() as usize {
             world.drive(0.0, 0.0, Driver::Teleop)?;
         }
-        let wmax = world.env().base.drive.w_max;
+        Some(())
+    }
+
+    /// The intended command with the operator's Ornstein–Uhlenbeck noise
+    /// (`noise` is the process state `(n_v, n_ω)`).
+    fn noisy(&mut self, (v, w): (f64, f64), noise: &mut (f64, f64)) -> VelocityCommand {
+        let p = self.params;
+        let (a, b): (f64, f64) = (
+            StandardNormal.sample(&mut self.rng),
+            StandardNormal.sample(&mut self.rng),
+        );
+        noise.0 = 0.8 * noise.0 + p.teleop_noise.0 * a;
+        noise.1 = 0.8 * noise.1 + p.teleop_noise.1 * b;
+        VelocityCommand::new(
+            if v > 0.0 { (v + noise.0).max(0.0) } else { v },
+            w + noise.1,
+        )
+    }
+
+    /// Teleoperate from the current state to the current edge's goal, recording
+    /// the robot's feature window and the command at every step.
+    pub fn teleoperate(&mut self, world: &mut ScitosWorld) -> Option<NavDemonstration> {
+        let p = self.params;
+        let dt = world.env().cfg.dt;
+        let hist = world.env().cfg.feature_history;
+        let leg = world.leg();
+        let goal = world.leg_goal();
+        let map = self.teleop_costmap(world)?;
+        let (x0, y0, _) = world.true_pose();
+        let path = plan_path(&map, (x0, y0), (goal.0, goal.1))
+            .unwrap_or_else(|| vec![(x0, y0), (goal.0, goal.1)]);
         let mut demo = NavDemonstration {
-            skill,
+            skill: world.skill(),
             features: Vec::new(),
             commands: Vec::new(),
             path: vec![(x0, y0)],
             reached: false,
         };
-        let (mut nv, mut nw) = (0.0, 0.0);
+        self.react(world)?;
+        let wmax = world.env().base.drive.w_max;
+        let mut noise = (0.0, 0.0);
         let mut idx = 0;
         for _ in 0..(p.max_demo_time / dt) as usize {
-            let (x, y, th) = world.true_pose();
-            let dist = (gx - x).hypot(gy - y);
-            let (v, w) = if dist < 0.05 {
-                let err = wrap_angle(gyaw - th);
-                if err.abs() < 0.1 {
-                    demo.reached = true;
-                    break;
-                }
-                (0.0, (1.5 * err).clamp(-wmax, wmax))
-            } else {
-                for (i, q) in path.iter().enumerate().skip(idx).take(40) {
-                    if (q.0 - x).hypot(q.1 - y) < (path[idx].0 - x).hypot(path[idx].1 - y) {
-                        idx = i;
-                    }
-                }
-                let mut j = idx;
-                while j + 1 < path.len() && (path[j].0 - x).hypot(path[j].1 - y) < 0.35 {
-                    j += 1;
-                }
-                let a = wrap_angle((path[j].1 - y).atan2(path[j].0 - x) - th);
-                if a.abs() > 0.8 {
-                    (0.0, 0.6 * a.signum())
-                } else {
-                    let v = (p.teleop_speed * (1.0 - 0.5 * a.abs() / 0.8)).min(0.8 * dist + 0.03);
-                    (v, (1.8 * a).clamp(-wmax, wmax))
-                }
+            let pose = world.true_pose();
+            let Some(intent) = pursuit(&path, &mut idx, pose, goal, p.teleop_speed, wmax) else {
+                demo.reached = true;
+                break;
             };
-            let (a, b): (f64, f64) = (
-                StandardNormal.sample(&mut self.rng),
-                StandardNormal.sample(&mut self.rng),
-            );
-            nv = 0.8 * nv + p.teleop_noise.0 * a;
-            nw = 0.8 * nw + p.teleop_noise.1 * b;
-            let cmd = VelocityCommand::new(if v > 0.0 { (v + nv).max(0.0) } else { v }, w + nw);
+            let cmd = self.noisy(intent, &mut noise);
             if let Some(f) = world.features(hist) {
                 demo.features.push(f);
                 demo.commands.push(cmd);
@@ -221,6 +217,41 @@ impl ScitosOperator {
         }
         self.demonstrations += 1;
         Some(demo)
+    }
+}
+
+/// The operator's intended command at `pose`: pure pursuit of the point 0.35 m
+/// ahead on `path` (from the nearest point at or after `*idx`, which advances),
+/// turning in place when it is more than 0.8 rad off; within 5 cm of the goal,
+/// a turn to its heading. `None` when the goal pose is reached.
+fn pursuit(
+    path: &[(f64, f64)],
+    idx: &mut usize,
+    (x, y, th): (f64, f64, f64),
+    (gx, gy, gyaw): (f64, f64, f64),
+    speed: f64,
+    wmax: f64,
+) -> Option<(f64, f64)> {
+    let dist = (gx - x).hypot(gy - y);
+    if dist < 0.05 {
+        let err = wrap_angle(gyaw - th);
+        return (err.abs() >= 0.1).then(|| (0.0, (1.5 * err).clamp(-wmax, wmax)));
+    }
+    for (i, q) in path.iter().enumerate().skip(*idx).take(40) {
+        if (q.0 - x).hypot(q.1 - y) < (path[*idx].0 - x).hypot(path[*idx].1 - y) {
+            *idx = i;
+        }
+    }
+    let mut j = *idx;
+    while j + 1 < path.len() && (path[j].0 - x).hypot(path[j].1 - y) < 0.35 {
+        j += 1;
+    }
+    let a = wrap_angle((path[j].1 - y).atan2(path[j].0 - x) - th);
+    if a.abs() > 0.8 {
+        Some((0.0, 0.6 * a.signum()))
+    } else {
+        let v = (speed * (1.0 - 0.5 * a.abs() / 0.8)).min(0.8 * dist + 0.03);
+        Some((v, (1.8 * a).clamp(-wmax, wmax)))
     }
 }
 
