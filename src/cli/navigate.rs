@@ -70,7 +70,7 @@ pub enum NavigateCommand {
         /// Recovery training sizes (demonstrations).
         #[arg(long, value_delimiter = ',', default_value = "5,10,15,20,25,30,35")]
         demo_sizes: Vec<usize>,
-        /// Skip the nominal-stack baseline.
+        /// Skip the baselines (the nominal stack alone, nav2's default recovery).
         #[arg(long)]
         no_baseline: bool,
         #[command(flatten)]
@@ -160,6 +160,9 @@ fn print_pair(p: &PairReport) {
     }
     if let Some(b) = p.baseline_success {
         println!("  baseline (nominal stack left alone from the failure states): success {b:.3}");
+    }
+    if let Some(b) = p.nav2_baseline_success {
+        println!("  baseline (nav2's default recovery from the failure states): success {b:.3}");
     }
 }
 

@@ -15,6 +15,7 @@
 //! world that offers it.
 
 pub mod human;
+pub mod nav2;
 pub mod nav_gp;
 pub mod reverse;
 

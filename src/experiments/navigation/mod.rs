@@ -33,8 +33,10 @@
 //!    state, through [`Supervisor`](crate::anomaly::Supervisor), with
 //!    demonstrations disabled: success = the route's goal is reached using only
 //!    the learned commands (and the nominal stack after them), within the
-//!    edge's time limit. The baseline is the nominal stack left alone from the
-//!    same states.
+//!    edge's time limit. The baselines, from the same states: the nominal stack
+//!    left alone, and nav2's default recovery
+//!    ([`Nav2Recovery`](crate::recovery::nav2::Nav2Recovery)) through the same
+//!    supervisor.
 //! 5. **Report** ([`report`], [`figures`]): typed report structs and SVG figures.
 //!
 //! [`pair::run_pair`] composes stages 2–4 for one waypoint pair,

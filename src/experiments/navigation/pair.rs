@@ -4,7 +4,7 @@
 
 use super::config::ExperimentConfig;
 use super::detection::detection_curve;
-use super::recovery::{baseline_success, demonstrate, recovery_curve};
+use super::recovery::{baseline_success, demonstrate, nav2_success, recovery_curve};
 use super::report::{Frequency, PairReport};
 use super::runs::{collect_runs, RunRecord};
 use super::NavExperimentError;
@@ -105,6 +105,7 @@ pub fn run_pair(
     let (recovery, recovered_paths) =
         recovery_curve(&demos, &test_fail, &cfg.demo_sizes, window, n_rays)?;
     let baseline_success = cfg.baseline.then(|| baseline_success(&test_fail));
+    let nav2_baseline_success = cfg.baseline.then(|| nav2_success(&test_fail));
     Ok(PairReport {
         pair: format!("{}-{}", pair.0, pair.1),
         window,
@@ -117,6 +118,7 @@ pub fn run_pair(
         demonstrations_given: demos.len(),
         recovery,
         baseline_success,
+        nav2_baseline_success,
         demo_paths: demos.iter().map(|d| d.path.clone()).collect(),
         recovered_paths,
         failure_paths: test_fail.iter().map(|r| r.path.clone()).collect(),

@@ -6,6 +6,7 @@ use super::report::RecoveryPoint;
 use super::runs::RunRecord;
 use super::NavExperimentError;
 use crate::anomaly::{Anomaly, AnomalySource, Detector, Observation, Supervisor, World};
+use crate::recovery::nav2::{Nav2Params, Nav2Recovery};
 use crate::recovery::nav_gp::{
     place_of, NavDemonstration, NavGpParams, NavGpRecovery, PlaceDiagnoser,
 };
@@ -187,6 +188,36 @@ pub fn recovery_curve(
         curve.push(point);
     }
     Ok((curve, recovered_paths))
+}
+
+/// nav2's default recovery from each test failure's state, through the
+/// [`Supervisor`] as the learned policy: the share of test failures whose
+/// route is then completed.
+pub fn nav2_success(test_fail: &[&RunRecord]) -> f64 {
+    let ok = test_fail
+        .par_iter()
+        .filter(|r| {
+            r.snapshot.clone().is_some_and(|mut world| {
+                let mut op = ScitosOperator::new(
+                    OperatorParams {
+                        allow_demonstrations: false,
+                        ..OperatorParams::default()
+                    },
+                    r.seed ^ 0xe7a1,
+                );
+                let mut sup: Supervisor<'_, ScitosWorld> =
+                    Supervisor::new(Box::new(OperatorOnly), Box::new(PlaceDiagnoser))
+                        .with_policy(Box::new(Nav2Recovery::new(Nav2Params::default())))
+                        .max_attempts(1);
+                let outcome = sup.handle(noticed_anomaly(&world), &mut world, &mut op);
+                outcome.resolved && {
+                    let rep = sup.run(&mut world, &mut op);
+                    rep.succeeded || (world.succeeded() && !rep.aborted)
+                }
+            })
+        })
+        .count();
+    ok as f64 / test_fail.len().max(1) as f64
 }
 
 /// The baseline: the share of test failures the nominal stack, left alone

@@ -88,6 +88,8 @@ pub struct PairReport {
     pub recovery: Vec<RecoveryPoint>,
     /// Nominal stack alone from the failure states: successes / runs.
     pub baseline_success: Option<f64>,
+    /// nav2's default recovery from the failure states: successes / runs.
+    pub nav2_baseline_success: Option<f64>,
     /// Demonstrated paths (for figures).
     #[serde(skip)]
     pub demo_paths: Vec<Vec<(f64, f64)>>,

@@ -34,6 +34,7 @@ use super::ScitosError;
 use crate::anomaly::{Sample, World};
 use crate::nav::costmap::Costmap;
 use crate::nav::map::OccupancyGrid;
+use crate::recovery::nav2::Nav2Base;
 use crate::recovery::nav_gp::{MobileBase, NavDemonstration, VelocityCommand};
 use crate::sim::diff_drive::{wrap_angle, DiffDrive};
 use rand::rngs::StdRng;
@@ -525,5 +526,21 @@ impl MobileBase for ScitosWorld {
 
     fn route_finished(&self) -> bool {
         self.finished()
+    }
+}
+
+impl Nav2Base for ScitosWorld {
+    /// The local costmap's obstacle marks are dropped (the next scan marks
+    /// afresh); the global costmap holds only the static map.
+    fn clear_costmaps(&mut self) {
+        self.marks.clear();
+    }
+
+    fn heading(&self) -> f64 {
+        self.true_pose().2
+    }
+
+    fn control_period(&self) -> f64 {
+        self.env.cfg.dt
     }
 }
