@@ -14,6 +14,9 @@ use crate::sim::scitos::{Driver, OperatorParams, ScitosOperator, ScitosWorld};
 use rayon::prelude::*;
 use std::time::Instant;
 
+/// A driven path: positions `(x, y)`, m.
+pub type Path = Vec<(f64, f64)>;
+
 /// The operator's teleoperated demonstrations from the failure states of (at
 /// most `max_demos` of) the training failure runs.
 pub fn demonstrate(train_fail: &[&RunRecord], max_demos: usize) -> Vec<NavDemonstration> {
@@ -144,7 +147,7 @@ pub fn evaluate_recovery(
     test_fail: &[&RunRecord],
     window: usize,
     n_rays: usize,
-) -> Result<(RecoveryPoint, Vec<Vec<(f64, f64)>>), NavExperimentError> {
+) -> Result<(RecoveryPoint, Vec<Path>), NavExperimentError> {
     let fitted = train_regressor(&demos[..m], window, n_rays)?;
     let results: Vec<(bool, Vec<(f64, f64)>)> = test_fail
         .par_iter()
@@ -173,7 +176,7 @@ pub fn recovery_curve(
     sizes: &[usize],
     window: usize,
     n_rays: usize,
-) -> Result<(Vec<RecoveryPoint>, Vec<Vec<(f64, f64)>>), NavExperimentError> {
+) -> Result<(Vec<RecoveryPoint>, Vec<Path>), NavExperimentError> {
     let largest = sizes.iter().filter(|&&k| k <= demos.len()).max();
     let mut curve = Vec::new();
     let mut recovered_paths = Vec::new();

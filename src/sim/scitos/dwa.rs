@@ -150,6 +150,16 @@ pub struct DwaResult {
     pub can_translate: bool,
 }
 
+/// One rolled-out trajectory.
+struct Rollout {
+    /// The last free pose.
+    end: (f64, f64, f64),
+    /// The highest cost passed.
+    max_cost: u8,
+    /// Arc length and angle driven before the first blocked cell, if one was hit.
+    hit: Option<(f64, f64)>,
+}
+
 /// The local planner.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Dwa {
@@ -180,7 +190,7 @@ impl Dwa {
             for j in 0..p.vth_samples {
                 let w = wr[0] + (wr[1] - wr[0]) * j as f64 / (p.vth_samples - 1) as f64;
                 n += 1;
-                let (end, max_cost, hit) = self.rollout(costmap, pose, (v, w), steps);
+                let Rollout { end, max_cost, hit } = self.rollout(costmap, pose, (v, w), steps);
                 if let Some((d, a)) = hit {
                     if !admissible(v, w, d, a, self.limits.a_v, self.limits.a_w) {
                         continue;
@@ -216,7 +226,7 @@ impl Dwa {
         pose: (f64, f64, f64),
         (v, w): (f64, f64),
         steps: usize,
-    ) -> ((f64, f64, f64), u8, Option<(f64, f64)>) {
+    ) -> Rollout {
         let mut end = pose;
         let mut max_cost = 0u8;
         for k in 0..=steps {
@@ -224,14 +234,22 @@ impl Dwa {
             let q = integrate_pose(pose.0, pose.1, pose.2, v, w, t);
             let c = costmap.cost_at_world(q.0, q.1);
             if blocked(c) {
-                return (end, max_cost, Some((v.abs() * t, w.abs() * t)));
+                return Rollout {
+                    end,
+                    max_cost,
+                    hit: Some((v.abs() * t, w.abs() * t)),
+                };
             }
             if let Some(c) = c.filter(|&c| c != NO_INFORMATION) {
                 max_cost = max_cost.max(c);
             }
             end = q;
         }
-        (end, max_cost, None)
+        Rollout {
+            end,
+            max_cost,
+            hit: None,
+        }
     }
 
     /// `base_local_planner`'s trajectory cost of a rollout ending at `end`:
