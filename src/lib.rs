@@ -36,7 +36,8 @@
 //!   (MS2L: DAgger with a sensor-policy supervisor and a recording policy).
 //!
 //! Robots ([`robot`]: URDF kinematics) and simulators ([`sim`]) sit beside the
-//! pipeline.
+//! pipeline; the experiment harnesses that compose them ([`experiments`]) sit
+//! on top.
 //!
 //! ## Glossary
 //!

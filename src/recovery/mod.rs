@@ -18,6 +18,7 @@
 
 pub mod branch;
 pub mod human;
+pub mod nav2;
 pub mod nav_gp;
 pub mod reverse;
 
