@@ -313,3 +313,46 @@ fn loo_variances_match_refits_without_the_point() {
         );
     }
 }
+
+#[test]
+fn nav2_recovery_runs_its_behaviours_in_round_robin() {
+    use spair::anomaly::{Attempt, Diagnosis, Human, Nature, RecoveryPolicy};
+    use spair::recovery::nav2::{Nav2Params, Nav2Recovery};
+    use spair::sim::scitos::{OperatorParams, ScitosOperator};
+    let env = lab_env();
+    let run = record_run(&env, "w3", "w4", 0).unwrap();
+    let mut world = run.snapshot.clone().expect("the door run fails");
+    let mut op = ScitosOperator::new(OperatorParams::default(), 1);
+    let anomaly = Anomaly {
+        time: world.time(),
+        skill: world.skill(),
+        skill_time: world.leg_time(),
+        score: 0.0,
+        threshold: 0.0,
+        margin: 0.0,
+        columns: Vec::new(),
+        window: Vec::new(),
+        source: AnomalySource::Human,
+    };
+    let diagnosis = Diagnosis::new("w3-w4", 1.0, Nature::Persistent);
+    let mut policy = Nav2Recovery::new(Nav2Params::default());
+    struct Never;
+    impl Detector for Never {
+        fn observe(&mut self, _obs: Observation<'_>) -> Option<Anomaly> {
+            None
+        }
+        fn reset(&mut self) {}
+    }
+    let mut actions = Vec::new();
+    for _ in 0..7 {
+        let human: &mut dyn Human<_> = &mut op;
+        match policy.recover(&anomaly, &diagnosis, &mut world, human, &mut Never) {
+            Attempt::Resolved { action } => actions.push(action),
+            Attempt::Escalate { .. } => break,
+            Attempt::Failed { action } => panic!("nav2 failed: {action}"),
+        }
+    }
+    assert_eq!(actions.len(), 6, "six retries per edge: {actions:?}");
+    assert!(actions[0].contains("clear costmaps") && actions[1].contains("spin"));
+    assert!(actions[2].contains("wait") && actions[3].contains("back up"));
+}
