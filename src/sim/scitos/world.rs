@@ -81,18 +81,7 @@ impl ScitosWorld {
     /// A world driving `route` (node names, at least two) from near its first
     /// node; `seed` drives every noise source.
     pub fn new(env: &NavEnv, route: &[String], seed: u64) -> Result<Self, ScitosError> {
-        if route.len() < 2 {
-            return Err(ScitosError::Config("a route needs two nodes".into()));
-        }
-        for w in route.windows(2) {
-            let full = env.topo.route(&w[0], &w[1])?;
-            if full.len() != 2 {
-                return Err(ScitosError::Config(format!(
-                    "no edge {} -> {} in the topological map",
-                    w[0], w[1]
-                )));
-            }
-        }
+        check_route(env, route)?;
         let mut rng = StdRng::seed_from_u64(seed);
         let start = env.topo.node(&route[0])?;
         let (sp, sa) = env.cfg.start_noise;
@@ -413,20 +402,7 @@ impl ScitosWorld {
         if self.path.is_empty() {
             self.replan();
         }
-        let cmd = if self.path.is_empty() {
-            None
-        } else {
-            let (local_goal, near) = self.local_goal(x, y);
-            self.dwa
-                .plan(
-                    &self.local,
-                    (x, y, th),
-                    (self.base.state.v, self.base.state.w),
-                    &near,
-                    local_goal,
-                )
-                .command
-        };
+        let cmd = self.dwa_command((x, y, th));
         let cmd = match cmd {
             Some(c) => {
                 self.no_plan_since = None;
@@ -437,6 +413,33 @@ impl ScitosWorld {
                 (0.0, 0.0)
             }
         };
+        self.trigger_recovery(x, y);
+        cmd
+    }
+
+    /// The DWA's command from the believed pose along the global path
+    /// (`None`: no path, or no admissible command).
+    fn dwa_command(&mut self, (x, y, th): (f64, f64, f64)) -> Option<(f64, f64)> {
+        if self.path.is_empty() {
+            return None;
+        }
+        let (local_goal, near) = self.local_goal(x, y);
+        self.dwa
+            .plan(
+                &self.local,
+                (x, y, th),
+                (self.base.state.v, self.base.state.w),
+                &near,
+                local_goal,
+            )
+            .command
+    }
+
+    /// `move_base`'s recovery trigger: no admissible command for
+    /// `controller_patience` s, or no translation for `oscillation_timeout` s,
+    /// starts the rotate recovery (a full turn) from `(x, y)`.
+    fn trigger_recovery(&mut self, x: f64, y: f64) {
+        let c = self.env.cfg;
         let patience = self
             .no_plan_since
             .is_some_and(|t| self.time - t >= c.controller_patience);
@@ -446,7 +449,6 @@ impl ScitosWorld {
             self.no_plan_since = None;
             self.osc_ref = (x, y, self.time);
         }
-        cmd
     }
 
     /// The local goal `lookahead` ahead along the path and the path points near
@@ -472,6 +474,24 @@ impl ScitosWorld {
         }
         (p[j], p[best..=j].to_vec())
     }
+}
+
+/// Check that consecutive route nodes (at least two) are joined by an edge of
+/// the topological map.
+fn check_route(env: &NavEnv, route: &[String]) -> Result<(), ScitosError> {
+    if route.len() < 2 {
+        return Err(ScitosError::Config("a route needs two nodes".into()));
+    }
+    for w in route.windows(2) {
+        let full = env.topo.route(&w[0], &w[1])?;
+        if full.len() != 2 {
+            return Err(ScitosError::Config(format!(
+                "no edge {} -> {} in the topological map",
+                w[0], w[1]
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// SplitMix64 finaliser (Steele, Lea & Flood 2014), to decorrelate seeds.
