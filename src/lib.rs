@@ -42,16 +42,18 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod anomaly;
-pub mod cli;
 #[doc(hidden)]
 pub mod fuzz_harness;
 pub mod gp;
 pub mod hmm;
 pub mod introspect;
+#[cfg(feature = "sim")]
 pub mod kitting;
 pub mod model_file;
+#[cfg(feature = "ms2l")]
 pub mod ms2l;
 pub mod nav;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod primitive;
 pub mod recovery;
@@ -59,5 +61,6 @@ pub mod report;
 pub mod robot;
 pub mod segment;
 pub mod signal;
+#[cfg(feature = "sim")]
 pub mod sim;
 pub mod task;

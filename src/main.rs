@@ -1,7 +1,17 @@
-//! The `spair` binary: a thin shell over [`spair::cli`].
+//! The `spair` binary: the command line over the `spair` library, one file per
+//! subcommand in `cli/`.
+
+mod cli;
+
+// The library's modules at the binary's root, so that the subcommands name them
+// `crate::signal`, `crate::hmm`, … as the library's own code does.
+use spair::{
+    anomaly, hmm, introspect, kitting, model_file, ms2l, nav, plot, primitive, report, robot,
+    segment, signal, sim, task,
+};
 
 fn main() -> std::process::ExitCode {
-    match spair::cli::run() {
+    match cli::run() {
         Ok(code) => code,
         Err(e) => {
             // Print the chain of causes, skipping a cause whose text an outer

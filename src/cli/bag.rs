@@ -1,11 +1,11 @@
-//! `spair bag info|export`, and [`read_input`]: the one loader every command that
-//! reads recordings uses, so that a `.bag` with `--topic` mappings works wherever a
-//! CSV file does.
+//! `spair bag info|export`, and the `--topic` options of every command that reads
+//! recordings ([`BagInput`], passed to [`spair::signal::load`]).
 
 use crate::signal::bag::export::{export, Interp, TopicSelection};
 use crate::signal::bag::Bag;
-use crate::signal::{read_csv, read_csv_from, CsvSpec, Recording};
-use anyhow::{bail, Context};
+use crate::signal::load::{self, BagOptions};
+use crate::signal::{CsvSpec, Recording};
+use anyhow::Context;
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
 
@@ -69,45 +69,25 @@ pub struct BagInput {
     pub bag_interp: Interp,
 }
 
-/// Whether `path` names a ROS bag (by its extension).
-pub fn is_bag(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("bag"))
+impl BagInput {
+    /// The library's bag options.
+    pub fn options(&self) -> BagOptions {
+        BagOptions {
+            topics: self.topics.clone(),
+            rate: self.bag_rate,
+            interp: self.bag_interp,
+        }
+    }
 }
 
-/// A bag's selected topics as CSV text (problems reading it go to stderr).
-pub fn bag_to_csv(
-    path: &Path,
-    topics: &[TopicSelection],
-    rate: Option<f64>,
-    interp: Interp,
-) -> anyhow::Result<Vec<u8>> {
-    if topics.is_empty() {
-        bail!(
-            "{}: a bag needs --topic TOPIC[:FIELD,...] (see `spair bag info {}`)",
-            path.display(),
-            path.display()
-        );
-    }
-    let bag = Bag::open(path)?;
-    for p in &bag.problems {
-        eprintln!("warning: {}: {p}", path.display());
-    }
-    let table = export(&bag, topics, rate, interp)?;
-    table
-        .to_csv()
-        .map_err(|e| anyhow::anyhow!("{}: writing CSV: {e}", path.display()))
+/// Print a problem met reading a bag.
+pub fn warn(problem: &str) {
+    eprintln!("warning: {problem}");
 }
 
-/// Read one recording: a CSV file, or a `.bag` through `bag`'s topic mappings
-/// (exported as in `spair bag export`, then read by the same strict CSV reader;
-/// line numbers in its errors are those of the exported table).
+/// Read one recording, a CSV file or a `.bag` ([`spair::signal::load::read_input`]).
 pub fn read_input(path: &Path, spec: &CsvSpec, bag: &BagInput) -> anyhow::Result<Recording> {
-    if !is_bag(path) {
-        return Ok(read_csv(path, spec)?);
-    }
-    let csv = bag_to_csv(path, &bag.topics, bag.bag_rate, bag.bag_interp)?;
-    Ok(read_csv_from(path, &csv[..], spec)?)
+    Ok(load::read_input(path, spec, &bag.options(), &mut warn)?)
 }
 
 /// Run `spair bag`.

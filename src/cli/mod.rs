@@ -12,7 +12,6 @@ mod kitting_plot;
 mod kitting_run;
 mod monitor;
 mod monitor_eval;
-mod monitor_stream;
 mod ms2l;
 mod navigate;
 mod report;

@@ -1,16 +1,16 @@
 //! `spair monitor train | run | eval`: the IMP log-likelihood anomaly monitor.
 
 use super::monitor_eval::{eval, plot, print_cv, selection_header, selection_line};
-use super::monitor_stream::{monitor_stream, serve};
 use crate::introspect::select;
+use crate::introspect::stream::{monitor_stream, serve, ServeOptions, Sinks, StreamOptions};
 use crate::introspect::{train, Band, Detection, MonitorModel, MonitorParams, Run, ThresholdKind};
 use crate::model_file;
+use crate::signal::load::{bag_to_csv, is_bag};
 use crate::signal::CsvSpec;
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
 
 /// Arguments of `spair monitor`.
 #[derive(Debug, Args)]
@@ -456,24 +456,22 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             }
             let m: MonitorModel = model_file::load(&model)?;
             let det = detect.apply(m.params.detection())?;
-            let out = Arc::new(Mutex::new(std::io::stdout()));
+            let sinks = Sinks::stdio();
+            let options = StreamOptions {
+                time_column: data.time_column.clone(),
+                skill_column: data.skill_column.clone(),
+                trace,
+            };
             let any_alarm = if let Some(addr) = listen {
-                serve(
-                    &m,
-                    det,
-                    &addr,
-                    &data,
-                    trace,
+                let serving = ServeOptions {
                     max_clients,
-                    std::time::Duration::from_secs_f64(client_timeout),
-                    out,
-                )?
+                    client_timeout: std::time::Duration::from_secs_f64(client_timeout),
+                };
+                serve(&m, det, &addr, &options, serving, &sinks)?
             } else {
                 let input = input.unwrap_or_else(|| PathBuf::from("-"));
-                let reader: Box<dyn BufRead> = if crate::cli::bag::is_bag(&input) {
-                    let b = &data.bag;
-                    let csv =
-                        crate::cli::bag::bag_to_csv(&input, &b.topics, b.bag_rate, b.bag_interp)?;
+                let reader: Box<dyn BufRead> = if is_bag(&input) {
+                    let csv = bag_to_csv(&input, &data.bag.options(), &mut super::bag::warn)?;
                     Box::new(std::io::Cursor::new(csv))
                 } else if input.as_os_str() == "-" {
                     Box::new(std::io::stdin().lock())
@@ -483,7 +481,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                             .with_context(|| format!("opening {}", input.display()))?,
                     ))
                 };
-                let s = monitor_stream(&m, det, reader, &data, trace, "", &out)?;
+                let s = monitor_stream(&m, det, reader, &options, "", &sinks)?;
                 s.alarms > 0
             };
             Ok(if any_alarm {

@@ -9,10 +9,15 @@
 //! - [`select`]: run-level cross-validation and model selection over a grid;
 //! - [`diagnoser`]: one sticky HDP-VAR-HMM per anomaly type, calibrated
 //!   confidence and an `unknown` answer for types never seen;
-//! - [`baselines`]: linfa classifiers on per-window summary features;
+//! - [`stream`]: the deployable stream monitor (CSV on stdin, a file or loopback TCP);
+//! - [`baselines`]: linfa classifiers on per-window summary features, and
+//!   [`compare`]: the diagnoser's cross-validation beside them (feature `baselines`);
 //! - [`cv`]: stratified k-fold splits and the confusion-matrix report.
 
+#[cfg(feature = "baselines")]
 pub mod baselines;
+#[cfg(feature = "baselines")]
+pub mod compare;
 pub mod cv;
 pub mod diagnoser;
 pub mod filter;
@@ -21,6 +26,7 @@ pub mod monitor;
 pub mod outcome;
 pub mod runner;
 pub mod select;
+pub mod stream;
 pub mod threshold;
 
 pub use filter::ForwardFilter;

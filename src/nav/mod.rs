@@ -12,6 +12,7 @@
 pub mod costmap;
 pub mod lab_map;
 pub mod map;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod raycast;
 pub mod topo;

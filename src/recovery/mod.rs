@@ -15,6 +15,8 @@
 //! world that offers it.
 
 pub mod human;
+// Needs `sim::scitos` until the navigation recovery is generic over a capability trait.
+#[cfg(feature = "sim")]
 pub mod nav_gp;
 pub mod reverse;
 

@@ -1,5 +1,5 @@
 //! Signals: multivariate time series, their strict CSV reader, the IMP feature map
-//! and per-column standardisation.
+//! per-column standardisation, and the loader of recordings (CSV or ROS 1 bag).
 //!
 //! A [`TimeSeries`] is the unit every later stage consumes: one demonstration or one
 //! live run, a strictly increasing time axis and named columns stored row-major.
@@ -7,6 +7,7 @@
 pub mod bag;
 mod csv_reader;
 mod features;
+pub mod load;
 mod standardize;
 mod stream;
 

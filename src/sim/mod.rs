@@ -4,5 +4,6 @@
 
 pub mod baxter;
 pub mod diff_drive;
+#[cfg(feature = "ms2l")]
 pub mod ms2l;
 pub mod scitos;

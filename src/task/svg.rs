@@ -11,10 +11,16 @@
 //! Forward edges are straight; backward and two-way edges are drawn as quadratic
 //! curves bent to their left so both directions stay apart.
 
-use super::dot::edge_label;
-use super::graph::{Milestone, NodeKind, TaskGraph};
-use super::TaskError;
+use super::graph::TaskGraph;
+#[cfg(feature = "plot")]
+use super::{
+    dot::edge_label,
+    graph::{Milestone, NodeKind},
+    TaskError,
+};
+#[cfg(feature = "plot")]
 use plotters::prelude::*;
+#[cfg(feature = "plot")]
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::collections::VecDeque;
 
@@ -25,8 +31,10 @@ const DY: f64 = 110.0;
 /// Margin around the drawing, in pixels.
 const MARGIN: f64 = 80.0;
 /// Radius of a milestone circle.
+#[cfg(feature = "plot")]
 const RADIUS: f64 = 26.0;
 /// Half-width and half-height of a behaviour box.
+#[cfg(feature = "plot")]
 const HALF_BOX: (f64, f64) = (58.0, 20.0);
 
 /// Node positions of a layered layout.
@@ -197,6 +205,7 @@ pub fn layout(graph: &TaskGraph) -> Layout {
 }
 
 /// Is `p` inside the drawn shape of node `i` (centre `c`), with a few pixels' slack?
+#[cfg(feature = "plot")]
 fn inside(graph: &TaskGraph, i: usize, c: (f64, f64), p: (f64, f64)) -> bool {
     let (dx, dy) = (p.0 - c.0, p.1 - c.1);
     match graph.nodes()[i].kind {
@@ -205,11 +214,13 @@ fn inside(graph: &TaskGraph, i: usize, c: (f64, f64), p: (f64, f64)) -> bool {
     }
 }
 
+#[cfg(feature = "plot")]
 fn px(p: (f64, f64)) -> (i32, i32) {
     (p.0.round() as i32, p.1.round() as i32)
 }
 
 /// Render the graph as an SVG document.
+#[cfg(feature = "plot")]
 pub fn to_svg(graph: &TaskGraph) -> Result<String, TaskError> {
     let lay = layout(graph);
     let mut buf = String::new();
