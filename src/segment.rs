@@ -85,7 +85,7 @@ pub fn segment<F: Fn() + Sync>(
 ) -> Result<Segmentation, HmmError> {
     let series: Vec<TimeSeries> = recordings.iter().map(|r| r.series.clone()).collect();
     let standardizer = if opts.standardize {
-        Standardizer::fit(&series).map_err(HmmError::Data)?
+        Standardizer::fit(&series)?
     } else {
         Standardizer::identity(
             &series
@@ -164,21 +164,40 @@ pub struct KeyBoundary {
     pub to: Option<i64>,
 }
 
+/// Errors parsing a [`KeyBoundary`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum KeyBoundaryError {
+    /// No `>`.
+    #[error("key boundary `{0}`: expected FROM>TO, FROM> or >TO")]
+    Syntax(String),
+    /// A side is not an integer label.
+    #[error("key boundary `{boundary}`: `{label}` is not an integer label")]
+    Label {
+        /// The boundary as given.
+        boundary: String,
+        /// The side that does not parse.
+        label: String,
+    },
+}
+
 impl std::str::FromStr for KeyBoundary {
-    type Err = String;
+    type Err = KeyBoundaryError;
     /// Parse `FROM>TO`, `FROM>` or `>TO`.
-    fn from_str(s: &str) -> Result<Self, String> {
+    fn from_str(s: &str) -> Result<Self, KeyBoundaryError> {
         let (a, b) = s
             .split_once('>')
-            .ok_or_else(|| format!("key boundary `{s}`: expected FROM>TO, FROM> or >TO"))?;
-        let parse = |x: &str| -> Result<Option<i64>, String> {
+            .ok_or_else(|| KeyBoundaryError::Syntax(s.to_string()))?;
+        let parse = |x: &str| -> Result<Option<i64>, KeyBoundaryError> {
             if x.trim().is_empty() {
                 Ok(None)
             } else {
                 x.trim()
                     .parse()
                     .map(Some)
-                    .map_err(|_| format!("key boundary `{s}`: `{x}` is not an integer label"))
+                    .map_err(|_| KeyBoundaryError::Label {
+                        boundary: s.to_string(),
+                        label: x.to_string(),
+                    })
             }
         };
         Ok(Self {

@@ -447,9 +447,37 @@ struct KernelRepr {
     params: std::collections::BTreeMap<String, f64>,
 }
 
-fn from_repr(r: KernelRepr, name: &str, fields: &[&str]) -> Result<Vec<f64>, String> {
+/// Why a stored kernel does not deserialise.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum KernelReprError {
+    /// The file holds another kernel.
+    #[error("kernel is `{found}`, expected `{expected}`")]
+    Kind {
+        /// The stored kernel's name.
+        found: String,
+        /// The kernel asked for.
+        expected: &'static str,
+    },
+    /// A hyper-parameter is missing.
+    #[error("`{kernel}` kernel: missing field `{field}`")]
+    MissingField {
+        /// The kernel.
+        kernel: &'static str,
+        /// The missing field.
+        field: &'static str,
+    },
+}
+
+fn from_repr(
+    r: KernelRepr,
+    name: &'static str,
+    fields: &[&'static str],
+) -> Result<Vec<f64>, KernelReprError> {
     if r.kernel != name {
-        return Err(format!("kernel is `{}`, expected `{name}`", r.kernel));
+        return Err(KernelReprError::Kind {
+            found: r.kernel,
+            expected: name,
+        });
     }
     fields
         .iter()
@@ -457,7 +485,10 @@ fn from_repr(r: KernelRepr, name: &str, fields: &[&str]) -> Result<Vec<f64>, Str
             r.params
                 .get(*f)
                 .copied()
-                .ok_or_else(|| format!("`{name}` kernel: missing field `{f}`"))
+                .ok_or(KernelReprError::MissingField {
+                    kernel: name,
+                    field: f,
+                })
         })
         .collect()
 }
@@ -477,8 +508,8 @@ impl From<Linear> for KernelRepr {
 }
 
 impl TryFrom<KernelRepr> for Linear {
-    type Error = String;
-    fn try_from(r: KernelRepr) -> Result<Self, String> {
+    type Error = KernelReprError;
+    fn try_from(r: KernelRepr) -> Result<Self, KernelReprError> {
         let v = from_repr(r, Self::NAME, &["bias_std", "weight_std"])?;
         Ok(Self::new(v[0], v[1]))
     }
@@ -499,8 +530,8 @@ impl From<SquaredExponential> for KernelRepr {
 }
 
 impl TryFrom<KernelRepr> for SquaredExponential {
-    type Error = String;
-    fn try_from(r: KernelRepr) -> Result<Self, String> {
+    type Error = KernelReprError;
+    fn try_from(r: KernelRepr) -> Result<Self, KernelReprError> {
         let v = from_repr(r, Self::NAME, &["length_scale", "signal_std"])?;
         Ok(Self::new(v[0], v[1]))
     }

@@ -2,6 +2,7 @@
 //! regressor `ȳ_t = [y_{t−1}; …; y_{t−r}; 1]` (the trailing 1 only with an affine
 //! term), so that `y_t = A ȳ_t + e_t` with `A = [A_1 … A_r b]` (d×p).
 
+use super::NumericsError;
 use crate::signal::TimeSeries;
 
 /// Targets and regressors of one sequence, row-major.
@@ -28,7 +29,7 @@ impl Design {
     }
 
     /// Build from a series; needs more than `r` samples.
-    pub fn new(series: &TimeSeries, ar_order: usize, affine: bool) -> Result<Self, String> {
+    pub fn new(series: &TimeSeries, ar_order: usize, affine: bool) -> Result<Self, NumericsError> {
         Self::from_rows(&series.data, series.dim(), ar_order, affine)
     }
 
@@ -38,13 +39,13 @@ impl Design {
         d: usize,
         ar_order: usize,
         affine: bool,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, NumericsError> {
         let t_len = data.len() / d.max(1);
         if t_len <= ar_order {
-            return Err(format!(
-                "{t_len} samples, but AR order {ar_order} needs at least {}",
-                ar_order + 1
-            ));
+            return Err(NumericsError::TooShort {
+                samples: t_len,
+                order: ar_order,
+            });
         }
         let p = Self::regressor_dim(d, ar_order, affine);
         let n = t_len - ar_order;

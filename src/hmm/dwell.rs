@@ -24,6 +24,7 @@
 
 use super::messages::Transitions;
 use super::random::{log_sum_exp, sample_log_weights};
+use super::NumericsError;
 use rand::Rng;
 
 /// Backward messages on the expanded space: `msg[(t·L + k)·D + (c−1)]` for
@@ -99,7 +100,7 @@ pub fn sample_states_dwell<R: Rng + ?Sized>(
     dwell: usize,
     z: &mut Vec<usize>,
     counts: &mut [u64],
-) -> Result<(), String> {
+) -> Result<(), NumericsError> {
     let (l, dd) = (tr.l, dwell.max(1));
     let stride = l * dd;
     z.clear();
@@ -116,7 +117,7 @@ pub fn sample_states_dwell<R: Rng + ?Sized>(
     let w0: Vec<f64> = (0..l)
         .map(|k| tr.log_pi0[k] + ll[k] + next_msg(0, k, 0))
         .collect();
-    let mut k = sample_log_weights(rng, &w0).ok_or("sample 0: every state has zero probability")?;
+    let mut k = sample_log_weights(rng, &w0).ok_or(NumericsError::ZeroProbability(0))?;
     let mut c = 0usize; // 0-based counter: c = dd − 1 is the free sub-state
     z.push(k);
     let mut w = vec![0.0; l];
@@ -133,8 +134,7 @@ pub fn sample_states_dwell<R: Rng + ?Sized>(
                         next_msg(t, j, 0)
                     };
             }
-            let j = sample_log_weights(rng, &w)
-                .ok_or_else(|| format!("sample {t}: every state has zero probability"))?;
+            let j = sample_log_weights(rng, &w).ok_or(NumericsError::ZeroProbability(t))?;
             counts[k * l + j] += 1;
             if j != k {
                 k = j;

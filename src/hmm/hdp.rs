@@ -11,7 +11,8 @@
 //!
 //! Dirichlet draws are made in log space ([`super::random::log_dirichlet`]).
 
-use super::random::{beta as beta_draw, gamma_shape_rate, log_dirichlet};
+use super::random::{beta as beta_draw, distribution, gamma_shape_rate, log_dirichlet};
+use super::NumericsError;
 use rand::Rng;
 use rand::RngExt;
 use rand_distr::{Binomial, Distribution};
@@ -75,7 +76,7 @@ impl HdpState {
         &self,
         rng: &mut R,
         n: &[u64],
-    ) -> Result<TableCounts, String> {
+    ) -> Result<TableCounts, NumericsError> {
         let l = self.l();
         let mut m = vec![0u64; l * l];
         for j in 0..l {
@@ -107,8 +108,8 @@ impl HdpState {
             let bj = self.log_beta[j].exp();
             let p = rho / (rho + bj * (1.0 - rho));
             let p = if p.is_finite() { p } else { 1.0 };
-            let bin =
-                Binomial::new(mjj, p.clamp(0.0, 1.0)).map_err(|e| format!("override draw: {e}"))?;
+            let bin = Binomial::new(mjj, p.clamp(0.0, 1.0))
+                .map_err(|e| distribution("override draw: ", e))?;
             w[j] = bin.sample(rng);
             mbar[j * l + j] = mjj - w[j];
         }
@@ -120,7 +121,7 @@ impl HdpState {
         &mut self,
         rng: &mut R,
         t: &TableCounts,
-    ) -> Result<(), String> {
+    ) -> Result<(), NumericsError> {
         let l = self.l();
         let alpha: Vec<f64> = (0..l)
             .map(|k| self.gamma / l as f64 + (0..l).map(|j| t.mbar[j * l + k]).sum::<u64>() as f64)
@@ -129,7 +130,11 @@ impl HdpState {
     }
 
     /// `π_j ~ Dir(αβ_k + n_jk + κδ_jk)` for every row j; returns log π (L×L).
-    pub fn sample_pi<R: Rng + ?Sized>(&self, rng: &mut R, n: &[u64]) -> Result<Vec<f64>, String> {
+    pub fn sample_pi<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        n: &[u64],
+    ) -> Result<Vec<f64>, NumericsError> {
         let l = self.l();
         let mut log_pi = vec![0.0; l * l];
         let mut params = vec![0.0; l];
@@ -154,7 +159,7 @@ impl HdpState {
         alpha_kappa_prior: GammaPrior,
         gamma_prior: GammaPrior,
         rho_prior: BetaPrior,
-    ) -> Result<(), String> {
+    ) -> Result<(), NumericsError> {
         let l = self.l();
         let m_total: u64 = t.m.iter().sum();
         // (α + κ): r_j ~ Beta(α+κ+1, n_j·), s_j ~ Bern(n_j· / (n_j· + α+κ)).
@@ -209,10 +214,11 @@ impl HdpState {
         self.alpha = (1.0 - rho) * ak_new;
         self.kappa = rho * ak_new;
         if !(self.alpha > 0.0 && self.alpha.is_finite()) {
-            return Err(format!(
-                "α became {} (α+κ = {ak_new}, ρ = {rho})",
-                self.alpha
-            ));
+            return Err(NumericsError::Alpha {
+                alpha: self.alpha,
+                sum: ak_new,
+                rho,
+            });
         }
         Ok(())
     }

@@ -16,6 +16,7 @@
 
 use super::design::Design;
 use super::random::sample_log_weights;
+use super::NumericsError;
 use nalgebra::DMatrix;
 use rand::Rng;
 
@@ -191,7 +192,7 @@ pub fn sample_states<R: Rng + ?Sized>(
     msg: &[f64],
     n: usize,
     z: &mut Vec<usize>,
-) -> Result<(), String> {
+) -> Result<(), NumericsError> {
     let l = tr.l;
     z.clear();
     let mut w = vec![0.0; l];
@@ -209,8 +210,7 @@ pub fn sample_states<R: Rng + ?Sized>(
             };
             w[k] = prior + ll[t * l + k] + next[k];
         }
-        let k = sample_log_weights(rng, &w)
-            .ok_or_else(|| format!("sample {t}: every state has zero probability"))?;
+        let k = sample_log_weights(rng, &w).ok_or(NumericsError::ZeroProbability(t))?;
         z.push(k);
     }
     Ok(())

@@ -16,7 +16,8 @@
 //! `ε · mean(diag)` added to the diagonal, ε = 1e-12, 1e-11, …, 1e-6; past that
 //! the matrix is reported as not positive definite.
 
-use super::random::std_normal;
+use super::random::{distribution, std_normal};
+use super::NumericsError;
 use nalgebra::{Cholesky, DMatrix, Dyn};
 use rand::Rng;
 use rand_distr::{Distribution, Gamma};
@@ -25,9 +26,9 @@ use statrs::function::gamma::ln_gamma;
 
 /// Cholesky factorisation with the documented jitter policy. Returns the factor and
 /// the jitter that was added (0 when none was needed).
-pub fn cholesky_jittered(m: &DMatrix<f64>) -> Result<(Cholesky<f64, Dyn>, f64), String> {
+pub fn cholesky_jittered(m: &DMatrix<f64>) -> Result<(Cholesky<f64, Dyn>, f64), NumericsError> {
     if m.iter().any(|v| !v.is_finite()) {
-        return Err("matrix has non-finite entries".into());
+        return Err(NumericsError::NonFiniteMatrix);
     }
     if let Some(c) = Cholesky::new(m.clone()) {
         return Ok((c, 0.0));
@@ -45,9 +46,7 @@ pub fn cholesky_jittered(m: &DMatrix<f64>) -> Result<(Cholesky<f64, Dyn>, f64), 
         }
         eps *= 10.0;
     }
-    Err(format!(
-        "{n}x{n} matrix is not positive definite even with jitter 1e-6·mean(diag)"
-    ))
+    Err(NumericsError::NotPositiveDefinite { n })
 }
 
 /// Hyper-parameters of the MNIW prior for a state with `d` outputs and `p`
@@ -146,7 +145,7 @@ impl MniwPrior {
     }
 
     /// Condition on the statistics of the samples assigned to a state.
-    pub fn posterior(&self, st: &SuffStats) -> Result<MniwPosterior, String> {
+    pub fn posterior(&self, st: &SuffStats) -> Result<MniwPosterior, NumericsError> {
         let mk = &self.m * &self.k;
         let s_xx = &st.xx + &self.k;
         let s_yx = &st.yx + &mk;
@@ -165,7 +164,7 @@ impl MniwPrior {
     }
 
     /// The prior itself as a posterior with no data (for empty states).
-    pub fn as_posterior(&self) -> Result<MniwPosterior, String> {
+    pub fn as_posterior(&self) -> Result<MniwPosterior, NumericsError> {
         let d = self.d();
         self.posterior(&SuffStats::zeros(d, self.p()))
     }
@@ -223,7 +222,7 @@ impl MniwPosterior {
     pub fn sample<R: Rng + ?Sized>(
         &self,
         rng: &mut R,
-    ) -> Result<(DMatrix<f64>, Cholesky<f64, Dyn>), String> {
+    ) -> Result<(DMatrix<f64>, Cholesky<f64, Dyn>), NumericsError> {
         let d = self.s.nrows();
         let p = self.m.ncols();
         // Σ ~ IW(ν, S): with S = L Lᵀ and B the Bartlett factor of a
@@ -233,7 +232,7 @@ impl MniwPosterior {
         let mut b = DMatrix::<f64>::zeros(d, d);
         for i in 0..d {
             let shape = 0.5 * (self.nu - i as f64);
-            let g = Gamma::new(shape, 2.0).map_err(|e| format!("Bartlett χ² draw: {e}"))?;
+            let g = Gamma::new(shape, 2.0).map_err(|e| distribution("Bartlett χ² draw: ", e))?;
             b[(i, i)] = g.sample(rng).sqrt();
             for j in 0..i {
                 b[(i, j)] = std_normal(rng);
@@ -241,7 +240,7 @@ impl MniwPosterior {
         }
         let x = b
             .solve_lower_triangular(&l_s.l().transpose())
-            .ok_or("singular Bartlett factor")?;
+            .ok_or(NumericsError::Singular("Bartlett"))?;
         let sigma = x.transpose() * x;
         let sigma = (&sigma + sigma.transpose()) * 0.5;
         let (sigma_chol, _) = cholesky_jittered(&sigma)?;
@@ -252,7 +251,7 @@ impl MniwPosterior {
             .l()
             .transpose()
             .solve_upper_triangular(&z.transpose())
-            .ok_or("singular S_yy factor")?;
+            .ok_or(NumericsError::Singular("S_yy"))?;
         let a = &self.m + sigma_chol.l() * zt.transpose();
         Ok((a, sigma_chol))
     }

@@ -43,7 +43,76 @@ pub enum HmmError {
     /// Data the model cannot use (dimensions, too short, constant columns).
     #[error("data: {0}")]
     Data(String),
+    /// A series the model cannot use.
+    #[error("data: {0}")]
+    Series(#[from] crate::signal::SeriesError),
     /// A numerical failure (matrix not positive definite even with jitter, ...).
     #[error("numerics: {0}")]
     Numerics(String),
+    /// A numerical failure of a sampler step.
+    #[error("numerics: {0}")]
+    Numeric(#[from] NumericsError),
+}
+
+/// Numerical failures of the sampler's building blocks (random variates,
+/// factorisations, message passing).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NumericsError {
+    /// A matrix with NaN or infinite entries.
+    #[error("matrix has non-finite entries")]
+    NonFiniteMatrix,
+    /// A matrix that jitter does not make positive definite.
+    #[error("{n}x{n} matrix is not positive definite even with jitter 1e-6·mean(diag)")]
+    NotPositiveDefinite {
+        /// Its size.
+        n: usize,
+    },
+    /// A Gamma shape that is not finite and positive.
+    #[error("Gamma shape must be finite and > 0, got {0}")]
+    GammaShape(f64),
+    /// A Gamma rate that is not finite and positive.
+    #[error("Gamma rate must be finite and > 0, got {0}")]
+    GammaRate(f64),
+    /// A distribution refused its parameters (`context` names the draw).
+    #[error("{context}{reason}")]
+    Distribution {
+        /// Which draw, with a trailing `: ` (or empty).
+        context: &'static str,
+        /// The distribution's message.
+        reason: String,
+    },
+    /// A Dirichlet draw whose parameters are all zero.
+    #[error("Dirichlet draw with all parameters zero")]
+    DirichletZero,
+    /// A triangular factor that cannot be solved with.
+    #[error("singular {0} factor")]
+    Singular(&'static str),
+    /// Every state has zero probability at a sample.
+    #[error("sample {0}: every state has zero probability")]
+    ZeroProbability(usize),
+    /// The concentration α left its range.
+    #[error("α became {alpha} (α+κ = {sum}, ρ = {rho})")]
+    Alpha {
+        /// The new α.
+        alpha: f64,
+        /// α + κ.
+        sum: f64,
+        /// ρ = κ / (α + κ).
+        rho: f64,
+    },
+    /// A series too short for the VAR order.
+    #[error("{samples} samples, but AR order {order} needs at least {needed}", needed = .order + 1)]
+    TooShort {
+        /// Samples.
+        samples: usize,
+        /// VAR order.
+        order: usize,
+    },
+}
+
+// Lets `?` pass a numerical error on in code whose errors are still strings.
+impl From<NumericsError> for String {
+    fn from(e: NumericsError) -> Self {
+        e.to_string()
+    }
 }

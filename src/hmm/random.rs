@@ -7,23 +7,24 @@
 //! (Marsaglia & Tsang 2000, §6), so `log G = log G' + log(U) / a`, and normalise
 //! with log-sum-exp.
 
+use super::NumericsError;
 use rand::Rng;
 use rand::RngExt;
 use rand_distr::{Distribution, Gamma, StandardNormal};
 
 /// `log G` for `G ~ Gamma(shape, 1)`, exact in log space for small shapes.
 ///
-/// Returns an error string if `shape` is not finite and positive.
-pub fn log_gamma_variate<R: Rng + ?Sized>(rng: &mut R, shape: f64) -> Result<f64, String> {
+/// Returns an error if `shape` is not finite and positive.
+pub fn log_gamma_variate<R: Rng + ?Sized>(rng: &mut R, shape: f64) -> Result<f64, NumericsError> {
     if !(shape.is_finite() && shape > 0.0) {
-        return Err(format!("Gamma shape must be finite and > 0, got {shape}"));
+        return Err(NumericsError::GammaShape(shape));
     }
     if shape >= 1.0 {
-        let g = Gamma::new(shape, 1.0).map_err(|e| e.to_string())?;
+        let g = Gamma::new(shape, 1.0).map_err(|e| distribution("", e))?;
         let x: f64 = g.sample(rng);
         Ok(x.ln())
     } else {
-        let g = Gamma::new(shape + 1.0, 1.0).map_err(|e| e.to_string())?;
+        let g = Gamma::new(shape + 1.0, 1.0).map_err(|e| distribution("", e))?;
         let x: f64 = g.sample(rng);
         // U in (0, 1]: avoid log(0).
         let u: f64 = 1.0 - rng.random::<f64>();
@@ -36,9 +37,9 @@ pub fn gamma_shape_rate<R: Rng + ?Sized>(
     rng: &mut R,
     shape: f64,
     rate: f64,
-) -> Result<f64, String> {
+) -> Result<f64, NumericsError> {
     if !(rate.is_finite() && rate > 0.0) {
-        return Err(format!("Gamma rate must be finite and > 0, got {rate}"));
+        return Err(NumericsError::GammaRate(rate));
     }
     Ok((log_gamma_variate(rng, shape)? - rate.ln()).exp())
 }
@@ -50,7 +51,7 @@ pub fn log_dirichlet<R: Rng + ?Sized>(
     rng: &mut R,
     alpha: &[f64],
     out: &mut [f64],
-) -> Result<(), String> {
+) -> Result<(), NumericsError> {
     for (o, &a) in out.iter_mut().zip(alpha) {
         *o = if a == 0.0 {
             f64::NEG_INFINITY
@@ -60,7 +61,7 @@ pub fn log_dirichlet<R: Rng + ?Sized>(
     }
     let lse = log_sum_exp(out);
     if !lse.is_finite() {
-        return Err("Dirichlet draw with all parameters zero".into());
+        return Err(NumericsError::DirichletZero);
     }
     for o in out.iter_mut() {
         *o -= lse;
@@ -69,7 +70,7 @@ pub fn log_dirichlet<R: Rng + ?Sized>(
 }
 
 /// `X ~ Beta(a, b)` through two Gamma variates in log space (robust for tiny `a`, `b`).
-pub fn beta<R: Rng + ?Sized>(rng: &mut R, a: f64, b: f64) -> Result<f64, String> {
+pub fn beta<R: Rng + ?Sized>(rng: &mut R, a: f64, b: f64) -> Result<f64, NumericsError> {
     let la = log_gamma_variate(rng, a)?;
     let lb = log_gamma_variate(rng, b)?;
     let m = la.max(lb);
@@ -113,4 +114,12 @@ pub fn sample_log_weights<R: Rng + ?Sized>(rng: &mut R, logw: &[f64]) -> Option<
         }
     }
     last
+}
+
+/// A distribution's refusal of its parameters, named by `context`.
+pub(crate) fn distribution(context: &'static str, e: impl std::fmt::Display) -> NumericsError {
+    NumericsError::Distribution {
+        context,
+        reason: e.to_string(),
+    }
 }

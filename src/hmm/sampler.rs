@@ -238,8 +238,8 @@ fn sample_theta(
     };
     for st in &mut stats {
         st.symmetrize();
-        let post = prior.posterior(st).map_err(HmmError::Numerics)?;
-        let (a, chol) = post.sample(rng).map_err(HmmError::Numerics)?;
+        let post = prior.posterior(st)?;
+        let (a, chol) = post.sample(rng)?;
         theta.log_prior += prior.log_density(&a, &chol);
         let lmat = chol.l();
         theta.emissions.push(Emission::new(&a, &lmat));
@@ -367,7 +367,7 @@ impl<'a> Chain<'a> {
         })
     }
 
-    fn num(&self, e: String) -> HmmError {
+    fn num(&self, e: impl std::fmt::Display) -> HmmError {
         HmmError::Numerics(format!("chain {}: {e}", self.chain))
     }
 

@@ -70,6 +70,9 @@ pub enum DiagnoserError {
     /// Unusable training or input data.
     #[error("diagnoser data: {0}")]
     Data(String),
+    /// A window the diagnoser cannot use.
+    #[error("diagnoser data: {0}")]
+    Series(#[from] crate::signal::SeriesError),
     /// A window's columns differ from the diagnoser's.
     #[error("{window}: columns {found:?} do not match the diagnoser's {expected:?} (it was trained on those columns, in that order)")]
     Columns {
@@ -491,7 +494,7 @@ impl Diagnoser {
         let n_classes = class_names.len();
         let series: Vec<TimeSeries> = windows.iter().map(|w| w.series.clone()).collect();
         let standardizer = if options.standardize {
-            Standardizer::fit(&series).map_err(DiagnoserError::Data)?
+            Standardizer::fit(&series)?
         } else {
             Standardizer::identity(&columns)
         };

@@ -28,7 +28,7 @@
 
 use super::filter::ForwardFilter;
 use super::threshold::{band_multiplier, Band};
-use super::IntrospectError;
+use super::{IntrospectError, ThresholdError};
 use crate::hmm::{Design, HdpVarHmm};
 use serde::{Deserialize, Serialize};
 
@@ -121,7 +121,7 @@ impl LatentThreshold {
         num_states: usize,
         window: usize,
         folds: &[(Moments, Moments)],
-    ) -> Result<Self, String> {
+    ) -> Result<Self, ThresholdError> {
         let states = (0..num_states)
             .map(|k| {
                 Moments::of(
@@ -135,7 +135,7 @@ impl LatentThreshold {
             .collect();
         let pooled = pooled(deployed);
         if pooled.n < 2 {
-            return Err("too few nominal steps for latent-state thresholds".into());
+            return Err(ThresholdError::TooFewSteps);
         }
         let usable: Vec<&(Moments, Moments)> = folds
             .iter()

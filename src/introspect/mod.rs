@@ -36,6 +36,44 @@ pub use monitor::{
 pub use outcome::{train_outcome, OutcomeChecker, OutcomeModel, OutcomeParams};
 pub use threshold::{Band, Spread};
 
+/// Errors of the threshold rules: fitting them, and parsing their names.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ThresholdError {
+    /// Too few nominal runs for a threshold curve.
+    #[error("{runs} nominal runs; at least {min} are needed for a threshold", min = threshold::MIN_RUNS)]
+    TooFewRuns {
+        /// Runs given.
+        runs: usize,
+    },
+    /// A nominal run's log-likelihood curve is not finite.
+    #[error("nominal run {run} ({steps} steps) has a non-finite log-likelihood ({value}) at step {step}")]
+    NonFinite {
+        /// 0-based run.
+        run: usize,
+        /// Its length.
+        steps: usize,
+        /// The value.
+        value: f64,
+        /// 0-based step.
+        step: usize,
+    },
+    /// No step has enough nominal runs.
+    #[error("nominal runs are too short to estimate a threshold")]
+    TooShort,
+    /// Too few nominal steps for the latent-state thresholds.
+    #[error("too few nominal steps for latent-state thresholds")]
+    TooFewSteps,
+    /// An unknown [`Spread`] name.
+    #[error("unknown spread `{0}` (moments, robust)")]
+    UnknownSpread(String),
+    /// An unknown [`Band`] name.
+    #[error("band `{0}`: expected `gaussian` or `student`")]
+    UnknownBand(String),
+    /// An unknown [`ThresholdKind`] name.
+    #[error("threshold `{0}`: expected `cumulative` or `latent`")]
+    UnknownKind(String),
+}
+
 /// Errors of the introspection monitor.
 #[derive(Debug, thiserror::Error)]
 pub enum IntrospectError {
@@ -45,6 +83,12 @@ pub enum IntrospectError {
     /// Unusable data.
     #[error("data: {0}")]
     Data(String),
+    /// An execution without a VAR design.
+    #[error("data: {0}")]
+    Design(#[from] monitor::DesignError),
+    /// A series the monitor cannot use.
+    #[error("data: {0}")]
+    Series(#[from] crate::signal::SeriesError),
     /// Model fitting failed.
     #[error(transparent)]
     Hmm(#[from] crate::hmm::HmmError),

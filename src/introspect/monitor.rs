@@ -95,14 +95,12 @@ pub enum ThresholdKind {
 }
 
 impl std::str::FromStr for ThresholdKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = super::ThresholdError;
+    fn from_str(s: &str) -> Result<Self, super::ThresholdError> {
         match s {
             "cumulative" => Ok(Self::Cumulative),
             "latent" => Ok(Self::Latent),
-            _ => Err(format!(
-                "threshold `{s}`: expected `cumulative` or `latent`"
-            )),
+            _ => Err(super::ThresholdError::UnknownKind(s.to_string())),
         }
     }
 }
@@ -388,10 +386,25 @@ impl ModelFormat for MonitorModel {
     }
 }
 
+/// Why an execution has no VAR design ([`design_of`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DesignError {
+    /// Its columns do not match the standardiser's.
+    #[error(transparent)]
+    Series(#[from] crate::signal::SeriesError),
+    /// It is too short for the VAR order.
+    #[error(transparent)]
+    Design(#[from] crate::hmm::NumericsError),
+}
+
 /// Standardise, block-average and build the VAR design of one execution, as training does.
-pub fn design_of(std: &Standardizer, s: &TimeSeries, p: &MonitorParams) -> Result<Design, String> {
+pub fn design_of(
+    std: &Standardizer,
+    s: &TimeSeries,
+    p: &MonitorParams,
+) -> Result<Design, DesignError> {
     let ds = block_average(&std.apply(s)?, p.downsample);
-    Design::new(&ds, p.ar_order, true)
+    Ok(Design::new(&ds, p.ar_order, true)?)
 }
 
 /// Cumulative log-likelihood curve `L_0, L_1, …` of a design under `model`.
@@ -422,7 +435,7 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
         .first()
         .ok_or_else(|| IntrospectError::Data("no training run".into()))?;
     let series: Vec<TimeSeries> = runs.iter().map(|r| r.series.clone()).collect();
-    let standardizer = Standardizer::fit(&series).map_err(IntrospectError::Data)?;
+    let standardizer = Standardizer::fit(&series)?;
     let d = first.series.dim();
     // Executions per skill, in order of first appearance.
     let mut skills: Vec<(String, Vec<TimeSeries>)> = Vec::new();
@@ -458,8 +471,7 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
         let designs: Vec<Design> = usable
             .iter()
             .map(|s| design_of(&standardizer, s, params))
-            .collect::<Result<_, _>>()
-            .map_err(IntrospectError::Data)?;
+            .collect::<Result<_, _>>()?;
         let mut order: Vec<usize> = (0..designs.len()).collect();
         order.shuffle(&mut StdRng::seed_from_u64(params.seed ^ si as u64));
         let mut curves = Vec::new();

@@ -32,7 +32,7 @@ pub enum StreamError {
     #[error("stream header: {reason}; the model needs columns {columns:?}")]
     Header {
         /// What is wrong with the header.
-        reason: String,
+        reason: crate::signal::SeriesError,
         /// The model's columns.
         columns: Vec<String>,
     },
@@ -190,7 +190,8 @@ pub fn monitor_stream<R: BufRead>(
         s.rows += 1;
         let row = match parser.parse(&line) {
             Ok(r) => r,
-            Err(reason) => {
+            Err(e) => {
+                let reason = e.to_string();
                 s.errors += 1;
                 emit(
                     &sinks.log,

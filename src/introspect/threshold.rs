@@ -31,6 +31,7 @@
 //! normal σ; breakdown point 50 %, Hampel 1974). With clean curves it agrees
 //! with the moments up to sampling noise.
 
+use super::ThresholdError;
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 
@@ -57,12 +58,12 @@ pub enum Spread {
 }
 
 impl std::str::FromStr for Spread {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = ThresholdError;
+    fn from_str(s: &str) -> Result<Self, ThresholdError> {
         match s {
             "moments" => Ok(Spread::Moments),
             "robust" => Ok(Spread::Robust),
-            other => Err(format!("unknown spread `{other}` (moments, robust)")),
+            other => Err(ThresholdError::UnknownSpread(other.to_string())),
         }
     }
 }
@@ -78,12 +79,12 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 impl std::str::FromStr for Band {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = ThresholdError;
+    fn from_str(s: &str) -> Result<Self, ThresholdError> {
         match s {
             "gaussian" => Ok(Self::Gaussian),
             "student" => Ok(Self::Student),
-            _ => Err(format!("band `{s}`: expected `gaussian` or `student`")),
+            _ => Err(ThresholdError::UnknownBand(s.to_string())),
         }
     }
 }
@@ -133,25 +134,23 @@ pub struct ThresholdCurve {
 
 impl ThresholdCurve {
     /// Estimate from nominal curves (each `L_0, L_1, …`) by the sample moments.
-    pub fn fit(curves: &[Vec<f64>]) -> Result<Self, String> {
+    pub fn fit(curves: &[Vec<f64>]) -> Result<Self, ThresholdError> {
         Self::fit_with(curves, Spread::Moments)
     }
 
     /// Estimate from nominal curves with the given estimator of μ(t), σ(t).
-    pub fn fit_with(curves: &[Vec<f64>], spread: Spread) -> Result<Self, String> {
+    pub fn fit_with(curves: &[Vec<f64>], spread: Spread) -> Result<Self, ThresholdError> {
         if curves.len() < MIN_RUNS {
-            return Err(format!(
-                "{} nominal runs; at least {MIN_RUNS} are needed for a threshold",
-                curves.len()
-            ));
+            return Err(ThresholdError::TooFewRuns { runs: curves.len() });
         }
         for (k, c) in curves.iter().enumerate() {
             if let Some(t) = c.iter().position(|v| !v.is_finite()) {
-                return Err(format!(
-                    "nominal run {k} ({} steps) has a non-finite log-likelihood ({}) at step {t}",
-                    c.len(),
-                    c[t]
-                ));
+                return Err(ThresholdError::NonFinite {
+                    run: k,
+                    steps: c.len(),
+                    value: c[t],
+                    step: t,
+                });
             }
         }
         let max_len = curves.iter().map(Vec::len).max().unwrap_or(0);
@@ -179,7 +178,7 @@ impl ThresholdCurve {
             count.push(vals.len());
         }
         if mean.is_empty() {
-            return Err("nominal runs are too short to estimate a threshold".into());
+            return Err(ThresholdError::TooShort);
         }
         // Mean per-step increment over the second half of each curve.
         let mut inc = Vec::new();

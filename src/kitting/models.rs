@@ -53,7 +53,8 @@ pub fn learn_skill_primitives(
                 let t0 = s.time[start];
                 let time: Vec<f64> = s.time[start..end].iter().map(|t| t - t0).collect();
                 let row = |t: usize| &s.data[t * d..(t + 1) * d];
-                let bad = |e: String| format!("{}: skill {id}: {e}", f.display());
+                let bad =
+                    |e: crate::primitive::DemoError| format!("{}: skill {id}: {e}", f.display());
                 let q: Vec<f64> = (start..end).flat_map(|t| row(t)[..7].to_vec()).collect();
                 joint[k].push(Demo::new(time.clone(), 7, q).map_err(bad)?);
                 let pos = (start..end)

@@ -24,19 +24,22 @@ use super::basis::GaussianBasis;
 use super::canonical::{for_each_step, Step};
 use super::dmp::{check_timing, check_vector, Dmp, LinearStep};
 use super::learn::{check_time, derivatives, fit_dmp, mean_std, Demo, WeightFit};
-use super::{DmpParams, PrimitiveError};
+use super::{DemoError, DmpParams, PrimitiveError};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Unit quaternion from `[x, y, z, w]`, normalised; refuses non-finite or near-zero input.
-pub fn quat_from_xyzw(q: &[f64]) -> Result<UnitQuaternion<f64>, String> {
+pub fn quat_from_xyzw(q: &[f64]) -> Result<UnitQuaternion<f64>, DemoError> {
     if q.len() != 4 {
-        return Err(format!("a quaternion needs 4 values, got {}", q.len()));
+        return Err(DemoError::QuaternionLength(q.len()));
     }
     let raw = Quaternion::new(q[3], q[0], q[1], q[2]);
     let n = raw.norm();
     if !n.is_finite() || n < 1e-6 {
-        return Err(format!("quaternion {q:?} has norm {n}, cannot normalise"));
+        return Err(DemoError::QuaternionNorm {
+            q: q.to_vec(),
+            norm: n,
+        });
     }
     Ok(UnitQuaternion::new_normalize(raw))
 }
@@ -81,22 +84,24 @@ impl PoseDemo {
         time: Vec<f64>,
         position: Vec<[f64; 3]>,
         orientation: Vec<[f64; 4]>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, DemoError> {
         check_time(&time)?;
         if position.len() != time.len() || orientation.len() != time.len() {
-            return Err(format!(
-                "{} time stamps, {} positions, {} orientations",
-                time.len(),
-                position.len(),
-                orientation.len()
-            ));
+            return Err(DemoError::PoseShape {
+                times: time.len(),
+                positions: position.len(),
+                orientations: orientation.len(),
+            });
         }
         if position.iter().flatten().any(|v| !v.is_finite()) {
-            return Err("non-finite position".into());
+            return Err(DemoError::NonFinitePosition);
         }
         let mut out: Vec<[f64; 4]> = Vec::with_capacity(orientation.len());
         for (t, q) in orientation.iter().enumerate() {
-            let u = quat_from_xyzw(q).map_err(|e| format!("sample {t}: {e}"))?;
+            let u = quat_from_xyzw(q).map_err(|e| DemoError::Sample {
+                sample: t,
+                source: Box::new(e),
+            })?;
             let mut c = quat_to_xyzw(&u);
             if let Some(prev) = out.last() {
                 let dot: f64 = prev.iter().zip(&c).map(|(a, b)| a * b).sum();
@@ -182,7 +187,7 @@ impl CartesianDmp {
                     3,
                     d.position.iter().flatten().copied().collect(),
                 )
-                .map_err(|problem| PrimitiveError::BadDemo { index, problem })
+                .map_err(|source| PrimitiveError::Demo { index, source })
             })
             .collect::<Result<_, _>>()?;
         let position = fit_dmp(&pos_demos, params)?;
@@ -192,14 +197,13 @@ impl CartesianDmp {
         let mut starts = Vec::new();
         let mut goals = Vec::new();
         for (index, demo) in demos.iter().enumerate() {
-            let bad = |problem: String| PrimitiveError::BadDemo { index, problem };
             let n = demo.time.len();
             let qs: Vec<UnitQuaternion<f64>> = demo
                 .orientation
                 .iter()
                 .map(|q| quat_from_xyzw(q))
                 .collect::<Result<_, _>>()
-                .map_err(bad)?;
+                .map_err(|source| PrimitiveError::Demo { index, source })?;
             let t = &demo.time;
             let tau = t[n - 1] - t[0];
             let goal = qs[n - 1];

@@ -22,7 +22,7 @@
 
 use super::basis::GaussianBasis;
 use super::dmp::Dmp;
-use super::{DmpParams, FitMethod, PrimitiveError};
+use super::{DemoError, DmpParams, FitMethod, PrimitiveError};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -39,20 +39,20 @@ pub struct Demo {
 
 impl Demo {
     /// Build a demonstration, checking shapes, finiteness and the time axis.
-    pub fn new(time: Vec<f64>, dim: usize, positions: Vec<f64>) -> Result<Self, String> {
+    pub fn new(time: Vec<f64>, dim: usize, positions: Vec<f64>) -> Result<Self, DemoError> {
         if dim == 0 {
-            return Err("a demonstration needs at least one degree of freedom".into());
+            return Err(DemoError::NoDof);
         }
         if positions.len() != time.len() * dim {
-            return Err(format!(
-                "{} position values for {} samples x {dim} degrees of freedom",
-                positions.len(),
-                time.len()
-            ));
+            return Err(DemoError::Shape {
+                values: positions.len(),
+                samples: time.len(),
+                dim,
+            });
         }
         check_time(&time)?;
         if positions.iter().any(|v| !v.is_finite()) {
-            return Err("non-finite position".into());
+            return Err(DemoError::NonFinitePosition);
         }
         Ok(Self {
             time,
@@ -83,21 +83,18 @@ pub(crate) fn duration(time: &[f64]) -> f64 {
 }
 
 /// A time axis usable for learning: ≥ 3 finite, strictly increasing stamps.
-pub(crate) fn check_time(time: &[f64]) -> Result<(), String> {
+pub(crate) fn check_time(time: &[f64]) -> Result<(), DemoError> {
     if time.len() < 3 {
-        return Err(format!(
-            "{} samples; at least 3 are needed for velocities and accelerations",
-            time.len()
-        ));
+        return Err(DemoError::TooFewSamples(time.len()));
     }
     if time.iter().any(|t| !t.is_finite()) {
-        return Err("non-finite time stamp".into());
+        return Err(DemoError::NonFiniteTime);
     }
     if let Some(w) = time.windows(2).find(|w| w[1] <= w[0]) {
-        return Err(format!(
-            "time stamps not strictly increasing: {} then {}",
-            w[0], w[1]
-        ));
+        return Err(DemoError::TimeOrder {
+            prev: w[0],
+            next: w[1],
+        });
     }
     Ok(())
 }
@@ -303,7 +300,7 @@ pub fn fit_dmp(demos: &[Demo], params: &DmpParams) -> Result<Dmp, PrimitiveError
                 demo.dim
             )));
         }
-        check_time(&demo.time).map_err(bad)?;
+        check_time(&demo.time).map_err(|source| PrimitiveError::Demo { index, source })?;
         if demo.positions.len() != demo.time.len() * dim {
             return Err(bad("positions do not match the time axis".into()));
         }

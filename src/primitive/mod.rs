@@ -50,12 +50,92 @@ pub enum PrimitiveError {
         /// What is wrong with it.
         problem: String,
     },
+    /// A demonstration is unusable (shape, time axis, orientations).
+    #[error("demonstration {index}: {source}")]
+    Demo {
+        /// 0-based index of the demonstration among those given.
+        index: usize,
+        /// What is wrong with it.
+        source: DemoError,
+    },
     /// No demonstration was given.
     #[error("no demonstration to learn from")]
     NoDemo,
     /// A rollout request does not fit the primitive (dimension, duration, dt, ...).
     #[error("rollout: {0}")]
     BadRollout(String),
+}
+
+/// Errors of building a demonstration ([`Demo::new`], [`PoseDemo::new`]) and of
+/// reading a quaternion.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DemoError {
+    /// No degree of freedom.
+    #[error("a demonstration needs at least one degree of freedom")]
+    NoDof,
+    /// The positions do not fill `samples x dim`.
+    #[error("{values} position values for {samples} samples x {dim} degrees of freedom")]
+    Shape {
+        /// Values given.
+        values: usize,
+        /// Samples.
+        samples: usize,
+        /// Degrees of freedom.
+        dim: usize,
+    },
+    /// Time stamps, positions and orientations differ in number.
+    #[error("{times} time stamps, {positions} positions, {orientations} orientations")]
+    PoseShape {
+        /// Time stamps.
+        times: usize,
+        /// Positions.
+        positions: usize,
+        /// Orientations.
+        orientations: usize,
+    },
+    /// A NaN or infinite position.
+    #[error("non-finite position")]
+    NonFinitePosition,
+    /// Fewer than 3 samples.
+    #[error("{0} samples; at least 3 are needed for velocities and accelerations")]
+    TooFewSamples(usize),
+    /// A NaN or infinite time stamp.
+    #[error("non-finite time stamp")]
+    NonFiniteTime,
+    /// The time axis does not strictly increase.
+    #[error("time stamps not strictly increasing: {prev} then {next}")]
+    TimeOrder {
+        /// The earlier stamp.
+        prev: f64,
+        /// The stamp that does not exceed it.
+        next: f64,
+    },
+    /// A quaternion without 4 values.
+    #[error("a quaternion needs 4 values, got {0}")]
+    QuaternionLength(usize),
+    /// A quaternion that cannot be normalised.
+    #[error("quaternion {q:?} has norm {norm}, cannot normalise")]
+    QuaternionNorm {
+        /// The values `[x, y, z, w]`.
+        q: Vec<f64>,
+        /// Their norm.
+        norm: f64,
+    },
+    /// A sample's orientation is unusable.
+    #[error("sample {sample}: {source}")]
+    Sample {
+        /// 0-based sample.
+        sample: usize,
+        /// Why.
+        source: Box<DemoError>,
+    },
+}
+
+// Lets `?` pass a demonstration error on in code whose errors are still strings.
+impl From<DemoError> for String {
+    fn from(e: DemoError) -> Self {
+        e.to_string()
+    }
 }
 
 /// How the forcing-term weights are fitted to the demonstrations.

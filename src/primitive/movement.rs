@@ -131,7 +131,7 @@ impl MovementPrimitive {
         for (index, s) in segments.iter().enumerate() {
             let idx = indices(s, &columns, index)?;
             let n = s.len();
-            let bad = |problem: String| PrimitiveError::BadDemo { index, problem };
+            let bad = |source| PrimitiveError::Demo { index, source };
             let nj = joint_columns.len();
             if nj > 0 {
                 let data = (0..n)

@@ -5,7 +5,7 @@
 //! increase, a missing column or an empty file is an error that names the file, the
 //! line and the problem.
 
-use super::{SignalError, TimeSeries};
+use super::{SeriesError, SignalError, TimeSeries};
 use std::path::{Path, PathBuf};
 
 /// Which columns of a CSV file to read.
@@ -59,15 +59,15 @@ fn index_of(path: &Path, header: &[String], name: &str) -> Result<usize, SignalE
 }
 
 /// Parse one field as a finite `f64`.
-pub(crate) fn parse_finite(field: &str) -> Result<f64, String> {
+pub(crate) fn parse_finite(field: &str) -> Result<f64, SeriesError> {
     let v: f64 = field
         .trim()
         .parse()
-        .map_err(|_| format!("`{field}` is not a number"))?;
+        .map_err(|_| SeriesError::NotANumber(field.to_string()))?;
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(format!("`{field}` is not finite"))
+        Err(SeriesError::NotFinite(field.to_string()))
     }
 }
 
@@ -199,9 +199,9 @@ pub fn read_csv_from<R: std::io::Read>(
             what: "no data row after the header",
         });
     }
-    let series = TimeSeries::new(time, columns, data).map_err(|problem| SignalError::Mismatch {
+    let series = TimeSeries::new(time, columns, data).map_err(|e| SignalError::Mismatch {
         path: path.to_path_buf(),
-        problem,
+        problem: e.to_string(),
     })?;
     Ok(Recording {
         path: path.to_path_buf(),

@@ -68,6 +68,111 @@ pub enum SignalError {
     },
 }
 
+/// Errors of building, standardising and parsing series (no file involved; the
+/// readers add the file and line).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SeriesError {
+    /// A series without columns.
+    #[error("a time series needs at least one column")]
+    NoColumns,
+    /// The data do not fill `samples x columns`.
+    #[error("data has {values} values, expected {samples} samples x {columns} columns")]
+    Shape {
+        /// Values given.
+        values: usize,
+        /// Samples (time stamps).
+        samples: usize,
+        /// Columns.
+        columns: usize,
+    },
+    /// A NaN or infinite value.
+    #[error("non-finite value in sample {sample} column `{column}`")]
+    NonFinite {
+        /// 0-based sample.
+        sample: usize,
+        /// Its column.
+        column: String,
+    },
+    /// The time axis does not strictly increase.
+    #[error("time stamps not strictly increasing: {prev} then {next}")]
+    TimeOrder {
+        /// The earlier stamp.
+        prev: f64,
+        /// The stamp that does not exceed it.
+        next: f64,
+    },
+    /// Nothing to fit a standardiser on.
+    #[error("no training series")]
+    NoSeries,
+    /// Training series with different columns.
+    #[error("columns differ between training series: {first:?} vs {other:?}")]
+    ColumnsDiffer {
+        /// The first series' columns.
+        first: Vec<String>,
+        /// Another series' columns.
+        other: Vec<String>,
+    },
+    /// Training series without samples.
+    #[error("no training sample")]
+    NoSample,
+    /// A series' columns differ from a standardiser's.
+    #[error("columns {found:?} do not match the model's {expected:?}")]
+    Columns {
+        /// The series' columns.
+        found: Vec<String>,
+        /// The standardiser's columns.
+        expected: Vec<String>,
+    },
+    /// A field is not a number.
+    #[error("`{0}` is not a number")]
+    NotANumber(String),
+    /// A field is NaN or infinite.
+    #[error("`{0}` is not finite")]
+    NotFinite(String),
+    /// A stream header lacks a column.
+    #[error("header has no column `{column}` (columns: {available})")]
+    MissingColumn {
+        /// The column asked for.
+        column: String,
+        /// The header's columns, comma separated.
+        available: String,
+    },
+    /// A stream row has a quoted field.
+    #[error("quoted fields are not supported in streams")]
+    Quoted,
+    /// A stream row has the wrong number of fields.
+    #[error("{found} fields, the header has {expected}")]
+    FieldCount {
+        /// Fields in the row.
+        found: usize,
+        /// Fields in the header.
+        expected: usize,
+    },
+    /// A field of a stream row does not parse.
+    #[error("{field}: {source}")]
+    Field {
+        /// `time` or ``column `NAME` ``.
+        field: String,
+        /// Why.
+        source: Box<SeriesError>,
+    },
+    /// A stream's time stamp does not increase.
+    #[error("time stamp {time} does not increase (previous {prev})")]
+    TimeNotIncreasing {
+        /// This row's stamp.
+        time: f64,
+        /// The previous row's.
+        prev: f64,
+    },
+}
+
+// Lets `?` pass a series error on in code whose errors are still strings.
+impl From<SeriesError> for String {
+    fn from(e: SeriesError) -> Self {
+        e.to_string()
+    }
+}
+
 /// A multivariate time series: `n` samples of `d` named channels.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimeSeries {
@@ -81,32 +186,30 @@ pub struct TimeSeries {
 
 impl TimeSeries {
     /// Build a series, checking shapes, finiteness and the time axis.
-    pub fn new(time: Vec<f64>, columns: Vec<String>, data: Vec<f64>) -> Result<Self, String> {
+    pub fn new(time: Vec<f64>, columns: Vec<String>, data: Vec<f64>) -> Result<Self, SeriesError> {
         let d = columns.len();
         if d == 0 {
-            return Err("a time series needs at least one column".into());
+            return Err(SeriesError::NoColumns);
         }
         if data.len() != time.len() * d {
-            return Err(format!(
-                "data has {} values, expected {} samples x {} columns",
-                data.len(),
-                time.len(),
-                d
-            ));
+            return Err(SeriesError::Shape {
+                values: data.len(),
+                samples: time.len(),
+                columns: d,
+            });
         }
         if let Some(i) = data.iter().position(|v| !v.is_finite()) {
-            return Err(format!(
-                "non-finite value in sample {} column `{}`",
-                i / d,
-                columns[i % d]
-            ));
+            return Err(SeriesError::NonFinite {
+                sample: i / d,
+                column: columns[i % d].clone(),
+            });
         }
         for w in time.windows(2) {
             if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
-                return Err(format!(
-                    "time stamps not strictly increasing: {} then {}",
-                    w[0], w[1]
-                ));
+                return Err(SeriesError::TimeOrder {
+                    prev: w[0],
+                    next: w[1],
+                });
             }
         }
         Ok(Self {

@@ -1,7 +1,7 @@
 //! Per-column standardisation `x' = (x - mean) / std`, fitted on training data and
 //! stored with a model so that live data is transformed exactly as training data.
 
-use super::TimeSeries;
+use super::{SeriesError, TimeSeries};
 use serde::{Deserialize, Serialize};
 
 /// Column means and standard deviations fitted on a training set.
@@ -18,18 +18,18 @@ pub struct Standardizer {
 
 impl Standardizer {
     /// Fit on all samples of all `series` (which must share columns).
-    pub fn fit(series: &[TimeSeries]) -> Result<Self, String> {
-        let first = series.first().ok_or("no training series")?;
+    pub fn fit(series: &[TimeSeries]) -> Result<Self, SeriesError> {
+        let first = series.first().ok_or(SeriesError::NoSeries)?;
         let d = first.dim();
         let mut n = 0usize;
         let mut sum = vec![0.0; d];
         let mut sq = vec![0.0; d];
         for s in series {
             if s.columns != first.columns {
-                return Err(format!(
-                    "columns differ between training series: {:?} vs {:?}",
-                    first.columns, s.columns
-                ));
+                return Err(SeriesError::ColumnsDiffer {
+                    first: first.columns.clone(),
+                    other: s.columns.clone(),
+                });
             }
             for t in 0..s.len() {
                 for (i, v) in s.row(t).iter().enumerate() {
@@ -39,7 +39,7 @@ impl Standardizer {
             n += s.len();
         }
         if n == 0 {
-            return Err("no training sample".into());
+            return Err(SeriesError::NoSample);
         }
         let mean: Vec<f64> = sum.iter().map(|s| s / n as f64).collect();
         for s in series {
@@ -84,12 +84,12 @@ impl Standardizer {
     }
 
     /// Transform a series (its columns must match).
-    pub fn apply(&self, series: &TimeSeries) -> Result<TimeSeries, String> {
+    pub fn apply(&self, series: &TimeSeries) -> Result<TimeSeries, SeriesError> {
         if series.columns != self.columns {
-            return Err(format!(
-                "columns {:?} do not match the model's {:?}",
-                series.columns, self.columns
-            ));
+            return Err(SeriesError::Columns {
+                found: series.columns.clone(),
+                expected: self.columns.clone(),
+            });
         }
         let mut out = series.clone();
         let d = out.dim();

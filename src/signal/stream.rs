@@ -7,6 +7,7 @@
 //! allocation per line.
 
 use super::csv_reader::parse_finite;
+use super::SeriesError;
 
 /// A parsed stream row, borrowing the parser's buffers.
 #[derive(Debug, Clone, Copy)]
@@ -39,7 +40,7 @@ impl StreamParser {
         columns: &[String],
         time_column: &str,
         skill_column: Option<&str>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, SeriesError> {
         let names: Vec<&str> = header
             .trim_end_matches(['\r', '\n'])
             .split(',')
@@ -49,7 +50,10 @@ impl StreamParser {
             names
                 .iter()
                 .position(|h| *h == c)
-                .ok_or_else(|| format!("header has no column `{c}` (columns: {})", names.join(",")))
+                .ok_or_else(|| SeriesError::MissingColumn {
+                    column: c.to_string(),
+                    available: names.join(","),
+                })
         };
         Ok(Self {
             n_fields: names.len(),
@@ -64,21 +68,30 @@ impl StreamParser {
     }
 
     /// Parse one data line. On error nothing of the parser's state changes.
-    pub fn parse(&mut self, line: &str) -> Result<StreamRow<'_>, String> {
+    pub fn parse(&mut self, line: &str) -> Result<StreamRow<'_>, SeriesError> {
         let line = line.trim_end_matches(['\r', '\n']);
         if line.contains('"') {
-            return Err("quoted fields are not supported in streams".into());
+            return Err(SeriesError::Quoted);
         }
         let n = line.split(',').count();
         if n != self.n_fields {
-            return Err(format!("{n} fields, the header has {}", self.n_fields));
+            return Err(SeriesError::FieldCount {
+                found: n,
+                expected: self.n_fields,
+            });
         }
+        let field_error = |field: String| {
+            move |e| SeriesError::Field {
+                field,
+                source: Box::new(e),
+            }
+        };
         let mut time = f64::NAN;
         let mut skill_range = (0, 0);
         let mut offset = 0;
         for (i, field) in line.split(',').enumerate() {
             if i == self.time_idx {
-                time = parse_finite(field).map_err(|e| format!("time: {e}"))?;
+                time = parse_finite(field).map_err(field_error("time".into()))?;
             }
             if Some(i) == self.skill_idx {
                 skill_range = (offset, offset + field.len());
@@ -86,7 +99,7 @@ impl StreamParser {
             if let Some(k) = self.col_idx.iter().position(|&c| c == i) {
                 // A column may be requested twice; fill every slot that maps here.
                 let v = parse_finite(field)
-                    .map_err(|e| format!("column `{}`: {e}", self.col_names[k]))?;
+                    .map_err(field_error(format!("column `{}`", self.col_names[k])))?;
                 for (slot, &c) in self.col_idx.iter().enumerate() {
                     if c == i {
                         self.values[slot] = v;
@@ -97,9 +110,7 @@ impl StreamParser {
         }
         if let Some(prev) = self.last_time {
             if time <= prev {
-                return Err(format!(
-                    "time stamp {time} does not increase (previous {prev})"
-                ));
+                return Err(SeriesError::TimeNotIncreasing { time, prev });
             }
         }
         self.last_time = Some(time);

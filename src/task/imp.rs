@@ -19,7 +19,7 @@ use super::labels::{segments, LabelFile};
 use super::TaskError;
 use crate::model_file::{self, ModelFormat};
 use crate::primitive::{DmpParams, MovementPrimitive, PrimitiveError};
-use crate::signal::TimeSeries;
+use crate::signal::{SeriesError, TimeSeries};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -109,7 +109,7 @@ pub struct LabelledDemo {
 }
 
 /// Rows `first..=last` of `s` as a new series.
-fn slice(s: &TimeSeries, first: usize, last: usize) -> Result<TimeSeries, String> {
+fn slice(s: &TimeSeries, first: usize, last: usize) -> Result<TimeSeries, SeriesError> {
     let d = s.dim();
     TimeSeries::new(
         s.time[first..=last].to_vec(),

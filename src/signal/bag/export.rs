@@ -28,15 +28,32 @@ pub enum Interp {
     Nearest,
 }
 
+/// Errors parsing an [`Interp`] or a [`TopicSelection`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SelectionError {
+    /// An unknown interpolation.
+    #[error("interpolation `{0}`: expected `linear` or `nearest`")]
+    Interp(String),
+    /// A selection without a topic.
+    #[error("--topic `{0}`: empty topic name")]
+    EmptyTopic(String),
+    /// A selection with an empty field.
+    #[error("--topic `{selection}`: empty field in `{field}`")]
+    EmptyField {
+        /// The selection as given.
+        selection: String,
+        /// The empty field.
+        field: String,
+    },
+}
+
 impl std::str::FromStr for Interp {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = SelectionError;
+    fn from_str(s: &str) -> Result<Self, SelectionError> {
         match s {
             "linear" => Ok(Interp::Linear),
             "nearest" => Ok(Interp::Nearest),
-            _ => Err(format!(
-                "interpolation `{s}`: expected `linear` or `nearest`"
-            )),
+            _ => Err(SelectionError::Interp(s.to_string())),
         }
     }
 }
@@ -53,21 +70,24 @@ pub struct TopicSelection {
 }
 
 impl std::str::FromStr for TopicSelection {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = SelectionError;
+    fn from_str(s: &str) -> Result<Self, SelectionError> {
         let (topic, rest) = match s.split_once(':') {
             Some((t, r)) => (t, Some(r)),
             None => (s, None),
         };
         if topic.is_empty() {
-            return Err(format!("--topic `{s}`: empty topic name"));
+            return Err(SelectionError::EmptyTopic(s.to_string()));
         }
         let mut fields = Vec::new();
         for f in rest.into_iter().flat_map(|r| r.split(',')) {
             let (path, name) = f.split_once('=').unwrap_or((f, f));
             let (path, name) = (path.trim(), name.trim());
             if path.is_empty() || name.is_empty() {
-                return Err(format!("--topic `{s}`: empty field in `{f}`"));
+                return Err(SelectionError::EmptyField {
+                    selection: s.to_string(),
+                    field: f.to_string(),
+                });
             }
             fields.push((path.to_string(), name.to_string()));
         }
@@ -256,9 +276,9 @@ pub fn export(
 
 impl Exported {
     /// The table as CSV text (`time` first).
-    pub fn to_csv(&self) -> Result<Vec<u8>, String> {
+    pub fn to_csv(&self) -> Result<Vec<u8>, std::io::Error> {
         let mut w = csv::Writer::from_writer(Vec::new());
-        let err = |e: csv::Error| e.to_string();
+        let err = std::io::Error::from;
         let mut header = vec!["time".to_string()];
         header.extend(self.columns.iter().cloned());
         w.write_record(&header).map_err(err)?;
@@ -274,6 +294,6 @@ impl Exported {
             }
             w.write_record(&rec).map_err(err)?;
         }
-        w.into_inner().map_err(|e| e.to_string())
+        w.into_inner().map_err(|e| e.into_error())
     }
 }
