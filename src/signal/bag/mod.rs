@@ -82,16 +82,24 @@ pub struct Connection {
     pub offset: u64,
 }
 
+/// Why a connection's message definition is unusable.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ConnectionError {
+    /// The connection record stores no definition.
+    #[error("unknown message type: the connection record stores no message definition")]
+    NoDefinition,
+    /// The definition does not parse.
+    #[error("cannot parse the message definition: {0}")]
+    Definition(msgdef::DefinitionError),
+}
+
 impl Connection {
     /// The parsed definition.
-    pub fn defs(&self) -> Result<MsgDefs, String> {
+    pub fn defs(&self) -> Result<MsgDefs, ConnectionError> {
         if self.definition.trim().is_empty() && self.msg_type != "std_msgs/Empty" {
-            return Err(
-                "unknown message type: the connection record stores no message definition".into(),
-            );
+            return Err(ConnectionError::NoDefinition);
         }
-        MsgDefs::parse(&self.msg_type, &self.definition)
-            .map_err(|e| format!("cannot parse the message definition: {e}"))
+        MsgDefs::parse(&self.msg_type, &self.definition).map_err(ConnectionError::Definition)
     }
 }
 
@@ -370,7 +378,7 @@ impl Bag {
                 first: f64::INFINITY,
                 last: f64::NEG_INFINITY,
                 rate_hz: 0.0,
-                undecodable: c.defs().err(),
+                undecodable: c.defs().err().map(|e| e.to_string()),
             });
         }
         for m in &self.messages {
@@ -429,7 +437,7 @@ impl Bag {
                 topic: topic.to_string(),
                 msg_type: c.msg_type.clone(),
                 place: format!("definition in the connection record at offset {}", c.offset),
-                problem,
+                problem: problem.to_string(),
             })?;
             defs.insert(c.id, (d, c.msg_type.clone()));
         }
@@ -443,7 +451,7 @@ impl Bag {
                 topic: topic.to_string(),
                 msg_type: ty.clone(),
                 place: m.place(),
-                problem,
+                problem: problem.to_string(),
             })?;
             let stamp = leaves
                 .iter()

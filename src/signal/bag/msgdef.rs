@@ -153,7 +153,109 @@ fn resolve(name: &str, pkg: &str) -> FieldType {
     }
 }
 
-fn parse_field(line: &str, pkg: &str) -> Result<Option<Field>, String> {
+/// Why a message definition does not parse.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DefinitionError {
+    /// A field line that is not `TYPE NAME`.
+    #[error("`{0}`: expected `TYPE NAME`")]
+    NotTypeName(String),
+    /// An array type without `]`.
+    #[error("`{0}`: unclosed array bracket")]
+    UnclosedBracket(String),
+    /// An array size that is not a number.
+    #[error("`{ty}`: array size `{size}` is not a number")]
+    ArraySize {
+        /// The field type.
+        ty: String,
+        /// The size as written.
+        size: String,
+    },
+    /// A malformed field declaration.
+    #[error("`{0}`: not a valid field declaration")]
+    InvalidField(String),
+    /// A `===` separator not followed by `MSG: pkg/Type`.
+    #[error("line {0}: expected `MSG: pkg/Type` after a `===` line")]
+    MissingMsgLine(usize),
+    /// A bad line, with its 1-based number.
+    #[error("line {line}: {source}")]
+    Line {
+        /// 1-based line.
+        line: usize,
+        /// What is wrong with it.
+        source: Box<DefinitionError>,
+    },
+    /// A field of a type the definition does not define.
+    #[error("type `{ty}` of field `{owner}.{field}` is not defined in the definition")]
+    UndefinedFieldType {
+        /// The missing type.
+        ty: String,
+        /// The type holding the field.
+        owner: String,
+        /// The field.
+        field: String,
+    },
+    /// The root type has no fields.
+    #[error("no fields for root type `{0}`")]
+    NoRootFields(String),
+}
+
+/// Why a message does not decode under its definition.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DecodeError {
+    /// Bytes after the end of the message.
+    #[error("{left} bytes left over after the message (decoded {decoded} of {len})")]
+    LeftOver {
+        /// Bytes left.
+        left: usize,
+        /// Bytes decoded.
+        decoded: usize,
+        /// Message length.
+        len: usize,
+    },
+    /// Types nested too deeply.
+    #[error("type `{ty}` nests deeper than {max} levels", max = MAX_DEPTH)]
+    TooDeep {
+        /// The type.
+        ty: String,
+    },
+    /// A type that is not defined.
+    #[error("type `{0}` is not defined")]
+    Undefined(String),
+    /// An array longer than the bytes left.
+    #[error(
+        "offset {offset}: array `{path}` of {n} elements does not fit in the {left} bytes left"
+    )]
+    ArrayTooLong {
+        /// Byte offset.
+        offset: usize,
+        /// Field path.
+        path: String,
+        /// Elements claimed.
+        n: usize,
+        /// Bytes left.
+        left: usize,
+    },
+    /// A string that is not UTF-8.
+    #[error("offset {offset}: string `{path}` is not UTF-8")]
+    NotUtf8 {
+        /// Byte offset.
+        offset: usize,
+        /// Field path.
+        path: String,
+    },
+    /// The message ends early.
+    #[error("offset {offset}: message ends after {len} bytes, {needed} more needed")]
+    Truncated {
+        /// Byte offset.
+        offset: usize,
+        /// Message length.
+        len: usize,
+        /// Bytes needed.
+        needed: usize,
+    },
+}
+
+fn parse_field(line: &str, pkg: &str) -> Result<Option<Field>, DefinitionError> {
     // A constant: `TYPE NAME=VALUE` (the value may itself contain `#`).
     let code = match line.split_once('#') {
         Some((c, _)) if !c.contains('=') => c,
@@ -165,20 +267,21 @@ fn parse_field(line: &str, pkg: &str) -> Result<Option<Field>, String> {
     }
     let mut words = code.split_whitespace();
     let (Some(ty), Some(name), None) = (words.next(), words.next(), words.next()) else {
-        return Err(format!("`{code}`: expected `TYPE NAME`"));
+        return Err(DefinitionError::NotTypeName(code.to_string()));
     };
     let (base, array) = match ty.split_once('[') {
         None => (ty, Array::No),
         Some((base, rest)) => {
             let n = rest
                 .strip_suffix(']')
-                .ok_or_else(|| format!("`{ty}`: unclosed array bracket"))?;
+                .ok_or_else(|| DefinitionError::UnclosedBracket(ty.to_string()))?;
             if n.is_empty() {
                 (base, Array::Var)
             } else {
-                let n: usize = n
-                    .parse()
-                    .map_err(|_| format!("`{ty}`: array size `{n}` is not a number"))?;
+                let n: usize = n.parse().map_err(|_| DefinitionError::ArraySize {
+                    ty: ty.to_string(),
+                    size: n.to_string(),
+                })?;
                 (base, Array::Fixed(n))
             }
         }
@@ -189,7 +292,7 @@ fn parse_field(line: &str, pkg: &str) -> Result<Option<Field>, String> {
                 .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '/')
     };
     if !valid(base) || !valid(name) || name.contains('/') {
-        return Err(format!("`{code}`: not a valid field declaration"));
+        return Err(DefinitionError::InvalidField(code.to_string()));
     }
     Ok(Some(Field {
         name: name.to_string(),
@@ -200,7 +303,7 @@ fn parse_field(line: &str, pkg: &str) -> Result<Option<Field>, String> {
 
 impl MsgDefs {
     /// Parse the definition text of type `root` (errors name the 1-based line).
-    pub fn parse(root: &str, text: &str) -> Result<Self, String> {
+    pub fn parse(root: &str, text: &str) -> Result<Self, DefinitionError> {
         let mut types: HashMap<String, Vec<Field>> = HashMap::new();
         let mut current = root.to_string();
         let mut fields = Vec::new();
@@ -221,15 +324,16 @@ impl MsgDefs {
                     .strip_prefix("MSG:")
                     .map(str::trim)
                     .filter(|n| !n.is_empty())
-                    .ok_or_else(|| {
-                        format!("line {lno}: expected `MSG: pkg/Type` after a `===` line")
-                    })?;
+                    .ok_or(DefinitionError::MissingMsgLine(lno))?;
                 current = name.to_string();
                 expect_msg = false;
                 continue;
             }
             let pkg = package_of(&current).to_string();
-            if let Some(f) = parse_field(line, &pkg).map_err(|e| format!("line {lno}: {e}"))? {
+            if let Some(f) = parse_field(line, &pkg).map_err(|e| DefinitionError::Line {
+                line: lno,
+                source: Box::new(e),
+            })? {
                 fields.push(f);
             }
         }
@@ -244,21 +348,22 @@ impl MsgDefs {
         Ok(defs)
     }
 
-    fn check(&self) -> Result<(), String> {
+    fn check(&self) -> Result<(), DefinitionError> {
         for (ty, fields) in &self.types {
             for f in fields {
                 if let FieldType::Msg(m) = &f.ty {
                     if !self.types.contains_key(m) {
-                        return Err(format!(
-                            "type `{m}` of field `{ty}.{}` is not defined in the definition",
-                            f.name
-                        ));
+                        return Err(DefinitionError::UndefinedFieldType {
+                            ty: m.clone(),
+                            owner: ty.clone(),
+                            field: f.name.clone(),
+                        });
                     }
                 }
             }
         }
         if !self.types.contains_key(&self.root) {
-            return Err(format!("no fields for root type `{}`", self.root));
+            return Err(DefinitionError::NoRootFields(self.root.clone()));
         }
         Ok(())
     }
@@ -273,18 +378,17 @@ impl MsgDefs {
     /// under a top-level field there is also a path by the name in a `name`
     /// string array of the same index (`position.right_s0` for
     /// `sensor_msgs/JointState`). Errors give the byte offset in the message.
-    pub fn decode(&self, data: &[u8]) -> Result<Vec<(String, Leaf)>, String> {
+    pub fn decode(&self, data: &[u8]) -> Result<Vec<(String, Leaf)>, DecodeError> {
         let mut r = Reader { data, pos: 0 };
         let mut out = Vec::new();
         let mut path = String::new();
         self.decode_type(&self.root, &mut r, &mut path, &mut out, 0)?;
         if r.pos != data.len() {
-            return Err(format!(
-                "{} bytes left over after the message (decoded {} of {})",
-                data.len() - r.pos,
-                r.pos,
-                data.len()
-            ));
+            return Err(DecodeError::LeftOver {
+                left: data.len() - r.pos,
+                decoded: r.pos,
+                len: data.len(),
+            });
         }
         add_name_aliases(&mut out);
         Ok(out)
@@ -297,14 +401,14 @@ impl MsgDefs {
         path: &mut String,
         out: &mut Vec<(String, Leaf)>,
         depth: usize,
-    ) -> Result<(), String> {
+    ) -> Result<(), DecodeError> {
         if depth > MAX_DEPTH {
-            return Err(format!("type `{ty}` nests deeper than {MAX_DEPTH} levels"));
+            return Err(DecodeError::TooDeep { ty: ty.to_string() });
         }
         let fields = self
             .types
             .get(ty)
-            .ok_or_else(|| format!("type `{ty}` is not defined"))?;
+            .ok_or_else(|| DecodeError::Undefined(ty.to_string()))?;
         for f in fields {
             let len = path.len();
             if !path.is_empty() {
@@ -324,11 +428,12 @@ impl MsgDefs {
                         FieldType::Msg(_) => 0,
                     };
                     if n.saturating_mul(min) > r.left() {
-                        return Err(format!(
-                            "offset {}: array `{path}` of {n} elements does not fit in the {} bytes left",
-                            r.pos,
-                            r.left()
-                        ));
+                        return Err(DecodeError::ArrayTooLong {
+                            offset: r.pos,
+                            path: path.clone(),
+                            n,
+                            left: r.left(),
+                        });
                     }
                     let keep = n <= MAX_FLATTENED_ARRAY;
                     for k in 0..n {
@@ -353,7 +458,7 @@ impl MsgDefs {
         out: &mut Vec<(String, Leaf)>,
         depth: usize,
         keep: bool,
-    ) -> Result<(), String> {
+    ) -> Result<(), DecodeError> {
         let leaf = match ty {
             FieldType::Msg(m) => {
                 if keep {
@@ -385,8 +490,10 @@ impl MsgDefs {
                     let n = r.u32()? as usize;
                     let at = r.pos;
                     let bytes = r.take(n)?;
-                    let s = std::str::from_utf8(bytes)
-                        .map_err(|_| format!("offset {at}: string `{path}` is not UTF-8"))?;
+                    let s = std::str::from_utf8(bytes).map_err(|_| DecodeError::NotUtf8 {
+                        offset: at,
+                        path: path.clone(),
+                    })?;
                     Leaf::Text(s.to_string())
                 }
             },
@@ -434,24 +541,24 @@ impl<'a> Reader<'a> {
     fn left(&self) -> usize {
         self.data.len() - self.pos
     }
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], DecodeError> {
         if n > self.left() {
-            return Err(format!(
-                "offset {}: message ends after {} bytes, {n} more needed",
-                self.pos,
-                self.data.len()
-            ));
+            return Err(DecodeError::Truncated {
+                offset: self.pos,
+                len: self.data.len(),
+                needed: n,
+            });
         }
         let s = &self.data[self.pos..self.pos + n];
         self.pos += n;
         Ok(s)
     }
-    fn array<const N: usize>(&mut self) -> Result<[u8; N], String> {
+    fn array<const N: usize>(&mut self) -> Result<[u8; N], DecodeError> {
         let mut a = [0u8; N];
         a.copy_from_slice(self.take(N)?);
         Ok(a)
     }
-    fn u32(&mut self) -> Result<u32, String> {
+    fn u32(&mut self) -> Result<u32, DecodeError> {
         Ok(u32::from_le_bytes(self.array()?))
     }
 }
@@ -487,14 +594,18 @@ mod tests {
             ("header.frame_id".into(), Leaf::Text("ft".into()))
         );
         assert_eq!(leaves[8], ("wrench.torque.z".into(), Leaf::Num(6.0)));
-        assert!(d.decode(&b[..b.len() - 1]).unwrap_err().contains("offset"));
+        assert!(d
+            .decode(&b[..b.len() - 1])
+            .unwrap_err()
+            .to_string()
+            .contains("offset"));
     }
 
     #[test]
     fn refuses_undefined_types_and_bad_lines() {
-        let e = MsgDefs::parse("a/B", "Foo f\n").unwrap_err();
+        let e = MsgDefs::parse("a/B", "Foo f\n").unwrap_err().to_string();
         assert!(e.contains("a/Foo"), "{e}");
-        let e = MsgDefs::parse("a/B", "float64\n").unwrap_err();
+        let e = MsgDefs::parse("a/B", "float64\n").unwrap_err().to_string();
         assert!(e.contains("line 1"), "{e}");
         assert!(MsgDefs::parse("a/B", "int32 X=3 # c\nfloat64[3] v\n").is_ok());
     }
