@@ -73,7 +73,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod anomaly;
-pub mod cli;
+#[cfg(feature = "sim")]
 pub mod experiments;
 #[doc(hidden)]
 pub mod fuzz_harness;
@@ -81,8 +81,10 @@ pub mod gp;
 pub mod hmm;
 pub mod introspect;
 pub mod model_file;
+#[cfg(feature = "ms2l")]
 pub mod ms2l;
 pub mod nav;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod primitive;
 pub mod recovery;
@@ -90,5 +92,6 @@ pub mod report;
 pub mod robot;
 pub mod segment;
 pub mod signal;
+#[cfg(feature = "sim")]
 pub mod sim;
 pub mod task;

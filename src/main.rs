@@ -1,7 +1,10 @@
-//! The `spair` binary: a thin shell over [`spair::cli`].
+//! The `spair` binary: the command line over the `spair` library, one file per
+//! subcommand in `cli/`.
+
+mod cli;
 
 fn main() -> std::process::ExitCode {
-    match spair::cli::run() {
+    match cli::run() {
         Ok(code) => code,
         Err(e) => {
             // Print the chain of causes, skipping a cause whose text an outer

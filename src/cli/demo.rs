@@ -1,9 +1,9 @@
 //! `spair demo synth`: generate the synthetic demonstration set shipped in `demos/`.
 
-use crate::hmm::synthetic::switching_var;
-use crate::model_file::write_atomic;
 use anyhow::Context;
 use clap::{Args, Subcommand};
+use spair::hmm::synthetic::switching_var;
+use spair::model_file::write_atomic;
 use std::path::PathBuf;
 
 /// Arguments of `spair demo`.

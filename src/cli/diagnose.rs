@@ -1,5 +1,5 @@
 //! `spair diagnose`: train, run and evaluate the anomaly diagnoser
-//! ([`crate::introspect::diagnoser`]).
+//! ([`spair::introspect::diagnoser`]).
 //!
 //! Every window is one CSV file. Its anomaly type comes from exactly one of
 //! `--label-column` (an integer column, constant over the window), `--labels`
@@ -7,14 +7,14 @@
 //! (the first substring found in the file name wins) or `--label-from-dir`
 //! (the name of the file's directory).
 
-use crate::hmm::HdpVarHmmParams;
-use crate::introspect::cv::ConfusionReport;
-use crate::introspect::diagnoser::{evaluate, Diagnoser, DiagnoserOptions, LabelledWindow};
-use crate::model_file;
-use crate::signal::CsvSpec;
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use serde_json::json;
+use spair::hmm::HdpVarHmmParams;
+use spair::introspect::cv::ConfusionReport;
+use spair::introspect::diagnoser::{evaluate, Diagnoser, DiagnoserOptions, LabelledWindow};
+use spair::model_file;
+use spair::signal::CsvSpec;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -550,7 +550,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<std::process::ExitCode> {
 }
 
 /// Selects one method's report from an evaluation.
-type Pick = fn(&crate::introspect::diagnoser::EvalReport) -> &ConfusionReport;
+type Pick = fn(&spair::introspect::diagnoser::EvalReport) -> &ConfusionReport;
 
 /// Mean, sample standard deviation, minimum and maximum.
 fn stats(v: &[f64]) -> (f64, f64, f64, f64) {

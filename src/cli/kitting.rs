@@ -1,13 +1,13 @@
 //! `spair kitting record`: record demonstrations in the simulated Baxter kitting
 //! world (see `spair::sim::baxter`).
 
-use crate::model_file::write_atomic;
-use crate::plot::{plot_segmentation, SegmentationPanel};
-use crate::signal::{TimeSeries, IMP_FEATURE_NAMES};
-use crate::sim::baxter::record::csv_columns;
-use crate::sim::baxter::{record_run, AnomalyRates, RunParams, Skill};
 use anyhow::Context;
 use clap::{Args, Subcommand};
+use spair::model_file::write_atomic;
+use spair::plot::{plot_segmentation, SegmentationPanel};
+use spair::signal::{TimeSeries, IMP_FEATURE_NAMES};
+use spair::sim::baxter::record::csv_columns;
+use spair::sim::baxter::{record_run, AnomalyRates, RunParams, Skill};
 use std::path::PathBuf;
 
 /// Arguments of `spair kitting`.
@@ -150,9 +150,9 @@ fn record(what: KittingCommand) -> anyhow::Result<std::process::ExitCode> {
         "parameters": {
             "rate_hz": rate, "substeps": substeps, "objects": objects,
             "anomalies": anomalies, "urdf": urdf,
-            "noise": crate::sim::baxter::sensors::SensorNoise::default(),
+            "noise": spair::sim::baxter::sensors::SensorNoise::default(),
         },
-        "objects": crate::sim::baxter::world::kitting_objects(),
+        "objects": spair::sim::baxter::world::kitting_objects(),
         "skills": skills,
         "columns": csv_columns(),
         "units": "time s; fx..fz N and mx..mz N m (wrench on the hand side of the wrist F/T sensor, right_hand frame, with bias and noise); taxel_* N (pad l / r, row-major r*4+c, 7 rows along the finger, 4 columns, 4 mm pitch); ee_* right_gripper pose in base (m, quaternion x y z w) and twist (m/s, rad/s, base frame); q_* rad, qd_* rad/s, effort_* N m (PD law, clamped at URDF limits); gripper_l/r finger positions m; gripper_closed and grasped 0/1; anomaly 1 while an injected anomaly is active (natural failures — nature \"natural\", e.g. fingers that knock the object over on the descent — are logged in the manifest only); f_norm..tactile_r_std the IMP features",

@@ -1,12 +1,12 @@
 //! `spair kitting plot`: end-effector trajectories of recorded kitting runs in
 //! two projections (top x–y, side x–z), coloured by skill, with the rows of an
 //! injected anomaly drawn as anomaly segments and their onsets marked (see
-//! [`crate::plot::plot_trajectories`]).
+//! [`spair::plot::plot_trajectories`]).
 
-use crate::plot::{plot_trajectories, Marker, SeriesKind, TrajectorySeries};
-use crate::signal::{read_csv, CsvSpec};
 use anyhow::Context;
 use clap::Args;
+use spair::plot::{plot_trajectories, Marker, SeriesKind, TrajectorySeries};
+use spair::signal::{read_csv, CsvSpec};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 

@@ -1,16 +1,16 @@
 //! `spair kitting run`: the end-to-end IMP/SPAIR pipeline on the simulated
-//! Baxter (see [`crate::experiments::kitting`]), its report and plots.
+//! Baxter (see [`spair::experiments::kitting`]), its report and plots.
 
-use crate::experiments::kitting::evaluate::{Summary, TrialRecord};
-use crate::experiments::kitting::report::{write_trial_csvs, KittingReport};
-use crate::experiments::kitting::{run_pipeline, KittingRunParams, PipelineOutput};
-use crate::model_file::write_atomic;
-use crate::plot::{
-    plot_alarms, plot_trajectories, AlarmPanel, Marker, SeriesKind, TrajectorySeries,
-};
-use crate::sim::baxter::AnomalyRates;
 use anyhow::Context;
 use clap::Args;
+use spair::experiments::kitting::evaluate::{Summary, TrialRecord};
+use spair::experiments::kitting::report::{write_trial_csvs, KittingReport};
+use spair::experiments::kitting::{run_pipeline, KittingRunParams, PipelineOutput};
+use spair::model_file::write_atomic;
+use spair::plot::{
+    plot_alarms, plot_trajectories, AlarmPanel, Marker, SeriesKind, TrajectorySeries,
+};
+use spair::sim::baxter::AnomalyRates;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `spair kitting run`.
@@ -82,7 +82,7 @@ pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
     write_plots(&a.out, &out.trials)?;
     write_trajectories(&a.out.join("trajectories"), &out.trials)?;
     write_trial_csvs(&a.out.join("trials"), &out.trials)?;
-    let graph_svg = crate::task::svg::to_svg(&out.human.library.graph)?;
+    let graph_svg = spair::task::svg::to_svg(&out.human.library.graph)?;
     write_atomic(&a.out.join("task_graph.svg"), graph_svg.as_bytes())?;
     let report = serde_json::to_value(&typed)?;
     write_atomic(
@@ -258,7 +258,7 @@ fn write_trajectories(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> 
             let rows: Vec<_> = tr.log.iter().filter(|r| r.cycle == cycle).collect();
             let mut series: Vec<TrajectorySeries> = Vec::new();
             for r in &rows {
-                let (name, kind) = if r.label == crate::sim::baxter::kitting::REVERSE_LABEL {
+                let (name, kind) = if r.label == spair::sim::baxter::kitting::REVERSE_LABEL {
                     ("reverse execution".to_string(), SeriesKind::Recovery)
                 } else if r.label.contains('~') {
                     (format!("branch {}", r.label), SeriesKind::Recovery)
@@ -320,7 +320,7 @@ fn write_trajectories(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> 
 /// `report.html`: one self-contained page with the summary, the plots and the
 /// parameters of the run.
 fn write_html(dir: &Path, s: &Summary, report: &serde_json::Value) -> anyhow::Result<()> {
-    use crate::report::HtmlReport;
+    use spair::report::HtmlReport;
     let opt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.2} s"));
     let rows: Vec<Vec<String>> = s
         .per_type

@@ -1,11 +1,11 @@
 //! `spair monitor eval | plot` and the tables `spair monitor train` prints.
 
 use super::monitor::{read_runs, skill_starts, DataArgs, DetectArgs};
-use crate::anomaly::Anomaly;
-use crate::introspect::select::{CvResult, SelectionRow};
-use crate::introspect::{Detection, MonitorModel, Run};
-use crate::model_file;
 use serde_json::json;
+use spair::anomaly::Anomaly;
+use spair::introspect::select::{CvResult, SelectionRow};
+use spair::introspect::{Detection, MonitorModel, Run};
+use spair::model_file;
 use std::path::PathBuf;
 
 /// All alarms of one recorded run.
@@ -130,15 +130,15 @@ pub(super) fn plot(
                     if skill != sm.skill || b - a < (m.params.ar_order + 2) * m.params.downsample {
                         continue;
                     }
-                    let s = crate::signal::TimeSeries {
+                    let s = spair::signal::TimeSeries {
                         time: r.series.time[a..b].to_vec(),
                         columns: r.series.columns.clone(),
                         data: r.series.data[a * d..b * d].to_vec(),
                     };
                     let design =
-                        crate::introspect::monitor::design_of(&m.standardizer, &s, &m.params)
+                        spair::introspect::monitor::design_of(&m.standardizer, &s, &m.params)
                             .map_err(|e| anyhow::anyhow!("{}: {e}", r.name))?;
-                    out.push(crate::introspect::monitor::loglik_curve(
+                    out.push(spair::introspect::monitor::loglik_curve(
                         &sm.hmm, &design, d,
                     )?);
                 }
@@ -158,7 +158,7 @@ pub(super) fn plot(
             .or(anom.first())
             .map(|r| r.series.sample_period())
             .unwrap_or(0.01);
-        panels.push(crate::plot::MonitorPanel {
+        panels.push(spair::plot::MonitorPanel {
             skill: sm.skill.clone(),
             dt: period * m.params.downsample as f64,
             mean: (0..steps).map(|t| sm.curve.at(t).0).collect(),
@@ -169,7 +169,7 @@ pub(super) fn plot(
             anomalous: ac,
         });
     }
-    crate::plot::plot_monitor(&out, &panels)?;
+    spair::plot::plot_monitor(&out, &panels)?;
     println!("wrote {}", out.display());
     Ok(std::process::ExitCode::SUCCESS)
 }

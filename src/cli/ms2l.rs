@@ -3,12 +3,12 @@
 //! iterations, β ablation and the sensor / human / learned comparison, written
 //! to `DIR/report.json` with SVG figures.
 
-use crate::experiments::ms2l::plot::{plot_histograms, plot_paths};
-use crate::experiments::ms2l::{run_experiment, Ms2lParams, Report};
-use crate::model_file::write_atomic;
-use crate::sim::ms2l::{Ms2lWorld, WorldKind};
 use anyhow::Context;
 use clap::Args;
+use spair::experiments::ms2l::plot::{plot_histograms, plot_paths};
+use spair::experiments::ms2l::{run_experiment, Ms2lParams, Report};
+use spair::model_file::write_atomic;
+use spair::sim::ms2l::{Ms2lWorld, WorldKind};
 use std::path::PathBuf;
 
 /// Arguments of `spair ms2l`.

@@ -8,15 +8,15 @@
 //! * `run --route w1,w2,...` — drive a route repeatedly with online learning:
 //!   GP detector, GP recovery asking the operator for demonstrations.
 
-use crate::experiments::navigation::figures::{plot_curves_of, plot_last_lap, plot_pair};
-use crate::experiments::navigation::{
+use anyhow::Context;
+use clap::{Args, Subcommand, ValueEnum};
+use spair::experiments::navigation::figures::{plot_curves_of, plot_last_lap, plot_pair};
+use spair::experiments::navigation::{
     learn_online, load_env, run_experiment, ExperimentConfig, ExperimentReport, PairReport,
     RouteReport, Scenario,
 };
-use crate::model_file::write_atomic;
-use crate::sim::scitos::NavEnv;
-use anyhow::Context;
-use clap::{Args, Subcommand, ValueEnum};
+use spair::model_file::write_atomic;
+use spair::sim::scitos::NavEnv;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `spair navigate`.
@@ -186,7 +186,7 @@ fn experiment(cfg: ExperimentConfig, files: &WorldFiles, out: &Path) -> anyhow::
     let json = out.join("report.json");
     write_json(&json, &report)?;
     // The self-contained page: the tables of report.json and the SVGs beside it.
-    crate::report::from_json(&json)?.write(&out.join("report.html"))?;
+    spair::report::from_json(&json)?.write(&out.join("report.html"))?;
     println!(
         "wrote {} ({:.1} s)",
         json.display(),

@@ -1,12 +1,12 @@
 //! `spair primitives`: learn DMP-based IMPs and the task graph from labelled
 //! demonstrations, roll a primitive out, draw the task graph.
 
-use crate::model_file::write_atomic;
-use crate::primitive::{DmpParams, FitMethod, RolloutSpec, Trajectory};
-use crate::signal::{read_csv, CsvSpec};
-use crate::task::{dot, label_path, read_labels, svg, ImpLibrary, LabelledDemo, LearnParams};
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand, ValueEnum};
+use spair::model_file::write_atomic;
+use spair::primitive::{DmpParams, FitMethod, RolloutSpec, Trajectory};
+use spair::signal::{read_csv, CsvSpec};
+use spair::task::{dot, label_path, read_labels, svg, ImpLibrary, LabelledDemo, LearnParams};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

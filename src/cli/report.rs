@@ -1,8 +1,8 @@
 //! `spair report render`: any spair JSON report, plus the SVG plots beside it, as
 //! one self-contained HTML page.
 
-use crate::report::from_json;
 use clap::{Args, Subcommand};
+use spair::report::from_json;
 use std::path::PathBuf;
 
 /// `spair report`.

@@ -1,13 +1,13 @@
 //! `spair robot`: forward and inverse kinematics, model information and an IK
-//! benchmark on a URDF (see [`crate::robot`]).
+//! benchmark on a URDF (see [`spair::robot`]).
 
-use crate::robot::{self, Chain, IkParams, IkTarget, JointKind, RobotModel};
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use nalgebra::Vector3;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use serde_json::{json, Map, Value};
+use spair::robot::{self, Chain, IkParams, IkTarget, JointKind, RobotModel};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -1,14 +1,14 @@
 //! `spair segment`: segment demonstrations with the sticky HDP-VAR-HMM.
 
-use crate::hmm::HdpVarHmmParams;
-use crate::model_file;
-use crate::plot::{plot_segmentation, SegmentationPanel};
-use crate::segment::{score_against_truth, segment, KeyBoundary, SegmentOptions, TruthScores};
-use crate::signal::CsvSpec;
 use anyhow::{bail, Context};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
+use spair::hmm::HdpVarHmmParams;
+use spair::model_file;
+use spair::plot::{plot_segmentation, SegmentationPanel};
+use spair::segment::{score_against_truth, segment, KeyBoundary, SegmentOptions, TruthScores};
+use spair::signal::CsvSpec;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -48,7 +48,7 @@ pub struct SegmentArgs {
     /// Standardise each column on the training data.
     #[arg(long)]
     pub standardize: bool,
-    /// Average blocks of this many samples before fitting (see `crate::segment`).
+    /// Average blocks of this many samples before fitting (see `spair::segment`).
     #[arg(long, default_value_t = 1)]
     pub downsample: usize,
     /// Minimum segment duration in seconds (0 = the plain sticky HDP-VAR-HMM).
@@ -278,8 +278,8 @@ fn file_stem(p: &std::path::Path) -> String {
 /// Pool all recordings: frame metrics on the concatenation (states are shared
 /// across files), boundary counts summed over files.
 fn overall_scores(
-    recordings: &[crate::signal::Recording],
-    seg: &crate::segment::Segmentation,
+    recordings: &[spair::signal::Recording],
+    seg: &spair::segment::Segmentation,
     truth_map: &[(i64, i64)],
     args: &SegmentArgs,
     scores: &[TruthScores],
@@ -297,7 +297,7 @@ fn overall_scores(
         states.extend_from_slice(&l.states);
         truth.extend_from_slice(&r.labels[0]);
     }
-    let pooled = crate::segment::Labelled { time, states };
+    let pooled = spair::segment::Labelled { time, states };
     let mut o = score_against_truth(
         "overall",
         &pooled,
@@ -306,7 +306,7 @@ fn overall_scores(
         args.boundary_tolerance,
         &[],
     );
-    let sum = |f: &dyn Fn(&TruthScores) -> Option<crate::hmm::metrics::BoundaryScore>| {
+    let sum = |f: &dyn Fn(&TruthScores) -> Option<spair::hmm::metrics::BoundaryScore>| {
         let (mut p, mut t, mut m) = (0, 0, 0);
         for s in scores {
             if let Some(b) = f(s) {
@@ -317,7 +317,7 @@ fn overall_scores(
         }
         let precision = if p > 0 { m as f64 / p as f64 } else { 0.0 };
         let recall = if t > 0 { m as f64 / t as f64 } else { 0.0 };
-        crate::hmm::metrics::BoundaryScore {
+        spair::hmm::metrics::BoundaryScore {
             precision,
             recall,
             f1: if precision + recall > 0.0 {

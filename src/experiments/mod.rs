@@ -8,5 +8,7 @@
 //! * [`ms2l`] — MS2L's DAgger iterations, β ablation and policy comparison.
 
 pub mod kitting;
+#[cfg(feature = "ms2l")]
 pub mod ms2l;
+#[cfg(feature = "plot")]
 pub mod navigation;
