@@ -105,6 +105,24 @@ struct Header {
     version: u32,
 }
 
+/// Why a stored model is refused: what is inconsistent in it, or why a
+/// migration of its schema failed (in the model type's own words).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct ModelProblem(pub String);
+
+impl From<String> for ModelProblem {
+    fn from(s: String) -> Self {
+        Self(s)
+    }
+}
+
+impl From<&str> for ModelProblem {
+    fn from(s: &str) -> Self {
+        Self(s.to_string())
+    }
+}
+
 /// A model type that can be stored in a versioned file.
 pub trait ModelFormat: Serialize + DeserializeOwned {
     /// Format tag written into the file.
@@ -115,7 +133,10 @@ pub trait ModelFormat: Serialize + DeserializeOwned {
     /// Turn the payload of schema version `from` into that of version `from + 1`
     /// (the JSON of the `model` field). The default has no migration: older files
     /// are refused with [`ModelFileError::Version`].
-    fn migrate(from: u32, payload: serde_json::Value) -> Option<Result<serde_json::Value, String>> {
+    fn migrate(
+        from: u32,
+        payload: serde_json::Value,
+    ) -> Option<Result<serde_json::Value, ModelProblem>> {
         let _ = (from, payload);
         None
     }
@@ -123,7 +144,7 @@ pub trait ModelFormat: Serialize + DeserializeOwned {
     /// Check a loaded model's internal consistency (dimensions, parameter ranges)
     /// so that a hand-edited or corrupt file is refused at load time rather than
     /// failing later. Default: no check.
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), ModelProblem> {
         Ok(())
     }
 }

@@ -111,8 +111,3 @@ pub enum NumericsError {
 }
 
 // Lets `?` pass a numerical error on in code whose errors are still strings.
-impl From<NumericsError> for String {
-    fn from(e: NumericsError) -> Self {
-        e.to_string()
-    }
-}

@@ -28,6 +28,7 @@ use super::IntrospectError;
 use crate::anomaly::{Anomaly, Detector, Observation};
 use crate::hmm::{fit, Design, HdpVarHmm, HdpVarHmmParams};
 use crate::model_file::ModelFormat;
+use crate::model_file::ModelProblem;
 use crate::segment::block_average;
 use crate::signal::{Standardizer, TimeSeries};
 use rand::rngs::StdRng;
@@ -349,19 +350,19 @@ impl ModelFormat for MonitorModel {
     const VERSION: u32 = 1;
 
     /// Refuse a file whose parts disagree (it would fail or panic when run).
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), ModelProblem> {
         self.params.check().map_err(|e| e.to_string())?;
         let d = self.columns.len();
         let st = &self.standardizer;
         if d == 0 || st.columns != self.columns || st.mean.len() != d || st.std.len() != d {
-            return Err(format!("standardizer does not match the {d} columns"));
+            return Err(format!("standardizer does not match the {d} columns").into());
         }
         if !st.mean.iter().chain(&st.std).all(|v| v.is_finite()) || st.std.iter().any(|s| *s <= 0.0)
         {
             return Err("standardizer has a non-finite mean or a non-positive std".into());
         }
         for s in &self.skills {
-            let bad = |m: String| Err(format!("skill `{}`: {m}", s.skill));
+            let bad = |m: String| Err(ModelProblem(format!("skill `{}`: {m}", s.skill)));
             if s.hmm.d != d || s.hmm.ar_order != self.params.ar_order {
                 return bad(format!("model of dimension {} for {d} columns", s.hmm.d));
             }

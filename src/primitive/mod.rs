@@ -150,11 +150,6 @@ pub enum DemoError {
 }
 
 // Lets `?` pass a demonstration error on in code whose errors are still strings.
-impl From<DemoError> for String {
-    fn from(e: DemoError) -> Self {
-        e.to_string()
-    }
-}
 
 /// How the forcing-term weights are fitted to the demonstrations.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -35,6 +35,16 @@ pub trait Reversible: TaskProgress {
     fn reverse_to(&mut self, k: usize) -> Result<(), CapabilityError>;
 }
 
+/// A Dirichlet prior of Eq. 6.3 out of range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("reverse prior needs alpha0 > 0 and decay in (0, 1], got {alpha0}, {decay}")]
+pub struct BadPrior {
+    /// The concentration given.
+    pub alpha0: f64,
+    /// The decay given.
+    pub decay: f64,
+}
+
 /// Counts and prior of Eq. 6.3, per `(fault, behaviour)` pair.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReverseTable {
@@ -63,11 +73,9 @@ fn key(fault: &str, behaviour: &str) -> String {
 
 impl ReverseTable {
     /// A table with the given prior; `alpha0 > 0`, `decay ∈ (0, 1]`.
-    pub fn new(alpha0: f64, decay: f64) -> Result<Self, String> {
+    pub fn new(alpha0: f64, decay: f64) -> Result<Self, BadPrior> {
         if !(alpha0 > 0.0 && alpha0.is_finite() && decay > 0.0 && decay <= 1.0) {
-            return Err(format!(
-                "reverse prior needs alpha0 > 0 and decay in (0, 1], got {alpha0}, {decay}"
-            ));
+            return Err(BadPrior { alpha0, decay });
         }
         Ok(Self {
             alpha0,

@@ -167,11 +167,6 @@ pub enum SeriesError {
 }
 
 // Lets `?` pass a series error on in code whose errors are still strings.
-impl From<SeriesError> for String {
-    fn from(e: SeriesError) -> Self {
-        e.to_string()
-    }
-}
 
 /// A multivariate time series: `n` samples of `d` named channels.
 #[derive(Debug, Clone, PartialEq)]

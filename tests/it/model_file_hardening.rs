@@ -19,7 +19,10 @@ impl ModelFormat for Big {
     const FORMAT: &'static str = "spair.test-big";
     const VERSION: u32 = 2;
 
-    fn migrate(from: u32, mut p: serde_json::Value) -> Option<Result<serde_json::Value, String>> {
+    fn migrate(
+        from: u32,
+        mut p: serde_json::Value,
+    ) -> Option<Result<serde_json::Value, spair::model_file::ModelProblem>> {
         (from == 1).then(|| {
             let o = p.as_object_mut().ok_or("payload is not an object")?;
             let data = o.remove("data").ok_or("version 1 payload has no `data`")?;
@@ -29,7 +32,7 @@ impl ModelFormat for Big {
         })
     }
 
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), spair::model_file::ModelProblem> {
         if self.values.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
