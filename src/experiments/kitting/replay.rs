@@ -21,7 +21,7 @@ use super::detector::KittingDetector;
 use super::evaluate::TrialRecord;
 use super::trials::Evaluation;
 use super::{stage, KittingError, KittingRunParams};
-use crate::anomaly::{Detector, Observation};
+use crate::anomaly::Detector;
 use crate::introspect::monitor::Detection;
 use crate::introspect::{train as train_monitor, MonitorParams, Spread};
 use serde::Serialize;
@@ -66,12 +66,7 @@ pub fn replay<D: Detector>(
             while resets.next_if(|&&t| t < row.t - 1e-9).is_some() {
                 det.reset();
             }
-            let obs = Observation {
-                time: row.t,
-                skill: &row.label,
-                values: &row.features,
-            };
-            let Some(a) = det.observe(obs) else {
+            let Some(a) = det.observe(row.observation()) else {
                 continue;
             };
             let m = occ.iter().rposition(|o| o.credits(row.cycle, a.time));

@@ -7,7 +7,7 @@ use super::diagnose::SkillLikelihood;
 use super::evaluate::match_alarm;
 use super::primitives::SkillPrimitives;
 use super::{stage, stage_seed, KittingError, KittingRunParams};
-use crate::anomaly::{Detector, Observation, World};
+use crate::anomaly::{Detector, World};
 use crate::hmm::HdpVarHmmParams;
 use crate::introspect::diagnoser::{Diagnoser as HmmDiagnoser, DiagnoserOptions, LabelledWindow};
 use crate::introspect::{train as train_monitor, train_outcome, MonitorModel, OutcomeModel, Run};
@@ -172,12 +172,7 @@ fn collect_windows(
     let mut det = KittingDetector::new(&models.monitor, &models.outcome)?;
     let mut credited: Vec<(usize, u64)> = Vec::new();
     for row in &world.log {
-        let obs = Observation {
-            time: row.t,
-            skill: &row.label,
-            values: &row.features,
-        };
-        let Some(a) = det.observe(obs) else {
+        let Some(a) = det.observe(row.observation()) else {
             continue;
         };
         let matched = match_alarm(&world.events, &world.log, row.cycle, &a);

@@ -52,6 +52,49 @@ pub fn evaluate(
     };
     let mut reverse = ReverseExecution::default();
     let mut human = HumanInteraction::new(kitting_task_graph(), arm);
+    let [signals, with_skill] = window_diagnosers(p, diagnosis);
+    let live = if p.diagnose_with_skill {
+        &with_skill
+    } else {
+        &signals
+    };
+    let mut trials: Vec<TrialRecord> = Vec::new();
+    let total = p.trials + p.nominal_trials;
+    for k in 0..total {
+        let nominal = k >= p.trials;
+        let tag = if nominal { " (nominal)" } else { "" };
+        progress(&format!("evaluation trial {}/{total}{tag}", k + 1));
+        let policies = (&mut reverse, &mut human);
+        let mut record = run_trial(p, dmps, k, nominal, &detector, live, policies)?;
+        for r in record.occurrences.iter_mut() {
+            let Some(a) = r.alarm.map(|i| &record.outcomes[i].anomaly) else {
+                continue;
+            };
+            for (name, d) in [
+                ("signals only", &signals),
+                ("signals and skill", &with_skill),
+            ] {
+                r.diagnosis_variants
+                    .push((name.to_string(), d.diagnose(a).label));
+            }
+        }
+        trials.push(record);
+        retrain_between_trials(p, &trials, &human, &mut detector, progress)?;
+    }
+    Ok(Evaluation {
+        trials,
+        detector,
+        reverse,
+        human,
+    })
+}
+
+/// The diagnoser from the alarm window's signals only, and with the skill
+/// of the alarm as evidence ([`super::diagnose::SkillLikelihood`]).
+fn window_diagnosers<'d>(
+    p: &KittingRunParams,
+    diagnosis: &'d Diagnosis,
+) -> [WindowDiagnoser<'d>; 2] {
     let persistent: Vec<String> = AnomalyKind::ALL
         .iter()
         .filter(|k| k.persistent())
@@ -67,78 +110,51 @@ pub fn evaluate(
         skills: Some(&diagnosis.skills),
         ..signals.clone()
     };
-    let live = if p.diagnose_with_skill {
-        &with_skill
-    } else {
-        &signals
-    };
-    let mut trials: Vec<TrialRecord> = Vec::new();
-    let total = p.trials + p.nominal_trials;
-    for k in 0..total {
-        let nominal = k >= p.trials;
-        let tag = if nominal { " (nominal)" } else { "" };
-        progress(&format!("evaluation trial {}/{total}{tag}", k + 1));
-        let rates = if nominal {
-            AnomalyRates::default()
-        } else {
-            p.anomalies.clone()
-        };
-        let seed = stage_seed(p.sim.seed, 4, k);
-        let world = KittingWorld::new(p.run(seed, rates), Executor::Learned(dmps.clone()))
-            .map_err(stage("evaluation trial"))?;
-        let mut record = run_trial(
-            k,
-            seed,
-            nominal,
-            world,
-            &detector,
-            live,
-            &mut reverse,
-            &mut human,
-        )?;
-        for r in record.occurrences.iter_mut() {
-            let Some(a) = r.alarm.map(|i| &record.outcomes[i].anomaly) else {
-                continue;
-            };
-            for (name, d) in [
-                ("signals only", &signals),
-                ("signals and skill", &with_skill),
-            ] {
-                r.diagnosis_variants
-                    .push((name.to_string(), d.diagnose(a).label));
-            }
-        }
-        trials.push(record);
-        let wanted = retraining_requests(&trials[trials.len() - 1], &human, &detector);
-        if !wanted.is_empty() {
-            progress(&format!(
-                "retraining the introspection models with branches {wanted:?}"
-            ));
-            detector.retrained.extend(wanted);
-            let runs = executions(&trials, &detector.retrained)?;
-            detector.retrain(p, runs)?;
-        }
-    }
-    Ok(Evaluation {
-        trials,
-        detector,
-        reverse,
-        human,
-    })
+    [signals, with_skill]
 }
 
-/// One supervised trial, scored.
-#[allow(clippy::too_many_arguments)]
+/// Retrain the introspection models if a policy asked for it during the
+/// last trial (IMP book §6.4).
+fn retrain_between_trials(
+    p: &KittingRunParams,
+    trials: &[TrialRecord],
+    human: &HumanInteraction<BaxterArm>,
+    detector: &mut Introspection,
+    progress: &dyn Fn(&str),
+) -> Result<(), KittingError> {
+    let Some(last) = trials.last() else {
+        return Ok(());
+    };
+    let wanted = retraining_requests(last, human, detector);
+    if wanted.is_empty() {
+        return Ok(());
+    }
+    progress(&format!(
+        "retraining the introspection models with branches {wanted:?}"
+    ));
+    detector.retrained.extend(wanted);
+    let runs = executions(trials, &detector.retrained)?;
+    detector.retrain(p, runs)
+}
+
+/// Trial `k`, supervised with the reverse and human-interaction policies, scored.
 fn run_trial(
+    p: &KittingRunParams,
+    dmps: &Arc<SkillPrimitives>,
     k: usize,
-    seed: u64,
     nominal: bool,
-    mut world: KittingWorld,
     models: &Introspection,
     diagnoser: &WindowDiagnoser<'_>,
-    reverse: &mut ReverseExecution,
-    human: &mut HumanInteraction<BaxterArm>,
+    (reverse, human): (&mut ReverseExecution, &mut HumanInteraction<BaxterArm>),
 ) -> Result<TrialRecord, KittingError> {
+    let rates = if nominal {
+        AnomalyRates::default()
+    } else {
+        p.anomalies.clone()
+    };
+    let seed = stage_seed(p.sim.seed, 4, k);
+    let mut world = KittingWorld::new(p.run(seed, rates), Executor::Learned(dmps.clone()))
+        .map_err(stage("evaluation trial"))?;
     let mut teacher = ScriptedTeacher::new(seed ^ 0x5eed);
     let mut detector = KittingDetector::new(&models.monitor, &models.outcome)?;
     let report = Supervisor::new(Box::new(&mut detector), Box::new(diagnoser))

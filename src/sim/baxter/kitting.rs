@@ -35,7 +35,7 @@ use super::sensors::{gauss, sense};
 use super::task::{down_pose, home_joints, ik, plan_object, tool_position, SkillPlan};
 use super::world::{kitting_objects, pick_spot, BaxterScene, ObjectSpec, PICK_CENTRE, TABLE_TOP};
 use super::{SimError, Skill};
-use crate::anomaly::{Sample, World as SupervisedWorld};
+use crate::anomaly::{Observation, Sample, World as SupervisedWorld};
 use crate::primitive::PrimitiveExecutor;
 use crate::recovery::{BehaviourSpan, CapabilityError, JointDemonstration};
 use crate::recovery::{Reversible, TaskProgress, Teachable};
@@ -120,6 +120,17 @@ pub struct LogRow {
     pub features: [f64; 6],
     /// Whether an injected disturbance was active.
     pub anomaly: bool,
+}
+
+impl LogRow {
+    /// The sample as the detector sees it (time, label as the skill, IMP features).
+    pub fn observation(&self) -> Observation<'_> {
+        Observation {
+            time: self.t,
+            skill: &self.label,
+            values: &self.features,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
