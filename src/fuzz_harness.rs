@@ -5,7 +5,7 @@
 
 use crate::anomaly::{Detector, Sample};
 use crate::hmm::SegmentationModel;
-use crate::introspect::diagnoser::Diagnoser;
+use crate::introspect::diagnoser::HmmDiagnoser;
 use crate::introspect::{MonitorModel, MonitorRunner};
 use crate::model_file;
 use crate::nav::map::Pgm;
@@ -144,7 +144,7 @@ pub fn topo(data: &[u8]) {
 pub fn model(data: &[u8]) {
     let path = Path::new("fuzz.json");
     let _ = model_file::from_slice::<SegmentationModel>(path, data);
-    let _ = model_file::from_slice::<Diagnoser>(path, data);
+    let _ = model_file::from_slice::<HmmDiagnoser>(path, data);
     if let Ok(m) = model_file::from_slice::<MonitorModel>(path, data) {
         if let Ok(mut r) = MonitorRunner::new(&m) {
             let skill = m

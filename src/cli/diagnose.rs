@@ -12,7 +12,7 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 use spair::hmm::HdpVarHmmParams;
 use spair::introspect::cv::ConfusionReport;
-use spair::introspect::diagnoser::{evaluate, Diagnoser, DiagnoserOptions, LabelledWindow};
+use spair::introspect::diagnoser::{evaluate, DiagnoserOptions, HmmDiagnoser, LabelledWindow};
 use spair::model_file;
 use spair::signal::CsvSpec;
 use std::path::{Path, PathBuf};
@@ -319,7 +319,7 @@ fn train(a: TrainArgs) -> anyhow::Result<std::process::ExitCode> {
     let (params, options) = params_and_options(&a.fit)?;
     let windows = read_windows(&a.fit)?;
     let start = Instant::now();
-    let model = Diagnoser::train(&windows, &a.fit.time_column, &params, &options)?;
+    let model = HmmDiagnoser::train(&windows, &a.fit.time_column, &params, &options)?;
     model_file::save(&a.out, &model)?;
     println!(
         "trained {} classes on {} windows in {:.1} s: {}",
@@ -347,7 +347,7 @@ fn train(a: TrainArgs) -> anyhow::Result<std::process::ExitCode> {
 }
 
 fn run_model(a: RunArgs) -> anyhow::Result<std::process::ExitCode> {
-    let model: Diagnoser = model_file::load(&a.model)?;
+    let model: HmmDiagnoser = model_file::load(&a.model)?;
     model.validate()?;
     let spec = CsvSpec {
         columns: Some(model.columns.clone()),

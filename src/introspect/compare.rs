@@ -5,7 +5,7 @@
 use super::baselines::{self, BaselineKind};
 use super::cv::{stratified_folds, ConfusionReport};
 use super::diagnoser::{
-    tare, Diagnoser, DiagnoserError, DiagnoserOptions, Diagnosis, LabelledWindow,
+    tare, DiagnoserError, DiagnoserOptions, Diagnosis, HmmDiagnoser, LabelledWindow,
 };
 use crate::hmm::sampler::chain_seed;
 use crate::hmm::HdpVarHmmParams;
@@ -84,7 +84,7 @@ pub fn evaluate(
             .map(|(w, _)| w.clone())
             .collect();
         let p = params.clone().seed(chain_seed(params.seed, 1000 + f));
-        let model = Diagnoser::train(&train, time_column, &p, options)?;
+        let model = HmmDiagnoser::train(&train, time_column, &p, options)?;
         for i in (0..windows.len()).filter(|&i| folds[i] == f) {
             diagnoses[i] = Some(model.diagnose(&windows[i].name, &windows[i].series)?);
         }

@@ -119,7 +119,7 @@ pub enum DiagnoserError {
     Baseline(#[from] super::baselines::BaselineError),
 }
 
-/// Options of [`Diagnoser::train`] besides the per-class HMM hyper-parameters.
+/// Options of [`HmmDiagnoser::train`] besides the per-class HMM hyper-parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DiagnoserOptions {
     /// Standardise every column with the mean / std of all training windows.
@@ -216,10 +216,12 @@ pub struct Calibration {
     pub accuracy: f64,
 }
 
-/// A trained diagnoser: everything needed to score new windows exactly as the
+/// A trained per-type HMM diagnoser (one sticky HDP-VAR-HMM per anomaly type,
+/// calibrated window likelihoods; behind the shared [`crate::anomaly::Diagnoser`]
+/// trait in the kitting pipeline): everything needed to score new windows exactly as the
 /// training windows were scored.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Diagnoser {
+pub struct HmmDiagnoser {
     /// Signal columns, in order.
     pub columns: Vec<String>,
     /// Time column of the input files.
@@ -242,7 +244,7 @@ pub struct Diagnoser {
     pub training: Vec<(String, String)>,
 }
 
-impl ModelFormat for Diagnoser {
+impl ModelFormat for HmmDiagnoser {
     const FORMAT: &'static str = "spair.diagnoser";
     const VERSION: u32 = 1;
 }
@@ -444,7 +446,7 @@ fn fit_classes(
         .collect()
 }
 
-impl Diagnoser {
+impl HmmDiagnoser {
     /// Train on labelled windows: one sticky HDP-VAR-HMM per label, then the
     /// calibration and unknown thresholds of the module docs.
     pub fn train(

@@ -4,7 +4,9 @@
 use spair::hmm::synthetic::switching_var;
 use spair::hmm::HdpVarHmmParams;
 use spair::introspect::cv::{stratified_folds, ConfusionReport};
-use spair::introspect::diagnoser::{Diagnoser, DiagnoserError, DiagnoserOptions, LabelledWindow};
+use spair::introspect::diagnoser::{
+    DiagnoserError, DiagnoserOptions, HmmDiagnoser, LabelledWindow,
+};
 use spair::model_file;
 use spair::signal::TimeSeries;
 use std::process::Command;
@@ -68,10 +70,10 @@ fn params() -> HdpVarHmmParams {
         .seed(7)
 }
 
-fn trained() -> &'static Diagnoser {
-    static MODEL: OnceLock<Diagnoser> = OnceLock::new();
+fn trained() -> &'static HmmDiagnoser {
+    static MODEL: OnceLock<HmmDiagnoser> = OnceLock::new();
     MODEL.get_or_init(|| {
-        Diagnoser::train(
+        HmmDiagnoser::train(
             &training_set(),
             "time",
             &params(),
@@ -194,7 +196,7 @@ fn mismatched_columns_are_a_clear_error() {
     // Training windows must agree too.
     let mut set = training_set();
     set[3].series = swapped;
-    let e = Diagnoser::train(&set, "time", &params(), &DiagnoserOptions::default())
+    let e = HmmDiagnoser::train(&set, "time", &params(), &DiagnoserOptions::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("do not match"), "{e}");
@@ -206,7 +208,7 @@ fn model_file_round_trip_and_wrong_version() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("diagnoser.json");
     model_file::save(&p, model).unwrap();
-    let back: Diagnoser = model_file::load(&p).unwrap();
+    let back: HmmDiagnoser = model_file::load(&p).unwrap();
     back.validate().unwrap();
     let w = window("busy", 777);
     assert_eq!(
@@ -216,7 +218,9 @@ fn model_file_round_trip_and_wrong_version() {
     let text = std::fs::read_to_string(&p).unwrap();
     assert!(text.contains("\"format\": \"spair.diagnoser\""));
     std::fs::write(&p, text.replace("\"version\": 1,", "\"version\": 2,")).unwrap();
-    let e = model_file::load::<Diagnoser>(&p).unwrap_err().to_string();
+    let e = model_file::load::<HmmDiagnoser>(&p)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("version 2") && e.contains("diagnoser.json"),
         "{e}"
@@ -411,7 +415,7 @@ fn cli_label_sources() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let m: Diagnoser = model_file::load(&model).unwrap();
+    let m: HmmDiagnoser = model_file::load(&model).unwrap();
     assert_eq!(m.class_names(), ["busy", "slow"]);
     let o = spair()
         .args(["diagnose", "train"])

@@ -2,7 +2,7 @@
 //! skill of the alarm, behind the shared [`Diagnoser`] trait.
 
 use crate::anomaly::{Anomaly, Diagnoser, Diagnosis, Nature};
-use crate::introspect::diagnoser::Diagnoser as HmmDiagnoser;
+use crate::introspect::diagnoser::HmmDiagnoser;
 use crate::signal::TimeSeries;
 
 /// Where each anomaly type is seen: `p(skill | type)`, learned from the skills in

@@ -43,7 +43,7 @@ pub mod segment;
 pub mod train;
 pub mod trials;
 
-use crate::introspect::diagnoser::Diagnoser as HmmDiagnoser;
+use crate::introspect::diagnoser::HmmDiagnoser;
 use crate::introspect::{MonitorModel, MonitorParams, OutcomeModel, OutcomeParams, Spread};
 use crate::primitive::DmpParams;
 use crate::recovery::{HumanInteraction, ReverseExecution};

@@ -9,7 +9,7 @@ use super::primitives::SkillPrimitives;
 use super::{stage, stage_seed, KittingError, KittingRunParams};
 use crate::anomaly::{Detector, World};
 use crate::hmm::HdpVarHmmParams;
-use crate::introspect::diagnoser::{Diagnoser as HmmDiagnoser, DiagnoserOptions, LabelledWindow};
+use crate::introspect::diagnoser::{DiagnoserOptions, HmmDiagnoser, LabelledWindow};
 use crate::introspect::{train as train_monitor, train_outcome, MonitorModel, OutcomeModel, Run};
 use crate::signal::{TimeSeries, IMP_FEATURE_NAMES};
 use crate::sim::baxter::kitting::{Executor, KittingWorld, LogRow};
