@@ -83,22 +83,22 @@ pub struct FitArgs {
     #[arg(long, default_value_t = 1)]
     pub downsample: usize,
     /// Weak-limit truncation L of every class model (10 as in the IMP papers).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = HdpVarHmmParams::diagnosis().truncation)]
     pub truncation: usize,
     /// VAR order r.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = HdpVarHmmParams::diagnosis().ar_order)]
     pub ar_order: usize,
     /// Gibbs iterations per chain.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = HdpVarHmmParams::diagnosis().iterations)]
     pub iterations: usize,
     /// Burn-in iterations.
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = HdpVarHmmParams::diagnosis().burn_in)]
     pub burn_in: usize,
     /// Chains per class model.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = HdpVarHmmParams::diagnosis().chains)]
     pub chains: usize,
     /// Random seed (sampler, calibration folds, CV folds).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = HdpVarHmmParams::diagnosis().seed)]
     pub seed: u64,
     /// Do not standardise the columns.
     #[arg(long)]

@@ -84,10 +84,10 @@ pub enum MonitorCommand {
         #[command(flatten)]
         data: DataArgs,
         /// Threshold width c.
-        #[arg(long, default_value_t = 3.0)]
+        #[arg(long, default_value_t = MonitorParams::default().c)]
         c: f64,
         /// Folds for threshold calibration.
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = MonitorParams::default().folds)]
         folds: usize,
         /// Run-level cross-validation: report false alarms on held-out nominal runs
         /// (and detections on `--anomalous` runs) with k monitors trained without them.
@@ -107,7 +107,7 @@ pub enum MonitorCommand {
         #[arg(long, default_value_t = 0.0)]
         persistence: f64,
         /// Window (modelled steps) of the latent-state score.
-        #[arg(long, default_value_t = 10)]
+        #[arg(long, default_value_t = MonitorParams::default().latent_window)]
         latent_window: usize,
         /// With --cv: also score, with the same fold models, every rule of
         /// {cumulative, latent} × {gaussian, student} × {0, --compare-persistence}.
@@ -131,19 +131,19 @@ pub enum MonitorCommand {
         #[arg(long)]
         grid_columns: Option<String>,
         /// Truncation L per skill.
-        #[arg(long, default_value_t = 5)]
+        #[arg(long, default_value_t = MonitorParams::default().truncation)]
         truncation: usize,
         /// VAR order.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = MonitorParams::default().ar_order)]
         ar_order: usize,
         /// Block-average this many samples.
         #[arg(long, default_value_t = 1)]
         downsample: usize,
         /// Gibbs iterations per fit.
-        #[arg(long, default_value_t = 100)]
+        #[arg(long, default_value_t = MonitorParams::default().iterations)]
         iterations: usize,
         /// Seed.
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = MonitorParams::default().seed)]
         seed: u64,
         /// Output model file.
         #[arg(long)]

@@ -28,22 +28,22 @@ pub struct SegmentArgs {
     #[arg(long, default_value = "time")]
     pub time_column: String,
     /// Weak-limit truncation L.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().truncation)]
     pub truncation: usize,
     /// VAR order r.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().ar_order)]
     pub ar_order: usize,
     /// Gibbs iterations per chain.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().iterations)]
     pub iterations: usize,
     /// Burn-in iterations.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().burn_in)]
     pub burn_in: usize,
     /// Independent chains (run in parallel).
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().chains)]
     pub chains: usize,
     /// Random seed.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().seed)]
     pub seed: u64,
     /// Standardise each column on the training data.
     #[arg(long)]
@@ -55,11 +55,11 @@ pub struct SegmentArgs {
     #[arg(long, default_value_t = 0.0)]
     pub min_duration: f64,
     /// Initial κ (self-transition mass).
-    #[arg(long, default_value_t = 50.0)]
+    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().kappa_init)]
     pub kappa: f64,
     /// Column precision of the matrix-normal prior on A: K = k_scale · I
     /// (larger = dynamics shrunk harder toward M = 0).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().k_scale)]
     pub k_scale: f64,
     /// No affine term in the VAR dynamics.
     #[arg(long)]

@@ -62,6 +62,36 @@ pub struct HdpVarHmmParams {
     pub resample_concentrations: bool,
 }
 
+impl HdpVarHmmParams {
+    /// For segmenting demonstrations (`spair segment`): the defaults
+    /// (L = 10, 200 iterations, 50 burn-in, 2 chains).
+    pub fn segmentation() -> Self {
+        Self::default()
+    }
+
+    /// For one class model of a diagnoser (`spair diagnose`): L = 10 as in the
+    /// IMP papers, 100 iterations, 30 burn-in, 2 chains.
+    pub fn diagnosis() -> Self {
+        Self {
+            iterations: 100,
+            burn_in: 30,
+            ..Self::default()
+        }
+    }
+
+    /// For one skill's monitoring model (`spair monitor`, IMP: L = 5): 100
+    /// iterations, 30 burn-in, 1 chain.
+    pub fn monitoring() -> Self {
+        Self {
+            truncation: 5,
+            iterations: 100,
+            burn_in: 30,
+            chains: 1,
+            ..Self::default()
+        }
+    }
+}
+
 impl Default for HdpVarHmmParams {
     fn default() -> Self {
         Self {

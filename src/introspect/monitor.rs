@@ -161,17 +161,19 @@ impl std::fmt::Display for Detection {
 }
 
 impl Default for MonitorParams {
+    /// The sampler settings of [`HdpVarHmmParams::monitoring`]; c = 3, 3 folds.
     fn default() -> Self {
+        let hmm = crate::hmm::HdpVarHmmParams::monitoring();
         Self {
-            truncation: 5,
-            ar_order: 1,
+            truncation: hmm.truncation,
+            ar_order: hmm.ar_order,
             c: 3.0,
             folds: 3,
             downsample: 1,
-            iterations: 100,
-            burn_in: 30,
-            chains: 1,
-            seed: 0,
+            iterations: hmm.iterations,
+            burn_in: hmm.burn_in,
+            chains: hmm.chains,
+            seed: hmm.seed,
             window: 50,
             threshold: ThresholdKind::Cumulative,
             band: Band::Student,
