@@ -2,8 +2,7 @@
 //! escalate, learn.
 
 use super::{
-    Anomaly, AnomalySource, Attempt, Detector, Diagnoser, Human, Observation, Outcome,
-    RecoveryPolicy, World,
+    Anomaly, Attempt, Detector, Diagnoser, Human, Observation, Outcome, RecoveryPolicy, World,
 };
 use serde::{Deserialize, Serialize};
 
@@ -99,17 +98,13 @@ impl<'a, W: World + ?Sized> Supervisor<'a, W> {
                 }
                 None => match human.notices_failure(world) {
                     Some(_) => {
-                        let a = Anomaly {
-                            time: sample.time,
-                            skill: sample.skill.clone(),
-                            skill_time: 0.0,
-                            score: 0.0,
-                            threshold: 0.0,
-                            margin: 0.0,
-                            columns: Vec::new(),
-                            window: vec![sample.values.clone()],
-                            source: AnomalySource::Human,
-                        };
+                        let window = vec![sample.values.clone()];
+                        let a = Anomaly::noticed_by_human(
+                            sample.time,
+                            sample.skill.clone(),
+                            0.0,
+                            window,
+                        );
                         self.detector.learn(&a, true);
                         a
                     }

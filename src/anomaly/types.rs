@@ -28,6 +28,29 @@ pub struct Anomaly {
 }
 
 /// Who raised an anomaly.
+impl Anomaly {
+    /// A failure a person reported (no detector score): at `time` in `skill`,
+    /// `skill_time` s into it, with the samples in `window`.
+    pub fn noticed_by_human(
+        time: f64,
+        skill: String,
+        skill_time: f64,
+        window: Vec<Vec<f64>>,
+    ) -> Self {
+        Self {
+            time,
+            skill,
+            skill_time,
+            score: 0.0,
+            threshold: 0.0,
+            margin: 0.0,
+            columns: Vec::new(),
+            window,
+            source: AnomalySource::Human,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum AnomalySource {

@@ -323,17 +323,8 @@ fn nav2_recovery_runs_its_behaviours_in_round_robin() {
     let run = record_run(&env, "w3", "w4", 0).unwrap();
     let mut world = run.snapshot.clone().expect("the door run fails");
     let mut op = ScitosOperator::new(OperatorParams::default(), 1);
-    let anomaly = Anomaly {
-        time: world.time(),
-        skill: world.skill(),
-        skill_time: world.leg_time(),
-        score: 0.0,
-        threshold: 0.0,
-        margin: 0.0,
-        columns: Vec::new(),
-        window: Vec::new(),
-        source: AnomalySource::Human,
-    };
+    let anomaly =
+        Anomaly::noticed_by_human(world.time(), world.skill(), world.leg_time(), Vec::new());
     let diagnosis = Diagnosis::new("w3-w4", 1.0, Nature::Persistent);
     let mut policy = Nav2Recovery::new(Nav2Params::default());
     struct Never;

@@ -5,7 +5,7 @@
 use super::report::RecoveryPoint;
 use super::runs::RunRecord;
 use super::NavExperimentError;
-use crate::anomaly::{Anomaly, AnomalySource, Detector, Observation, Supervisor, World};
+use crate::anomaly::{Anomaly, Detector, Observation, Supervisor, World};
 use crate::recovery::nav2::{Nav2Params, Nav2Recovery};
 use crate::recovery::nav_gp::{
     place_of, NavDemonstration, NavGpParams, NavGpRecovery, PlaceDiagnoser,
@@ -95,17 +95,7 @@ impl Detector for OperatorOnly {
 
 /// The operator's anomaly at a recorded failure.
 fn noticed_anomaly(world: &ScitosWorld) -> Anomaly {
-    Anomaly {
-        time: world.time(),
-        skill: world.skill(),
-        skill_time: world.leg_time(),
-        score: 0.0,
-        threshold: 0.0,
-        margin: 0.0,
-        columns: Vec::new(),
-        window: Vec::new(),
-        source: AnomalySource::Human,
-    }
+    Anomaly::noticed_by_human(world.time(), world.skill(), world.leg_time(), Vec::new())
 }
 
 /// Recover one test failure from its failure state with `policy` through the
