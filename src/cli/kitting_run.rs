@@ -3,7 +3,8 @@
 
 use anyhow::Context;
 use clap::Args;
-use spair::experiments::kitting::evaluate::{Summary, TrialRecord};
+use spair::experiments::kitting::evaluate::TrialRecord;
+use spair::experiments::kitting::summary::{Summary, TypeSummary};
 use spair::experiments::kitting::report::{write_trial_csvs, KittingReport};
 use spair::experiments::kitting::{run_pipeline, KittingRunParams, PipelineOutput};
 use spair::model_file::write_atomic;
@@ -108,46 +109,17 @@ fn print_table(s: &Summary, out: &PipelineOutput) {
         "segmentation of the demonstrations vs skills: accuracy {:.3}, NMI {:.3}, boundary F1 {:.3}, {:.1} segments/demo",
         seg.accuracy, seg.nmi, seg.boundaries.f1, seg.segments
     );
-    println!(
-        "{:<16} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9} {:>9} {:>8} {:>6}",
-        "anomaly",
-        "occurred",
-        "natural",
-        "detected",
-        "lat. med",
-        "lat. max",
-        "diagnosed",
-        "recovered",
-        "by rev.",
-        "attempts",
-        "human"
-    );
-    let opt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.2} s"));
+    let line = |cells: &[String]| {
+        let rest: Vec<String> = cells[1..].iter().map(|c| format!("{c:>11}")).collect();
+        println!("{:<16}{}", cells[0], rest.join(""));
+    };
+    line(&TypeSummary::HEADER.map(String::from));
     for t in &s.per_type {
-        println!(
-            "{:<16} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>9} {:>9} {:>8.2} {:>6}",
-            t.kind,
-            t.injected,
-            t.natural,
-            t.detected,
-            opt(t.latency_median),
-            opt(t.latency_max),
-            t.diagnosed_correctly,
-            t.recovered,
-            t.recovered_by_reverse,
-            t.mean_attempts,
-            t.human_requests
-        );
+        line(&t.row());
     }
-    println!(
-        "detection {} ({} by an alarm that failed a retry) | diagnosis {} | false alarms {} ({:.2} per nominal minute, {:.3} per anomaly-free cycle)",
-        pct(s.detection_rate),
-        s.detected_in_retry,
-        pct(s.diagnosis_accuracy),
-        s.false_alarms,
-        s.false_alarms_per_nominal_minute,
-        s.false_alarms_per_nominal_cycle
-    );
+    println!("latency budgets: {}", s.latency_budget);
+    let totals: Vec<String> = s.headline().iter().map(|(k, v)| format!("{k} {v}")).collect();
+    println!("{}", totals.join(" | "));
     let variants: Vec<String> = s
         .diagnosis_accuracy_by_variant
         .iter()
@@ -160,24 +132,16 @@ fn print_table(s: &Summary, out: &PipelineOutput) {
     println!("detector variants replayed on the logged trials (paired, final models):");
     for r in &out.detector_replay {
         println!(
-            "  {:<20} detected {}/{} (median latency {}), false alarms {} ({} in anomaly-free trials, {:.3} per anomaly-free cycle)",
+            "  {:<20} detected {}/{} (median latency {}), false alarms {} ({:.3} per cycle; {} in anomaly-free trials)",
             r.variant,
             r.detected,
             r.occurrences,
             r.latency_median.map_or("–".into(), |l| format!("{l:.2} s")),
             r.false_alarms,
+            r.false_alarms as f64 / r.cycles.max(1) as f64,
             r.false_alarms_nominal_trials,
-            r.false_alarms_nominal_trials as f64 / r.nominal_cycles.max(1) as f64
         );
     }
-    println!(
-        "accidental recovered by reverse execution {} | persistent recovered with a learned branch {} | objects placed {} | trials fully successful {}",
-        pct(s.accidental_recovered_by_reverse),
-        s.persistent_recovered_after_one_demo
-            .map_or("–".to_string(), pct),
-        pct(s.object_success_rate),
-        pct(s.task_success_rate)
-    );
 }
 
 /// L_t vs θ(t) around each detected occurrence and false alarm (at most 16).
@@ -321,69 +285,15 @@ fn write_trajectories(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> 
 /// parameters of the run.
 fn write_html(dir: &Path, s: &Summary, report: &serde_json::Value) -> anyhow::Result<()> {
     use spair::report::HtmlReport;
-    let opt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.2} s"));
-    let rows: Vec<Vec<String>> = s
-        .per_type
-        .iter()
-        .map(|t| {
-            vec![
-                t.kind.clone(),
-                t.injected.to_string(),
-                t.natural.to_string(),
-                t.detected.to_string(),
-                opt(t.latency_median),
-                opt(t.latency_max),
-                t.diagnosed_correctly.to_string(),
-                t.recovered.to_string(),
-                t.recovered_by_reverse.to_string(),
-                format!("{:.2}", t.mean_attempts),
-                t.human_requests.to_string(),
-            ]
-        })
+    let rows: Vec<Vec<String>> = s.per_type.iter().map(TypeSummary::row).collect();
+    let totals: Vec<Vec<String>> = s
+        .headline()
+        .into_iter()
+        .map(|(k, v)| vec![k.to_string(), v])
         .collect();
-    let totals = vec![
-        vec!["detection".to_string(), pct(s.detection_rate)],
-        vec![
-            "diagnosis (of detected)".to_string(),
-            pct(s.diagnosis_accuracy),
-        ],
-        vec!["false alarms".to_string(), s.false_alarms.to_string()],
-        vec![
-            "false alarms per nominal minute".to_string(),
-            format!("{:.2}", s.false_alarms_per_nominal_minute),
-        ],
-        vec![
-            "false alarms per anomaly-free cycle".to_string(),
-            format!("{:.3}", s.false_alarms_per_nominal_cycle),
-        ],
-        vec![
-            "accidental recovered by reverse execution".to_string(),
-            pct(s.accidental_recovered_by_reverse),
-        ],
-        vec!["objects placed".to_string(), pct(s.object_success_rate)],
-        vec![
-            "trials fully successful".to_string(),
-            pct(s.task_success_rate),
-        ],
-    ];
     let mut page = HtmlReport::new("spair kitting run")
         .section("Per anomaly type")
-        .table(
-            &[
-                "anomaly",
-                "occurred",
-                "natural",
-                "detected",
-                "latency median",
-                "latency max",
-                "diagnosed",
-                "recovered",
-                "by reverse",
-                "attempts",
-                "human requests",
-            ],
-            &rows,
-        )
+        .table(&TypeSummary::HEADER, &rows)
         .section("Totals")
         .table(&["measure", "value"], &totals)
         .section("Task graph");

@@ -1,113 +1,37 @@
-//! Scoring the kitting pipeline against the injected ground truth.
-//!
-//! **Occurrences.** Every injected anomaly is one occurrence. A wall stays until
-//! the end of its trial, so every later cycle's Pre-place meets it again: each
-//! such cycle is one more wall-collision occurrence (starting when that cycle's
-//! Pre-place starts).
-//!
-//! Failures nobody injected (the fingers strike an object and the grasp
-//! fails, an object drops) are logged by the world as *natural* occurrences
-//! and counted apart.
-//!
-//! **Matching an alarm.** An alarm at time `t` in cycle `c` belongs to the
-//! latest occurrence of cycle `c` that started at most `MATCH_WINDOW_S` before
-//! it (and not after it); an alarm that belongs to none is a false alarm.
+//! Scoring the kitting trials the way a user counts: every occurrence, every
+//! object and every minute of robot time in the denominators, alarms matched
+//! by [`super::scoring`]'s one rule, recovery judged on the world (the object
+//! in the container at the end of its cycle), not on the absence of an alarm.
 
 use super::detector::TracePoint;
-use crate::anomaly::{Anomaly, AnomalySource, Outcome, SupervisorReport};
-use crate::recovery::ReverseExecution;
+use super::scoring::{assign, chance_detection, occurrences, Alarm, AlarmSource, Occurrence};
+use super::scoring::Verdict;
+use crate::anomaly::{AnomalySource, Outcome, SupervisorReport};
 use crate::sim::baxter::kitting::{KittingWorld, LogRow};
-use crate::sim::baxter::teacher::ScriptedTeacher;
-use crate::sim::baxter::{AnomalyEvent, AnomalyKind, Skill};
 use serde::Serialize;
-
-/// Longest time from the start of an occurrence to an alarm that is credited to it, s.
-pub const MATCH_WINDOW_S: f64 = 4.0;
-
-/// One occurrence of an anomaly in a trial.
-#[derive(Debug, Clone, Serialize)]
-pub struct Occurrence {
-    /// Type.
-    pub kind: AnomalyKind,
-    /// Cycle (object).
-    pub cycle: usize,
-    /// Start time, s.
-    pub start: f64,
-    /// Whether it is a recurrence of a standing wall (not a new injection).
-    pub recurrence: bool,
-    /// Whether nobody injected it (a natural failure of the execution).
-    pub natural: bool,
-}
-
-impl Occurrence {
-    /// Whether an alarm at time `t` in cycle `cycle` is credited to this
-    /// occurrence: same cycle, at most [`MATCH_WINDOW_S`] after its start.
-    pub fn credits(&self, cycle: usize, t: f64) -> bool {
-        self.cycle == cycle && self.start <= t + 1e-9 && t - self.start <= MATCH_WINDOW_S
-    }
-}
-
-/// The occurrences of a logged trial (see the module docs).
-pub fn occurrences(events: &[AnomalyEvent], log: &[LogRow]) -> Vec<Occurrence> {
-    let mut out: Vec<Occurrence> = events
-        .iter()
-        .map(|e| Occurrence {
-            kind: e.kind,
-            cycle: e.object,
-            start: e.start_time,
-            recurrence: false,
-            natural: e.nature == "natural",
-        })
-        .collect();
-    if let Some(wall) = events.iter().find(|e| e.kind == AnomalyKind::WallCollision) {
-        let mut seen = wall.object;
-        for r in log {
-            if r.cycle > seen && r.label == Skill::PrePlace.name() {
-                seen = r.cycle;
-                out.push(Occurrence {
-                    kind: AnomalyKind::WallCollision,
-                    cycle: r.cycle,
-                    start: r.t,
-                    recurrence: true,
-                    natural: false,
-                });
-            }
-        }
-    }
-    out.sort_by(|a, b| a.start.total_cmp(&b.start));
-    out
-}
-
-/// The occurrence an alarm in `cycle` belongs to, if any.
-pub fn match_alarm(
-    events: &[AnomalyEvent],
-    log: &[LogRow],
-    cycle: usize,
-    alarm: &Anomaly,
-) -> Option<Occurrence> {
-    occurrences(events, log)
-        .into_iter()
-        .rfind(|o| o.credits(cycle, alarm.time))
-}
 
 /// What happened to one occurrence.
 #[derive(Debug, Clone, Serialize)]
 pub struct OccurrenceResult {
     /// The occurrence.
     pub occurrence: Occurrence,
-    /// Detection latency, s (`None`: not detected).
+    /// Detection latency of the alarm that detected it, s (`None`: not
+    /// detected within its budget).
     pub latency: Option<f64>,
-    /// The diagnosed label.
-    pub diagnosis: Option<String>,
-    /// Index of the matched alarm in the trial's outcomes.
-    pub alarm: Option<usize>,
-    /// Detected by an alarm that failed a recovery retry (not diagnosed on its own).
+    /// Detected only by an alarm that failed a recovery retry (no diagnosis
+    /// and no recovery of its own).
     pub detected_in_retry: bool,
+    /// The diagnosed label (own detections only).
+    pub diagnosis: Option<String>,
+    /// Index of the detecting alarm in the trial's outcomes (own detections).
+    pub alarm: Option<usize>,
     /// The same alarm diagnosed by each variant of the diagnoser (paired
     /// comparison on identical windows): `(variant, label)`.
     pub diagnosis_variants: Vec<(String, String)>,
-    /// Whether it was resolved.
-    pub recovered: bool,
+    /// The policies reported the anomaly resolved (own detections).
+    pub resolved: bool,
+    /// The world's verdict: the object of its cycle ended in the container.
+    pub object_placed: bool,
     /// Recovery attempts.
     pub attempts: usize,
     /// The policy that resolved it.
@@ -120,6 +44,42 @@ pub struct OccurrenceResult {
     pub human_choices: usize,
 }
 
+impl OccurrenceResult {
+    fn undetected(occurrence: Occurrence, object_placed: bool) -> Self {
+        Self {
+            occurrence,
+            latency: None,
+            detected_in_retry: false,
+            diagnosis: None,
+            alarm: None,
+            diagnosis_variants: Vec::new(),
+            resolved: false,
+            object_placed,
+            attempts: 0,
+            resolved_by: None,
+            demonstrations: 0,
+            reused_branch: false,
+            human_choices: 0,
+        }
+    }
+
+    /// Credit the supervisor's outcome `oi` (an own alarm) to this occurrence.
+    fn detected_by(&mut self, oi: usize, out: &Outcome) {
+        self.latency = Some(out.anomaly.time - self.occurrence.start);
+        self.diagnosis = Some(out.diagnosis.label.clone());
+        self.alarm = Some(oi);
+        self.resolved = out.resolved;
+        self.attempts = out.attempts.len();
+        self.resolved_by = out.resolved_by().map(str::to_string);
+        for (_, att) in &out.attempts {
+            let text = format!("{att:?}");
+            self.demonstrations += text.contains("from a demonstration") as usize;
+            self.reused_branch |= text.contains("take learned branch");
+            self.human_choices += text.contains("human's choice") as usize;
+        }
+    }
+}
+
 /// One evaluation trial.
 #[derive(Debug, Clone, Serialize)]
 pub struct TrialRecord {
@@ -129,16 +89,23 @@ pub struct TrialRecord {
     pub seed: u64,
     /// Whether it was an anomaly-free trial.
     pub nominal: bool,
-    /// Simulated time, s.
+    /// Simulated (robot) time, s.
     pub sim_time: f64,
-    /// Objects placed in the container, per cycle.
+    /// Objects the trial was given.
+    pub objects: usize,
+    /// Objects placed in the container, per cycle that started.
     pub placed: Vec<bool>,
+    /// The world's verdict on the whole task (every object placed).
+    pub succeeded: bool,
     /// Occurrences and their fate.
     pub occurrences: Vec<OccurrenceResult>,
-    /// Alarms that matched no occurrence.
+    /// Own alarms that nothing explains (times, s).
     pub false_alarms: Vec<f64>,
-    /// Seconds of the trial outside occurrences (start to +`MATCH_WINDOW_S`).
-    pub nominal_time: f64,
+    /// Retry alarms that nothing explains (times, s).
+    pub false_alarms_in_retry: Vec<f64>,
+    /// Chance baseline: the fraction of this trial's occurrences that its
+    /// alarms would detect at random onsets ([`chance_detection`]).
+    pub chance_detection: f64,
     /// Whether the supervisor stopped on an unresolved anomaly.
     pub aborted: bool,
     /// The supervisor's outcomes (every alarm with its diagnosis and attempts).
@@ -154,8 +121,38 @@ pub struct TrialRecord {
     pub detector_resets: Vec<f64>,
 }
 
+/// The cycle running at time `t` of `log`.
+pub fn cycle_at(log: &[LogRow], t: f64) -> usize {
+    log.iter()
+        .rev()
+        .find(|r| r.t <= t + 1e-9)
+        .map_or(0, |r| r.cycle)
+}
+
+/// The supervisor's alarms as scored: own alarms (one per outcome, tagged with
+/// the outcome's index) and retry alarms (`None`). Alarms a person raised are
+/// not the detector's and are left out.
+fn alarms(log: &[LogRow], outcomes: &[Outcome]) -> Vec<(Alarm, Option<usize>)> {
+    let mut out = Vec::new();
+    for (oi, o) in outcomes.iter().enumerate() {
+        if o.anomaly.source == AnomalySource::Human {
+            continue;
+        }
+        let at = |time, source| Alarm {
+            time,
+            cycle: cycle_at(log, time),
+            source,
+        };
+        out.push((at(o.anomaly.time, AlarmSource::Own), Some(oi)));
+        for (t, _) in &o.retry_alarms {
+            out.push((at(*t, AlarmSource::Retry), None));
+        }
+    }
+    out
+}
+
 impl TrialRecord {
-    /// Score a finished trial.
+    /// Score a finished trial by the rule of [`super::scoring`].
     pub fn new(
         index: usize,
         seed: u64,
@@ -163,271 +160,46 @@ impl TrialRecord {
         world: &KittingWorld,
         report: SupervisorReport,
         trace: Vec<TracePoint>,
-        _teacher: &ScriptedTeacher,
     ) -> Self {
         let occ = occurrences(&world.events, &world.log);
+        let placed_at = |c: usize| world.placed.get(c).copied().unwrap_or(false);
         let mut results: Vec<OccurrenceResult> = occ
             .iter()
-            .map(|o| OccurrenceResult {
-                occurrence: o.clone(),
-                latency: None,
-                diagnosis: None,
-                alarm: None,
-                detected_in_retry: false,
-                diagnosis_variants: Vec::new(),
-                recovered: false,
-                attempts: 0,
-                resolved_by: None,
-                demonstrations: 0,
-                reused_branch: false,
-                human_choices: 0,
-            })
+            .map(|o| OccurrenceResult::undetected(o.clone(), placed_at(o.cycle)))
             .collect();
-        let cycle_at = |t: f64| {
-            world
-                .log
-                .iter()
-                .rev()
-                .find(|r| r.t <= t + 1e-9)
-                .map_or(0, |r| r.cycle)
-        };
-        let mut false_alarms = Vec::new();
-        for (oi, out) in report.outcomes.iter().enumerate() {
-            let a = &out.anomaly;
-            if a.source == AnomalySource::Human {
-                continue;
-            }
-            let c = cycle_at(a.time);
-            let hit = results
-                .iter_mut()
-                .rfind(|r| r.occurrence.credits(c, a.time) && r.latency.is_none());
-            match hit {
-                Some(r) => {
-                    r.latency = Some(a.time - r.occurrence.start);
-                    r.diagnosis = Some(out.diagnosis.label.clone());
-                    r.alarm = Some(oi);
-                    r.recovered = out.resolved;
-                    r.attempts = out.attempts.len();
-                    r.resolved_by = out.resolved_by().map(str::to_string);
-                    for (_, att) in &out.attempts {
-                        let text = format!("{att:?}");
-                        r.demonstrations += text.contains("from a demonstration") as usize;
-                        r.reused_branch |= text.contains("take learned branch");
-                        r.human_choices += text.contains("human's choice") as usize;
-                    }
+        let tagged = alarms(&world.log, &report.outcomes);
+        let list: Vec<Alarm> = tagged.iter().map(|(a, _)| *a).collect();
+        let (mut false_alarms, mut false_in_retry) = (Vec::new(), Vec::new());
+        for ((a, oi), verdict) in tagged.iter().zip(assign(&occ, &list)) {
+            match (verdict, oi) {
+                (Verdict::Detects(i), Some(oi)) => results[i].detected_by(*oi, &report.outcomes[*oi]),
+                (Verdict::Detects(i), None) => {
+                    results[i].latency = Some(a.time - occ[i].start);
+                    results[i].detected_in_retry = true;
                 }
-                None => false_alarms.push(a.time),
-            }
-            // An alarm that failed a retry may be a new occurrence that started
-            // during the recovery: it is detected (not diagnosed on its own; the
-            // rest of the recovery dealt with it). Others are not false alarms:
-            // they are the retry's verdict.
-            for (t, _) in &out.retry_alarms {
-                let c = cycle_at(*t);
-                if let Some(r) = results
-                    .iter_mut()
-                    .rfind(|r| r.occurrence.credits(c, *t) && r.latency.is_none())
-                {
-                    r.latency = Some(t - r.occurrence.start);
-                    r.detected_in_retry = true;
-                    r.recovered = out.resolved;
-                    r.resolved_by = out.resolved_by().map(str::to_string);
-                }
+                (Verdict::Repeat(_), _) => {}
+                (Verdict::False, Some(_)) => false_alarms.push(a.time),
+                (Verdict::False, None) => false_in_retry.push(a.time),
             }
         }
-        let anomalous: f64 = occ.len() as f64 * MATCH_WINDOW_S;
+        let times: Vec<f64> = list.iter().map(|a| a.time).collect();
         Self {
             index,
             seed,
             nominal,
             sim_time: world.time(),
+            objects: world.params().objects,
             placed: world.placed.clone(),
+            succeeded: crate::anomaly::World::succeeded(world),
+            chance_detection: chance_detection(&occ, &times, world.time()),
             occurrences: results,
             false_alarms,
-            nominal_time: (world.time() - anomalous).max(0.0),
+            false_alarms_in_retry: false_in_retry,
             aborted: report.aborted,
             outcomes: report.outcomes,
             trace,
             log: world.log.clone(),
             detector_resets: Vec::new(),
         }
-    }
-}
-
-/// Per-type figures.
-#[derive(Debug, Clone, Serialize)]
-pub struct TypeSummary {
-    /// Anomaly type.
-    pub kind: String,
-    /// Occurrences (injections and wall recurrences).
-    pub injected: usize,
-    /// Of which recurrences of a standing wall.
-    pub recurrences: usize,
-    /// Of which natural failures (not injected).
-    pub natural: usize,
-    /// Detected.
-    pub detected: usize,
-    /// Median detection latency, s.
-    pub latency_median: Option<f64>,
-    /// Largest detection latency, s.
-    pub latency_max: Option<f64>,
-    /// Diagnosed as this type.
-    pub diagnosed_correctly: usize,
-    /// Resolved.
-    pub recovered: usize,
-    /// Resolved by reverse execution.
-    pub recovered_by_reverse: usize,
-    /// Mean attempts per detected occurrence.
-    pub mean_attempts: f64,
-    /// Human requests (demonstrations and reverse choices).
-    pub human_requests: usize,
-}
-
-fn median(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
-}
-
-/// The figures of the whole evaluation.
-#[derive(Debug, Clone, Serialize)]
-pub struct Summary {
-    /// Per type.
-    pub per_type: Vec<TypeSummary>,
-    /// All occurrences: detected / injected.
-    pub detection_rate: f64,
-    /// Correct diagnoses / diagnosed (detected by an alarm of their own, not
-    /// by one that failed a recovery retry).
-    pub diagnosis_accuracy: f64,
-    /// Detected by an alarm that failed a recovery retry.
-    pub detected_in_retry: usize,
-    /// Per diagnoser variant: correct / diagnosed, on the same alarms.
-    pub diagnosis_accuracy_by_variant: Vec<(String, f64)>,
-    /// False alarms in all trials.
-    pub false_alarms: usize,
-    /// False alarms per nominal minute (time outside occurrences).
-    pub false_alarms_per_nominal_minute: f64,
-    /// False alarms in the anomaly-free trials / cycles of those trials.
-    pub false_alarms_per_nominal_cycle: f64,
-    /// Accidental occurrences resolved by reverse execution / detected accidental ones.
-    pub accidental_recovered_by_reverse: f64,
-    /// Persistent occurrences met with a branch learned earlier: resolved / all.
-    pub persistent_recovered_after_one_demo: Option<f64>,
-    /// Objects in the container / objects.
-    pub object_success_rate: f64,
-    /// Trials with every object placed / trials.
-    pub task_success_rate: f64,
-}
-
-/// Summarise the trials.
-pub fn summarise(trials: &[TrialRecord]) -> Summary {
-    let all: Vec<&OccurrenceResult> = trials.iter().flat_map(|t| &t.occurrences).collect();
-    let per_type = AnomalyKind::ALL
-        .iter()
-        .map(|k| {
-            let of: Vec<&&OccurrenceResult> =
-                all.iter().filter(|r| r.occurrence.kind == *k).collect();
-            let mut lat: Vec<f64> = of.iter().filter_map(|r| r.latency).collect();
-            let detected = lat.len();
-            TypeSummary {
-                kind: k.name().into(),
-                injected: of.len(),
-                recurrences: of.iter().filter(|r| r.occurrence.recurrence).count(),
-                natural: of.iter().filter(|r| r.occurrence.natural).count(),
-                detected,
-                latency_max: lat.iter().copied().reduce(f64::max),
-                latency_median: median(&mut lat),
-                diagnosed_correctly: of
-                    .iter()
-                    .filter(|r| r.diagnosis.as_deref() == Some(k.name()))
-                    .count(),
-                recovered: of.iter().filter(|r| r.recovered).count(),
-                recovered_by_reverse: of
-                    .iter()
-                    .filter(|r| r.resolved_by.as_deref() == Some(ReverseExecution::NAME))
-                    .count(),
-                mean_attempts: if detected > 0 {
-                    of.iter().map(|r| r.attempts).sum::<usize>() as f64 / detected as f64
-                } else {
-                    0.0
-                },
-                human_requests: of.iter().map(|r| r.demonstrations + r.human_choices).sum(),
-            }
-        })
-        .collect();
-    let ratio = |a: usize, b: usize| if b > 0 { a as f64 / b as f64 } else { f64::NAN };
-    let detected = all.iter().filter(|r| r.latency.is_some()).count();
-    let in_retry = all.iter().filter(|r| r.detected_in_retry).count();
-    let diagnosed = all.iter().filter(|r| r.diagnosis.is_some()).count();
-    let correct = all
-        .iter()
-        .filter(|r| r.diagnosis.as_deref() == Some(r.occurrence.kind.name()))
-        .count();
-    let mut variants: Vec<(String, usize)> = Vec::new();
-    for r in &all {
-        for (v, label) in &r.diagnosis_variants {
-            let ok = (label == r.occurrence.kind.name()) as usize;
-            match variants.iter_mut().find(|(n, _)| n == v) {
-                Some(e) => e.1 += ok,
-                None => variants.push((v.clone(), ok)),
-            }
-        }
-    }
-    let fa: usize = trials.iter().map(|t| t.false_alarms.len()).sum();
-    let nominal_min: f64 = trials.iter().map(|t| t.nominal_time).sum::<f64>() / 60.0;
-    let nom: Vec<&TrialRecord> = trials.iter().filter(|t| t.nominal).collect();
-    let nom_fa: usize = nom.iter().map(|t| t.false_alarms.len()).sum();
-    let nom_cycles: usize = nom.iter().map(|t| t.placed.len()).sum();
-    let acc_det: Vec<&&OccurrenceResult> = all
-        .iter()
-        .filter(|r| !r.occurrence.kind.persistent() && r.latency.is_some())
-        .collect();
-    let acc_rev = acc_det
-        .iter()
-        .filter(|r| r.resolved_by.as_deref() == Some(ReverseExecution::NAME))
-        .count();
-    let reused: Vec<&&OccurrenceResult> = all
-        .iter()
-        .filter(|r| r.occurrence.kind.persistent() && r.reused_branch)
-        .collect();
-    let objects: usize = trials.iter().map(|t| t.placed.len()).sum();
-    let placed: usize = trials
-        .iter()
-        .map(|t| t.placed.iter().filter(|p| **p).count())
-        .sum();
-    Summary {
-        per_type,
-        detection_rate: ratio(detected, all.len()),
-        diagnosis_accuracy: ratio(correct, diagnosed),
-        detected_in_retry: in_retry,
-        diagnosis_accuracy_by_variant: variants
-            .into_iter()
-            .map(|(v, c)| (v, ratio(c, diagnosed)))
-            .collect(),
-        false_alarms: fa,
-        false_alarms_per_nominal_minute: if nominal_min > 0.0 {
-            fa as f64 / nominal_min
-        } else {
-            f64::NAN
-        },
-        false_alarms_per_nominal_cycle: ratio(nom_fa, nom_cycles),
-        accidental_recovered_by_reverse: ratio(acc_rev, acc_det.len()),
-        persistent_recovered_after_one_demo: (!reused.is_empty())
-            .then(|| ratio(reused.iter().filter(|r| r.recovered).count(), reused.len())),
-        object_success_rate: ratio(placed, objects),
-        task_success_rate: ratio(
-            trials
-                .iter()
-                .filter(|t| t.placed.iter().all(|p| *p))
-                .count(),
-            trials.len(),
-        ),
     }
 }

@@ -29,7 +29,8 @@
 //!    between trials when a policy asked for it.
 //! 7. **Replay** ([`replay`]): the logged trials through detector variants.
 //!
-//! Every trial is scored against the injected ground truth ([`evaluate`]).
+//! Every trial is scored against the injected ground truth ([`scoring`],
+//! [`evaluate`], [`summary`]).
 
 pub mod arm;
 pub mod demonstrate;
@@ -39,7 +40,9 @@ pub mod evaluate;
 pub mod primitives;
 pub mod replay;
 pub mod report;
+pub mod scoring;
 pub mod segment;
+pub mod summary;
 pub mod train;
 pub mod trials;
 

@@ -5,10 +5,9 @@
 //! live cannot be compared trial by trial. Here each variant is fed the very
 //! samples the trials logged — nominal execution, anomalies and recovery
 //! motions alike — and its alarms are scored against the same occurrences as
-//! the live detector ([`super::evaluate`]): an alarm in an occurrence's cycle
-//! at most [`MATCH_WINDOW_S`](super::evaluate::MATCH_WINDOW_S) after its start detects it (later alarms for the
-//! same occurrence are neither detections nor false alarms); any other alarm
-//! is a false alarm. The variant is passive: it never triggers a recovery, but
+//! the live detector, by the same rule ([`super::scoring`]): the first alarm
+//! within an occurrence's latency budget detects it, alarms an occurrence
+//! explains are repeats, and any other alarm is a false alarm. The variant is passive: it never triggers a recovery, but
 //! it is reset wherever the live detector was (the supervisor restarts
 //! detection after an alarm, at each retry and when a recovery ends), so it
 //! sees every execution from the same starting point as the live one. Its
@@ -19,6 +18,7 @@
 
 use super::detector::KittingDetector;
 use super::evaluate::TrialRecord;
+use super::scoring::{assign, Alarm, AlarmSource, Occurrence, Verdict};
 use super::trials::Evaluation;
 use super::{stage, KittingError, KittingRunParams};
 use crate::anomaly::Detector;
@@ -33,16 +33,37 @@ pub struct ReplayFigures {
     pub variant: String,
     /// Occurrences in all trials.
     pub occurrences: usize,
-    /// Occurrences with a credited alarm.
+    /// Occurrences detected within their budget.
     pub detected: usize,
-    /// Median latency of the credited alarms, s.
+    /// Median latency of the detections, s.
     pub latency_median: Option<f64>,
     /// False alarms in all trials.
     pub false_alarms: usize,
     /// False alarms in the anomaly-free trials.
     pub false_alarms_nominal_trials: usize,
+    /// Cycles of all trials.
+    pub cycles: usize,
     /// Cycles of the anomaly-free trials.
     pub nominal_cycles: usize,
+}
+
+/// The alarms of a fresh detector fed `tr`'s log, reset where the live one was.
+fn replayed_alarms<D: Detector>(tr: &TrialRecord, det: &mut D) -> Vec<Alarm> {
+    let mut alarms = Vec::new();
+    let mut resets = tr.detector_resets.iter().peekable();
+    for row in &tr.log {
+        while resets.next_if(|&&t| t < row.t - 1e-9).is_some() {
+            det.reset();
+        }
+        if let Some(a) = det.observe(row.observation()) {
+            alarms.push(Alarm {
+                time: a.time,
+                cycle: row.cycle,
+                source: AlarmSource::Own,
+            });
+        }
+    }
+    alarms
 }
 
 /// Replay every trial's log through a fresh detector from `make`.
@@ -51,33 +72,21 @@ pub fn replay<D: Detector>(
     trials: &[TrialRecord],
     mut make: impl FnMut() -> Result<D, KittingError>,
 ) -> Result<ReplayFigures, KittingError> {
-    let (mut n_occ, mut detected, mut fa, mut fa_nom, mut nom_cycles) = (0, 0, 0, 0, 0);
+    let (mut n_occ, mut fa, mut fa_nom, mut cycles, mut nom_cycles) = (0, 0, 0, 0, 0);
     let mut latencies = Vec::new();
     for tr in trials {
-        let occ: Vec<_> = tr.occurrences.iter().map(|r| &r.occurrence).collect();
-        let mut hit = vec![false; occ.len()];
+        let occ: Vec<Occurrence> = tr.occurrences.iter().map(|r| r.occurrence.clone()).collect();
         n_occ += occ.len();
+        cycles += tr.placed.len();
         if tr.nominal {
             nom_cycles += tr.placed.len();
         }
-        let mut det = make()?;
-        let mut resets = tr.detector_resets.iter().peekable();
-        for row in &tr.log {
-            while resets.next_if(|&&t| t < row.t - 1e-9).is_some() {
-                det.reset();
-            }
-            let Some(a) = det.observe(row.observation()) else {
-                continue;
-            };
-            let m = occ.iter().rposition(|o| o.credits(row.cycle, a.time));
-            match m {
-                Some(i) if !hit[i] => {
-                    hit[i] = true;
-                    detected += 1;
-                    latencies.push(a.time - occ[i].start);
-                }
-                Some(_) => {}
-                None => {
+        let alarms = replayed_alarms(tr, &mut make()?);
+        for (a, verdict) in alarms.iter().zip(assign(&occ, &alarms)) {
+            match verdict {
+                Verdict::Detects(i) => latencies.push(a.time - occ[i].start),
+                Verdict::Repeat(_) => {}
+                Verdict::False => {
                     fa += 1;
                     fa_nom += tr.nominal as usize;
                 }
@@ -88,10 +97,11 @@ pub fn replay<D: Detector>(
     Ok(ReplayFigures {
         variant: variant.to_string(),
         occurrences: n_occ,
-        detected,
+        detected: latencies.len(),
         latency_median: latencies.get(latencies.len() / 2).copied(),
         false_alarms: fa,
         false_alarms_nominal_trials: fa_nom,
+        cycles,
         nominal_cycles: nom_cycles,
     })
 }

@@ -2,7 +2,8 @@
 //! per-trial CSV files.
 
 use super::diagnose::SkillLikelihood;
-use super::evaluate::{summarise, Summary, TrialRecord};
+use super::evaluate::TrialRecord;
+use super::summary::{summarise, Summary};
 use super::replay::ReplayFigures;
 use super::segment::SegmentationSummary;
 use super::{stage, KittingError, KittingRunParams, PipelineOutput};

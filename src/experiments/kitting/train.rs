@@ -4,7 +4,7 @@
 
 use super::detector::{run_of_log, KittingDetector};
 use super::diagnose::SkillLikelihood;
-use super::evaluate::match_alarm;
+use super::scoring::{occurrences, Occurrence};
 use super::primitives::SkillPrimitives;
 use super::{stage, stage_seed, KittingError, KittingRunParams};
 use crate::anomaly::{Detector, World};
@@ -15,6 +15,23 @@ use crate::signal::{TimeSeries, IMP_FEATURE_NAMES};
 use crate::sim::baxter::kitting::{Executor, KittingWorld, LogRow};
 use crate::sim::baxter::{AnomalyKind, AnomalyRates};
 use std::sync::Arc;
+
+/// Labelling window of the diagnoser's training runs, s: the annotator gives an
+/// alarm the label of the anomaly of its cycle that began at most this long
+/// before it (a training choice; the evaluation scores by [`super::scoring`]).
+const LABEL_WINDOW_S: f64 = 4.0;
+
+/// The occurrence whose label an alarm at `t` in `cycle` of a training run gets.
+fn labelled_occurrence(
+    events: &[crate::sim::baxter::AnomalyEvent],
+    log: &[LogRow],
+    cycle: usize,
+    t: f64,
+) -> Option<Occurrence> {
+    occurrences(events, log)
+        .into_iter()
+        .rfind(|o| o.cycle == cycle && o.start <= t + 1e-9 && t - o.start <= LABEL_WINDOW_S)
+}
 
 /// The robot's introspection models and the runs they were trained on.
 pub struct Introspection {
@@ -175,7 +192,7 @@ fn collect_windows(
         let Some(a) = det.observe(row.observation()) else {
             continue;
         };
-        let matched = match_alarm(&world.events, &world.log, row.cycle, &a);
+        let matched = labelled_occurrence(&world.events, &world.log, row.cycle, a.time);
         w.alarms.push((
             kind.name().to_string(),
             a.skill.clone(),

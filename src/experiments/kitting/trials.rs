@@ -162,7 +162,7 @@ fn run_trial(
         .with_policy(Box::new(human))
         .run(&mut world, &mut teacher);
     let resets = std::mem::take(&mut detector.resets);
-    let mut record = TrialRecord::new(k, seed, nominal, &world, report, detector.trace, &teacher);
+    let mut record = TrialRecord::new(k, seed, nominal, &world, report, detector.trace);
     record.detector_resets = resets;
     Ok(record)
 }

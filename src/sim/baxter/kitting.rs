@@ -120,6 +120,8 @@ pub struct LogRow {
     pub features: [f64; 6],
     /// Whether an injected disturbance was active.
     pub anomaly: bool,
+    /// Whether the gripper held an object (ground truth).
+    pub holding: bool,
 }
 
 impl LogRow {
@@ -242,6 +244,11 @@ impl KittingWorld {
         };
         w.start_cycle()?;
         Ok(w)
+    }
+
+    /// The parameters the world was built with.
+    pub fn params(&self) -> &RunParams {
+        &self.params
     }
 
     /// The robot's kinematic chain (base → right_gripper).
@@ -551,6 +558,7 @@ impl KittingWorld {
             ee: [frame.pose[0], frame.pose[1], frame.pose[2]],
             features: frame.features,
             anomaly,
+            holding: self.holding(),
         });
         self.t += self.dt;
         self.t_skill += self.dt;
