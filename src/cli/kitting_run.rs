@@ -4,8 +4,8 @@
 use anyhow::Context;
 use clap::Args;
 use spair::experiments::kitting::evaluate::TrialRecord;
-use spair::experiments::kitting::summary::{Summary, TypeSummary};
 use spair::experiments::kitting::report::{write_trial_csvs, KittingReport};
+use spair::experiments::kitting::summary::{Summary, TypeSummary};
 use spair::experiments::kitting::{run_pipeline, KittingRunParams, PipelineOutput};
 use spair::model_file::write_atomic;
 use spair::plot::{
@@ -90,6 +90,10 @@ pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
         &a.out.join("report.json"),
         serde_json::to_string_pretty(&report)?.as_bytes(),
     )?;
+    write_atomic(
+        &a.out.join("timings.json"),
+        serde_json::to_string_pretty(&out.timings)?.as_bytes(),
+    )?;
     write_html(&a.out, &typed.summary, &report)?;
     eprintln!("report: {}", a.out.join("report.json").display());
     Ok(std::process::ExitCode::SUCCESS)
@@ -118,7 +122,11 @@ fn print_table(s: &Summary, out: &PipelineOutput) {
         line(&t.row());
     }
     println!("latency budgets: {}", s.latency_budget);
-    let totals: Vec<String> = s.headline().iter().map(|(k, v)| format!("{k} {v}")).collect();
+    let totals: Vec<String> = s
+        .headline()
+        .iter()
+        .map(|(k, v)| format!("{k} {v}"))
+        .collect();
     println!("{}", totals.join(" | "));
     let variants: Vec<String> = s
         .diagnosis_accuracy_by_variant

@@ -12,6 +12,7 @@ mod fuzz_corpus;
 mod gp;
 mod hmm_messages;
 mod hmm_sampler;
+mod kitting_pipeline;
 mod model_file;
 mod model_file_hardening;
 mod monitor;

@@ -4,8 +4,8 @@
 //! in the container at the end of its cycle), not on the absence of an alarm.
 
 use super::detector::TracePoint;
-use super::scoring::{assign, chance_detection, occurrences, Alarm, AlarmSource, Occurrence};
 use super::scoring::Verdict;
+use super::scoring::{assign, chance_detection, occurrences, Alarm, AlarmSource, Occurrence};
 use crate::anomaly::{AnomalySource, Outcome, SupervisorReport};
 use crate::sim::baxter::kitting::{KittingWorld, LogRow};
 use serde::Serialize;
@@ -172,7 +172,9 @@ impl TrialRecord {
         let (mut false_alarms, mut false_in_retry) = (Vec::new(), Vec::new());
         for ((a, oi), verdict) in tagged.iter().zip(assign(&occ, &list)) {
             match (verdict, oi) {
-                (Verdict::Detects(i), Some(oi)) => results[i].detected_by(*oi, &report.outcomes[*oi]),
+                (Verdict::Detects(i), Some(oi)) => {
+                    results[i].detected_by(*oi, &report.outcomes[*oi])
+                }
                 (Verdict::Detects(i), None) => {
                     results[i].latency = Some(a.time - occ[i].start);
                     results[i].detected_in_retry = true;

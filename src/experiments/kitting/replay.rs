@@ -75,7 +75,11 @@ pub fn replay<D: Detector>(
     let (mut n_occ, mut fa, mut fa_nom, mut cycles, mut nom_cycles) = (0, 0, 0, 0, 0);
     let mut latencies = Vec::new();
     for tr in trials {
-        let occ: Vec<Occurrence> = tr.occurrences.iter().map(|r| r.occurrence.clone()).collect();
+        let occ: Vec<Occurrence> = tr
+            .occurrences
+            .iter()
+            .map(|r| r.occurrence.clone())
+            .collect();
         n_occ += occ.len();
         cycles += tr.placed.len();
         if tr.nominal {

@@ -3,9 +3,9 @@
 
 use super::diagnose::SkillLikelihood;
 use super::evaluate::TrialRecord;
-use super::summary::{summarise, Summary};
 use super::replay::ReplayFigures;
 use super::segment::SegmentationSummary;
+use super::summary::{summarise, Summary};
 use super::{stage, KittingError, KittingRunParams, PipelineOutput};
 use crate::model_file::write_atomic;
 use crate::recovery::{HumanInteraction, ReverseExecution, ToolKinematics};
@@ -15,7 +15,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Everything `report.json` holds: parameters, what was learned, the trials
-/// and the summary figures.
+/// and the summary figures — the same bytes for the same parameters (the
+/// wall-clock timings of the stages go to `timings.json`).
 #[derive(Debug, Serialize)]
 pub struct KittingReport<'a> {
     /// Version of spair that wrote the report.
@@ -24,8 +25,6 @@ pub struct KittingReport<'a> {
     pub seed: u64,
     /// All parameters of the run.
     pub parameters: &'a KittingRunParams,
-    /// Wall-clock seconds at the end of each stage.
-    pub timings_s: &'a [(String, f64)],
     /// Segmentation of the demonstrations against the demonstrator's skills.
     pub segmentation: &'a SegmentationSummary,
     /// The monitor's per-skill models.
@@ -145,7 +144,6 @@ impl<'a> KittingReport<'a> {
             spair_version: env!("CARGO_PKG_VERSION"),
             seed: p.sim.seed,
             parameters: p,
-            timings_s: &out.timings,
             segmentation: &out.segmentation,
             monitor: MonitorSummary {
                 skills: (out.monitor.skills.iter())

@@ -251,7 +251,10 @@ mod tests {
         (0..(t_end * 10.0) as usize)
             .map(|k| {
                 let t = k as f64 / 10.0;
-                let label = spans.iter().find(|(until, _)| t < *until).map_or("reset", |s| s.1);
+                let label = spans
+                    .iter()
+                    .find(|(until, _)| t < *until)
+                    .map_or("reset", |s| s.1);
                 LogRow {
                     t,
                     cycle: 0,
@@ -336,9 +339,17 @@ mod tests {
             r
         }));
         let occ = occurrences(&[event(AnomalyKind::WallCollision, 3.5, None)], &l);
-        assert_eq!(occ.len(), 2, "the wall recurs in the next cycle's pre_place");
+        assert_eq!(
+            occ.len(),
+            2,
+            "the wall recurs in the next cycle's pre_place"
+        );
         assert!(occ[1].recurrence && (occ[1].start - 11.0).abs() < 1e-9);
-        let late = Alarm { time: 7.5, cycle: 0, source: AlarmSource::Retry };
+        let late = Alarm {
+            time: 7.5,
+            cycle: 0,
+            source: AlarmSource::Retry,
+        };
         assert_eq!(assign(&occ, &[late]), vec![Verdict::Repeat(0)]);
     }
 

@@ -55,7 +55,10 @@ pub fn segment_demos(files: &[PathBuf], seed: u64) -> Result<SegmentationSummary
     let mut all_truth = Vec::new();
     let mut offset = 0.0;
     for (rec, lab) in recs.iter().zip(&seg.labelled) {
-        let name = rec.path.display().to_string();
+        let name = rec.path.file_name().map_or_else(
+            || rec.path.display().to_string(),
+            |f| f.to_string_lossy().into_owned(),
+        );
         per_demo.push(score_against_truth(
             &name,
             lab,

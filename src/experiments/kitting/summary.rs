@@ -95,7 +95,8 @@ impl TypeSummary {
     }
 
     fn of(kind: AnomalyKind, all: &[&OccurrenceResult]) -> Self {
-        let of: Vec<&&OccurrenceResult> = all.iter().filter(|r| r.occurrence.kind == kind).collect();
+        let of: Vec<&&OccurrenceResult> =
+            all.iter().filter(|r| r.occurrence.kind == kind).collect();
         let count = |f: &dyn Fn(&OccurrenceResult) -> bool| of.iter().filter(|r| f(r)).count();
         let mut lat: Vec<f64> = of.iter().filter_map(|r| r.latency).collect();
         let detected = count(&|r| r.latency.is_some() && !r.detected_in_retry);
@@ -178,30 +179,41 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
     let acc_placed = count(&|r| !r.occurrence.kind.persistent() && r.object_placed);
     let acc_own = count(&|r| !r.occurrence.kind.persistent() && r.alarm.is_some());
     let acc_rev = count(&|r| {
-        !r.occurrence.kind.persistent()
-            && r.resolved_by.as_deref() == Some(ReverseExecution::NAME)
+        !r.occurrence.kind.persistent() && r.resolved_by.as_deref() == Some(ReverseExecution::NAME)
     });
     let reused = count(&|r| r.occurrence.kind.persistent() && r.reused_branch);
-    let reused_ok = count(&|r| r.occurrence.kind.persistent() && r.reused_branch && r.object_placed);
+    let reused_ok =
+        count(&|r| r.occurrence.kind.persistent() && r.reused_branch && r.object_placed);
     let fa: usize = trials.iter().map(|t| t.false_alarms.len()).sum();
     let fa_retry: usize = trials.iter().map(|t| t.false_alarms_in_retry.len()).sum();
     let minutes = trials.iter().map(|t| t.sim_time).sum::<f64>() / 60.0;
     let cycles: usize = trials.iter().map(|t| t.placed.len()).sum();
     let objects: usize = trials.iter().map(|t| t.objects).sum();
-    let placed = trials.iter().flat_map(|t| &t.placed).filter(|p| **p).count();
+    let placed = trials
+        .iter()
+        .flat_map(|t| &t.placed)
+        .filter(|p| **p)
+        .count();
     let chance: f64 = trials
         .iter()
         .filter(|t| !t.occurrences.is_empty())
         .map(|t| t.chance_detection * t.occurrences.len() as f64)
         .sum();
     Summary {
-        per_type: AnomalyKind::ALL.iter().map(|k| TypeSummary::of(*k, &all)).collect(),
+        per_type: AnomalyKind::ALL
+            .iter()
+            .map(|k| TypeSummary::of(*k, &all))
+            .collect(),
         latency_budget: budget_rule(),
         occurrences: all.len(),
         detection_rate: ratio(own, all.len()),
         detection_rate_with_retry: ratio(own + in_retry, all.len()),
         detected_in_retry: in_retry,
-        chance_detection_rate: if all.is_empty() { f64::NAN } else { chance / all.len() as f64 },
+        chance_detection_rate: if all.is_empty() {
+            f64::NAN
+        } else {
+            chance / all.len() as f64
+        },
         diagnosis_accuracy: ratio(correct, own),
         diagnosis_end_to_end: ratio(correct, all.len()),
         diagnosis_accuracy_by_variant: by_variant(&all, own),
@@ -209,7 +221,11 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
         false_alarms_in_retry: fa_retry,
         robot_minutes: minutes,
         cycles,
-        false_alarms_per_minute: if minutes > 0.0 { (fa + fa_retry) as f64 / minutes } else { f64::NAN },
+        false_alarms_per_minute: if minutes > 0.0 {
+            (fa + fa_retry) as f64 / minutes
+        } else {
+            f64::NAN
+        },
         false_alarms_per_cycle: ratio(fa + fa_retry, cycles),
         accidental_object_placed: ratio(acc_placed, accidental),
         accidental_recovered_by_reverse: ratio(acc_rev, acc_own),
@@ -231,29 +247,66 @@ fn by_variant(all: &[&OccurrenceResult], own: usize) -> Vec<(String, f64)> {
             }
         }
     }
-    variants.into_iter().map(|(v, c)| (v, ratio(c, own))).collect()
+    variants
+        .into_iter()
+        .map(|(v, c)| (v, ratio(c, own)))
+        .collect()
 }
 
 impl Summary {
     /// The headline figures as `(name, value)` rows, for the console table
     /// and the HTML report.
     pub fn headline(&self) -> Vec<(&'static str, String)> {
-        let pct = |v: f64| if v.is_finite() { format!("{:.1} %", 100.0 * v) } else { "–".into() };
+        let pct = |v: f64| {
+            if v.is_finite() {
+                format!("{:.1} %", 100.0 * v)
+            } else {
+                "–".into()
+            }
+        };
         vec![
             ("occurrences", self.occurrences.to_string()),
-            ("detection (own alarm within budget)", pct(self.detection_rate)),
-            ("detection incl. retry-only", pct(self.detection_rate_with_retry)),
-            ("detection at chance (shuffled onsets)", pct(self.chance_detection_rate)),
-            ("diagnosis (of own detections)", pct(self.diagnosis_accuracy)),
+            (
+                "detection (own alarm within budget)",
+                pct(self.detection_rate),
+            ),
+            (
+                "detection incl. retry-only",
+                pct(self.detection_rate_with_retry),
+            ),
+            (
+                "detection at chance (shuffled onsets)",
+                pct(self.chance_detection_rate),
+            ),
+            (
+                "diagnosis (of own detections)",
+                pct(self.diagnosis_accuracy),
+            ),
             ("diagnosis end to end", pct(self.diagnosis_end_to_end)),
-            ("false alarms (own + retry)", format!("{} + {}", self.false_alarms, self.false_alarms_in_retry)),
-            ("false alarms per minute", format!("{:.2}", self.false_alarms_per_minute)),
-            ("false alarms per cycle", format!("{:.3}", self.false_alarms_per_cycle)),
-            ("accidental: object placed", pct(self.accidental_object_placed)),
-            ("accidental: resolved by reverse", pct(self.accidental_recovered_by_reverse)),
+            (
+                "false alarms (own + retry)",
+                format!("{} + {}", self.false_alarms, self.false_alarms_in_retry),
+            ),
+            (
+                "false alarms per minute",
+                format!("{:.2}", self.false_alarms_per_minute),
+            ),
+            (
+                "false alarms per cycle",
+                format!("{:.3}", self.false_alarms_per_cycle),
+            ),
+            (
+                "accidental: object placed",
+                pct(self.accidental_object_placed),
+            ),
+            (
+                "accidental: resolved by reverse",
+                pct(self.accidental_recovered_by_reverse),
+            ),
             (
                 "persistent passed with a learned branch",
-                self.persistent_passed_after_one_demo.map_or("–".into(), pct),
+                self.persistent_passed_after_one_demo
+                    .map_or("–".into(), pct),
             ),
             ("objects placed", pct(self.objects_placed)),
             ("trials successful", pct(self.trials_successful)),
@@ -318,7 +371,11 @@ mod tests {
         let kind = AnomalyKind::Slip;
         let trials = vec![
             // Aborted after two cycles: its four unattempted objects still count.
-            trial(vec![true, false], false, vec![result(kind, Some(0.3), false)]),
+            trial(
+                vec![true, false],
+                false,
+                vec![result(kind, Some(0.3), false)],
+            ),
             // Every cycle placed, but the world says the task failed.
             trial(vec![true; 6], false, vec![result(kind, None, true)]),
             trial(vec![true; 6], true, vec![]),

@@ -4,8 +4,8 @@
 
 use super::detector::{run_of_log, KittingDetector};
 use super::diagnose::SkillLikelihood;
-use super::scoring::{occurrences, Occurrence};
 use super::primitives::SkillPrimitives;
+use super::scoring::{occurrences, Occurrence};
 use super::{stage, stage_seed, KittingError, KittingRunParams};
 use crate::anomaly::{Detector, World};
 use crate::hmm::HdpVarHmmParams;

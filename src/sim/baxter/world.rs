@@ -168,8 +168,10 @@ pub struct BaxterScene {
     pub pads: [RigidBodyHandle; 2],
     /// Pad colliders `[l, r]`.
     pub pad_colliders: [ColliderHandle; 2],
-    /// Colliders distal of the wrist F/T sensor (hand, gripper, fingers, pads).
-    pub distal_colliders: HashSet<ColliderHandle>,
+    /// Colliders distal of the wrist F/T sensor (hand, gripper, fingers, pads),
+    /// in a fixed order: contact forces are summed in it, so the same seed gives
+    /// the same bits (a hash set would sum in a per-process random order).
+    pub distal_colliders: Vec<ColliderHandle>,
     /// Objects in the world.
     pub objects: Vec<Object>,
     /// The current grasp: joint and object index.
@@ -289,7 +291,7 @@ impl BaxterScene {
                 coord: 0,
             },
         ];
-        let mut distal_colliders = HashSet::new();
+        let mut distal_colliders = Vec::new();
         for l in [
             "right_hand",
             "right_gripper_base",

@@ -1,0 +1,49 @@
+//! The whole kitting pipeline on a one-object task: the same parameters give
+//! the same `report.json` bytes, and the report's denominators are the ones a
+//! user counts.
+
+use spair::experiments::kitting::report::KittingReport;
+use spair::experiments::kitting::{run_pipeline, KittingRunParams};
+use std::path::PathBuf;
+
+fn tiny(seed: u64) -> KittingRunParams {
+    let mut p = KittingRunParams::new(PathBuf::from("robots/baxter.urdf"), seed);
+    p.sim.objects = 1;
+    p.demos = 1;
+    p.nominal_runs = 3;
+    p.anomaly_runs = 1;
+    p.trials = 1;
+    p.nominal_trials = 1;
+    p
+}
+
+fn report_bytes(p: &KittingRunParams) -> String {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = run_pipeline(p, dir.path(), &|_| {}).expect("pipeline");
+    serde_json::to_string_pretty(&KittingReport::new(p, &out)).expect("report")
+}
+
+#[test]
+fn one_object_pipeline_gives_byte_identical_reports() {
+    let p = tiny(3);
+    let first = report_bytes(&p);
+    // Not assert_eq: the diff of two reports is pages long.
+    assert!(
+        first == report_bytes(&p),
+        "same seed, different report.json"
+    );
+    let v: serde_json::Value = serde_json::from_str(&first).expect("json");
+    let s = &v["summary"];
+    // Two trials of one object each: the denominators are the objects given
+    // and every cycle of both trials.
+    assert_eq!(v["trials"].as_array().map(Vec::len), Some(2));
+    let placed = s["objects_placed"].as_f64().expect("objects_placed");
+    assert!([0.0, 0.5, 1.0].contains(&placed), "objects placed {placed}");
+    assert!(s["false_alarms_per_cycle"]
+        .as_f64()
+        .is_some_and(|x| x >= 0.0));
+    assert!(
+        v.get("timings_s").is_none(),
+        "wall-clock timings make reports differ"
+    );
+}
