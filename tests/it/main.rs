@@ -6,6 +6,7 @@ mod bad_inputs;
 mod bag;
 mod baxter_sim;
 mod cli_monitor;
+mod cli_report;
 mod cli_segment;
 mod diagnoser;
 mod fuzz_corpus;
