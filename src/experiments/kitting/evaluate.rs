@@ -7,7 +7,7 @@ use super::detector::TracePoint;
 use super::scoring::Verdict;
 use super::scoring::{assign, chance_detection, occurrences, Alarm, AlarmSource, Occurrence};
 use crate::anomaly::{AnomalySource, Outcome, SupervisorReport};
-use crate::sim::baxter::kitting::{KittingWorld, LogRow};
+use crate::sim::baxter::kitting::{KittingWorld, LogRow, WorldEvent};
 use serde::Serialize;
 
 /// What happened to one occurrence.
@@ -71,13 +71,24 @@ impl OccurrenceResult {
         self.resolved = out.resolved;
         self.attempts = out.attempts.len();
         self.resolved_by = out.resolved_by().map(str::to_string);
-        for (_, att) in &out.attempts {
-            let text = format!("{att:?}");
-            self.demonstrations += text.contains("from a demonstration") as usize;
-            self.reused_branch |= text.contains("take learned branch");
-            self.human_choices += text.contains("human's choice") as usize;
-        }
+        (self.demonstrations, self.human_choices) = human_requests(out);
+        self.reused_branch = out
+            .attempts
+            .iter()
+            .any(|(_, a)| format!("{a:?}").contains("take learned branch"));
     }
+}
+
+/// Demonstrations and reverse-target choices the policies asked a person for
+/// while handling `out`.
+pub fn human_requests(out: &Outcome) -> (usize, usize) {
+    let (mut demos, mut choices) = (0, 0);
+    for (_, att) in &out.attempts {
+        let text = format!("{att:?}");
+        demos += text.contains("from a demonstration") as usize;
+        choices += text.contains("human's choice") as usize;
+    }
+    (demos, choices)
 }
 
 /// One evaluation trial.
@@ -106,6 +117,11 @@ pub struct TrialRecord {
     /// Chance baseline: the fraction of this trial's occurrences that its
     /// alarms would detect at random onsets ([`chance_detection`]).
     pub chance_detection: f64,
+    /// Primitives the robot could not execute (each abandoned its cycle).
+    pub execution_failures: Vec<WorldEvent>,
+    /// What people did besides what the robot asked (e.g. the co-worker
+    /// putting a fallen object back).
+    pub interventions: Vec<WorldEvent>,
     /// Whether the supervisor stopped on an unresolved anomaly.
     pub aborted: bool,
     /// The supervisor's outcomes (every alarm with its diagnosis and attempts).
@@ -197,6 +213,8 @@ impl TrialRecord {
             occurrences: results,
             false_alarms,
             false_alarms_in_retry: false_in_retry,
+            execution_failures: world.failures.clone(),
+            interventions: world.interventions.clone(),
             aborted: report.aborted,
             outcomes: report.outcomes,
             trace,

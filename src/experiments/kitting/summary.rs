@@ -3,7 +3,7 @@
 //! occurrences, all objects the trials were given, all minutes and cycles of
 //! robot time.
 
-use super::evaluate::{OccurrenceResult, TrialRecord};
+use super::evaluate::{human_requests, OccurrenceResult, TrialRecord};
 use super::scoring::budget_rule;
 use crate::recovery::ReverseExecution;
 use crate::sim::baxter::AnomalyKind;
@@ -166,6 +166,14 @@ pub struct Summary {
     pub objects_placed: f64,
     /// Trials the world judged successful / trials.
     pub trials_successful: f64,
+    /// Primitives the robot could not execute (each abandoned its cycle).
+    pub execution_failures: usize,
+    /// People's interventions besides what the robot asked (co-worker putting
+    /// a fallen object back).
+    pub interventions: usize,
+    /// Human requests of the policies (demonstrations and reverse choices),
+    /// for every alarm, false ones included.
+    pub human_requests: usize,
 }
 
 /// Summarise the trials.
@@ -232,6 +240,16 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
         persistent_passed_after_one_demo: (reused > 0).then(|| ratio(reused_ok, reused)),
         objects_placed: ratio(placed, objects),
         trials_successful: ratio(trials.iter().filter(|t| t.succeeded).count(), trials.len()),
+        execution_failures: trials.iter().map(|t| t.execution_failures.len()).sum(),
+        interventions: trials.iter().map(|t| t.interventions.len()).sum(),
+        human_requests: trials
+            .iter()
+            .flat_map(|t| &t.outcomes)
+            .map(|o| {
+                let (demos, choices) = human_requests(o);
+                demos + choices
+            })
+            .sum(),
     }
 }
 
@@ -310,6 +328,11 @@ impl Summary {
             ),
             ("objects placed", pct(self.objects_placed)),
             ("trials successful", pct(self.trials_successful)),
+            ("execution failures", self.execution_failures.to_string()),
+            (
+                "human requests / interventions",
+                format!("{} / {}", self.human_requests, self.interventions),
+            ),
         ]
     }
 }
@@ -358,6 +381,8 @@ mod tests {
             false_alarms: vec![10.0],
             false_alarms_in_retry: vec![20.0],
             chance_detection: 0.1,
+            execution_failures: Vec::new(),
+            interventions: Vec::new(),
             aborted: false,
             outcomes: Vec::new(),
             trace: Vec::new(),

@@ -173,8 +173,24 @@ pub struct KittingWorld {
     pub placed: Vec<bool>,
     /// Every sample.
     pub log: Vec<LogRow>,
+    /// Primitives the robot could not execute (the cycle was abandoned).
+    pub failures: Vec<WorldEvent>,
+    /// What people did to the world besides what the robot asked of them.
+    pub interventions: Vec<WorldEvent>,
+    abandon_cycle: bool,
     finished: bool,
     dt: f64,
+}
+
+/// Something that happened in the world at a time of a cycle, with why.
+#[derive(Debug, Clone, Serialize)]
+pub struct WorldEvent {
+    /// Time, s.
+    pub time: f64,
+    /// Cycle (object).
+    pub cycle: usize,
+    /// What happened.
+    pub what: String,
 }
 
 impl KittingWorld {
@@ -239,6 +255,9 @@ impl KittingWorld {
             events: Vec::new(),
             placed: Vec::new(),
             log: Vec::new(),
+            failures: Vec::new(),
+            interventions: Vec::new(),
+            abandon_cycle: false,
             finished: false,
             dt,
         };
@@ -286,19 +305,17 @@ impl KittingWorld {
         ))
     }
 
-    /// The injected anomalies of the current cycle, in order.
-    pub fn cycle_events(&self) -> impl Iterator<Item = &AnomalyEvent> {
-        let c = self.cycle;
-        self.events.iter().filter(move |e| e.object == c)
-    }
-
-    /// Whether the gripper holds an object (the grasp constraint is on).
     /// The co-worker (arrivals and the queue beside the pick region).
     pub fn coworker(&self) -> &CoWorker {
         &self.coworker
     }
 
-    /// Whether the gripper holds an object.
+    /// Whether the gripper is commanded closed (what an operator sees of it).
+    pub fn gripper_closed(&self) -> bool {
+        !self.world.gripper_open_commanded()
+    }
+
+    /// Whether the gripper holds an object (the grasp constraint is on).
     pub fn holding(&self) -> bool {
         self.world.grasp.is_some()
     }
@@ -381,8 +398,18 @@ impl KittingWorld {
                         move_time: sp.move_time,
                         duration: sp.duration,
                     },
-                    // A primitive that cannot roll out here falls back to the plan.
-                    Err(_) => Motion::from_plan(sp, self.dt),
+                    // A primitive that cannot roll out here is a failure: the arm
+                    // holds still and the cycle is abandoned.
+                    Err(e) => {
+                        self.failures.push(WorldEvent {
+                            time: self.t,
+                            cycle: self.cycle,
+                            what: format!("{} cannot be executed: {e}", sp.skill.name()),
+                        });
+                        self.abandon_cycle = true;
+                        let hold = [from.to_vec()];
+                        Motion::through(sp.skill.name(), &hold, 0.1, 0.0, self.dt)
+                    }
                 }
             }
         };
@@ -418,6 +445,10 @@ impl KittingWorld {
                 self.phase = Phase::Primitive;
                 self.begin_primitive(&from);
                 return Ok(());
+            }
+            Phase::Taught | Phase::Primitive if std::mem::take(&mut self.abandon_cycle) => {
+                self.phase = Phase::Primitive;
+                self.skill_i = self.plan.len();
             }
             Phase::Taught | Phase::Primitive => {
                 self.log_natural_failure();
@@ -618,6 +649,11 @@ impl Reversible for KittingWorld {
             // Re-grasp: open, and let the co-worker put a fallen object back.
             self.world.command_gripper(true, 20.0);
             if !self.object_standing_in_pick_region() {
+                self.interventions.push(WorldEvent {
+                    time: self.t,
+                    cycle: self.cycle,
+                    what: "the co-worker put the object back at the pick spot".into(),
+                });
                 self.world.remove_object(self.obj);
                 let spec = self.specs[self.cycle].clone();
                 let (ox, oy) = pick_spot(&mut self.rng);

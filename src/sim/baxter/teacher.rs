@@ -1,11 +1,13 @@
-//! The simulated human co-worker as a [`Human`]: a scripted teacher who knows
-//! what really happened (the injected ground truth) and answers as a sensible
-//! operator would.
+//! The simulated human co-worker as a [`Human`]: a scripted teacher who
+//! answers from what an operator standing by the robot sees — the gripper
+//! (closed, and whether an object is in it), the task's progress and the
+//! diagnosis the robot shows — never from the injection log.
 //!
-//! * **Choosing where to go back to** (reverse execution): when the gripper
-//!   should hold the object and does not (a slip, a missed grasp — injected or
-//!   not), back to Pre-pick (the object must be grasped again); after a human
-//!   or tool collision, re-do the current primitive.
+//! * **Choosing where to go back to** (reverse execution): when the gripper is
+//!   closed for a grasp (from the end of Pick until Place opens it) and holds
+//!   nothing, or the robot says it lost or missed the object and the gripper
+//!   is empty, back to Pre-pick (the object must be grasped again); otherwise
+//!   (a push, an obstacle) re-do the current primitive.
 //! * **Demonstrating** (human interaction): for a wall in the transport path, a
 //!   movement from the start of the primitive up over the wall (8 cm clearance
 //!   ± 1 cm of human variability) and down to the primitive's goal, by IK
@@ -49,16 +51,17 @@ impl Human<KittingWorld> for ScriptedTeacher {
         &mut self,
         world: &KittingWorld,
         _anomaly: &Anomaly,
-        _diagnosis: &Diagnosis,
+        diagnosis: &Diagnosis,
         options: &[String],
     ) -> Option<usize> {
-        let last = world.cycle_events().last().map(|e| e.kind);
         let current = options.len().checked_sub(1)?;
-        // The operator sees whether the gripper holds the object when it should
-        // (from the end of Pick until Place opens it).
-        let should_hold = (Skill::Lift.id()..=Skill::Place.id()).contains(&world.skill_index());
-        let lost = should_hold && !world.holding();
-        let pick = if lost || matches!(last, Some(AnomalyKind::Slip | AnomalyKind::MissedGrasp)) {
+        let closed_for_grasp = world.gripper_closed()
+            && (Skill::Pick.id()..=Skill::Place.id()).contains(&world.skill_index());
+        let said_lost = [AnomalyKind::Slip, AnomalyKind::MissedGrasp]
+            .iter()
+            .any(|k| diagnosis.label == k.name());
+        let lost = (closed_for_grasp || said_lost) && !world.holding();
+        let pick = if lost {
             Skill::PrePick.id().min(current)
         } else {
             current
