@@ -271,7 +271,7 @@ mod tests {
     fn event(kind: AnomalyKind, start: f64, duration: Option<f64>) -> AnomalyEvent {
         AnomalyEvent {
             kind,
-            skill: kind.skill(),
+            skill: kind.skills()[0],
             object: 0,
             start_time: start,
             duration,

@@ -1,6 +1,7 @@
 //! Anomalies injected into a kitting run, and their ground-truth log.
 
 use super::{SimError, Skill};
+use rand::RngExt;
 
 /// The anomaly types of the kitting world.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -50,13 +51,61 @@ impl AnomalyKind {
         matches!(self, AnomalyKind::WallCollision)
     }
 
-    /// The skill during which it is injected (human collisions: drawn per event).
-    pub fn skill(self) -> Skill {
+    /// The skills in which it can physically happen (one is drawn per
+    /// injection): a push in any motion; a slip while the object is carried;
+    /// a tool left in a free transport path; the wall stands in the transport
+    /// to the container; a grasp is missed in Pick.
+    pub fn skills(self) -> &'static [Skill] {
         match self {
-            AnomalyKind::MissedGrasp => Skill::Pick,
-            _ => Skill::PrePlace,
+            AnomalyKind::HumanCollision => &[
+                Skill::PrePick,
+                Skill::Pick,
+                Skill::Lift,
+                Skill::PrePlace,
+                Skill::Place,
+                Skill::Reset,
+            ],
+            AnomalyKind::Slip => &[Skill::Lift, Skill::PrePlace, Skill::Place],
+            AnomalyKind::ToolCollision => &[Skill::PrePick, Skill::PrePlace, Skill::Reset],
+            AnomalyKind::WallCollision => &[Skill::PrePlace],
+            AnomalyKind::MissedGrasp => &[Skill::Pick],
         }
     }
+
+    /// When in the skill it starts, as a fraction of the skill's duration:
+    /// a push or a slip somewhere along the motion (a slip before Place opens
+    /// the gripper), an obstacle or a displaced object from the start.
+    fn start_fraction(self, rng: &mut impl rand::Rng) -> f64 {
+        match self {
+            AnomalyKind::HumanCollision => rng.random_range(0.2..0.6),
+            AnomalyKind::Slip => rng.random_range(0.2..0.5),
+            _ => 0.0,
+        }
+    }
+}
+
+/// An injection drawn for one object: type, skill, start fraction.
+pub type Scheduled = (AnomalyKind, Skill, f64);
+
+/// At most one anomaly per object: the first type (in the order of `rates`)
+/// whose draw hits, with its skill and start drawn ([`AnomalyKind::skills`]).
+/// No second wall while one stands (`wall_standing`).
+pub fn schedule(
+    rates: &AnomalyRates,
+    wall_standing: bool,
+    rng: &mut impl rand::Rng,
+) -> Option<Scheduled> {
+    let mut scheduled = None;
+    for &(kind, rate) in &rates.0 {
+        let u: f64 = rng.random();
+        if scheduled.is_some() || u >= rate || (kind.persistent() && wall_standing) {
+            continue;
+        }
+        let skills = kind.skills();
+        let skill = skills[rng.random_range(0..skills.len())];
+        scheduled = Some((kind, skill, kind.start_fraction(rng)));
+    }
+    scheduled
 }
 
 /// Per-object injection probabilities, in the order given.

@@ -26,7 +26,7 @@
 //! What was learned (the branch DMP, its goal by Eq. 6.5, the exploring node)
 //! lives in the policy ([`crate::recovery::BranchLibrary`]).
 
-use super::anomaly::{natural_failure, AnomalyEvent, AnomalyKind};
+use super::anomaly::{natural_failure, schedule, AnomalyEvent, AnomalyKind};
 use super::coworker::CoWorker;
 use super::record::{
     draw_bias, inject, update_disturbances, warm_up, Active, RunParams, WALL_HALF,
@@ -41,7 +41,7 @@ use crate::recovery::{BehaviourSpan, CapabilityError, JointDemonstration};
 use crate::recovery::{Reversible, TaskProgress, Teachable};
 use crate::robot::{Chain, RobotModel};
 use rand::rngs::StdRng;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rapier3d::prelude::*;
 use serde::Serialize;
 
@@ -335,27 +335,7 @@ impl KittingWorld {
                 problem: "the co-worker has no object left to hand over".into(),
             })?;
         self.replan()?;
-        self.scheduled = None;
-        for &(kind, rate) in &self.params.anomalies.0 {
-            let u: f64 = self.rng.random();
-            if self.scheduled.is_none() && u < rate {
-                if kind == AnomalyKind::WallCollision && self.wall.is_some() {
-                    continue;
-                }
-                let skill = if kind == AnomalyKind::HumanCollision {
-                    [Skill::PrePick, Skill::Lift, Skill::PrePlace, Skill::Reset]
-                        [self.rng.random_range(0..4)]
-                } else {
-                    kind.skill()
-                };
-                let frac = match kind {
-                    AnomalyKind::HumanCollision => self.rng.random_range(0.2..0.6),
-                    AnomalyKind::Slip => 0.35,
-                    _ => 0.0,
-                };
-                self.scheduled = Some((kind, skill, frac));
-            }
-        }
+        self.scheduled = schedule(&self.params.anomalies, self.wall.is_some(), &mut self.rng);
         self.placed.push(false);
         self.skill_i = 0;
         self.phase = Phase::Primitive;

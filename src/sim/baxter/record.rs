@@ -1,6 +1,6 @@
 //! Run the kitting task and record it: CSV rows, ground truth, feature plot.
 
-use super::anomaly::{natural_failure, AnomalyEvent, AnomalyKind, AnomalyRates};
+use super::anomaly::{natural_failure, schedule, AnomalyEvent, AnomalyKind, AnomalyRates};
 use super::coworker::{Arrival, CoWorker};
 use super::sensors::{gauss, sense, SensorFrame, SensorNoise};
 use super::task::{home_joints, plan_object, tool_position, SkillPlan};
@@ -215,25 +215,7 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
             oy as f64 + noise.camera_sigma * gauss(&mut rng),
         );
         let plan = plan_object(&chain, &q_home, spec, seen, i)?;
-        // At most one anomaly per object: the first type whose draw hits.
-        let mut scheduled: Option<(AnomalyKind, Skill, f64)> = None;
-        for &(kind, rate) in &params.anomalies.0 {
-            let u: f64 = rng.random();
-            if scheduled.is_none() && u < rate {
-                let skill = if kind == AnomalyKind::HumanCollision {
-                    [Skill::PrePick, Skill::Lift, Skill::PrePlace, Skill::Reset]
-                        [rng.random_range(0..4)]
-                } else {
-                    kind.skill()
-                };
-                let frac = match kind {
-                    AnomalyKind::HumanCollision => rng.random_range(0.2..0.6),
-                    AnomalyKind::Slip => 0.35,
-                    _ => 0.0,
-                };
-                scheduled = Some((kind, skill, frac));
-            }
-        }
+        let mut scheduled = schedule(&params.anomalies, false, &mut rng);
         for sp in &plan {
             let n = (sp.duration * params.rate).round() as usize;
             let skill_start = t;
