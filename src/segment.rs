@@ -11,7 +11,9 @@
 //! the VAR dynamics describe the motion. Every input row gets the label of its
 //! block, so the output still has one label per row.
 
-use crate::hmm::metrics::{boundary_score, boundary_times, matched_accuracy, nmi, BoundaryScore};
+use crate::hmm::metrics::{
+    boundary_score, boundary_times, many_to_one_accuracy, matched_accuracy, nmi, BoundaryScore,
+};
 use crate::hmm::{fit, Design, FitResult, HdpVarHmmParams, HmmError, SegmentationModel};
 use crate::signal::{Recording, Standardizer, TimeSeries};
 use serde::{Deserialize, Serialize};
@@ -214,6 +216,8 @@ pub struct TruthScores {
     pub file: String,
     /// Hungarian-matched frame accuracy.
     pub accuracy: f64,
+    /// Many-to-one frame accuracy (several states may serve one label).
+    pub many_to_one: f64,
     /// Normalised mutual information.
     pub nmi: f64,
     /// Boundary precision/recall/F1 against all true boundaries.
@@ -269,6 +273,7 @@ pub fn score_against_truth(
     TruthScores {
         file: file.to_string(),
         accuracy: matched_accuracy(&tt, &pp),
+        many_to_one: many_to_one_accuracy(&tt, &pp),
         nmi: nmi(&tt, &pp),
         boundaries: boundary_score(&pred_b, &true_b, tolerance),
         key_boundaries: (!keys.is_empty()).then(|| boundary_score(&pred_b, &key_b, tolerance)),

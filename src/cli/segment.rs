@@ -242,14 +242,15 @@ pub fn run(args: SegmentArgs) -> anyhow::Result<std::process::ExitCode> {
     );
     if let Some(o) = &overall {
         println!(
-            "{:<34} {:>8} {:>6} {:>9} {:>8} {:>9}",
-            "file", "accuracy", "NMI", "bound.F1", "key F1", "segments"
+            "{:<34} {:>8} {:>6} {:>6} {:>9} {:>8} {:>9}",
+            "file", "accuracy", "m2o", "NMI", "bound.F1", "key F1", "segments"
         );
         for s in scores.iter().chain(std::iter::once(o)) {
             println!(
-                "{:<34} {:>8.3} {:>6.3} {:>9.3} {:>8} {:>9.1}",
+                "{:<34} {:>8.3} {:>6.3} {:>6.3} {:>9.3} {:>8} {:>9.1}",
                 s.file,
                 s.accuracy,
+                s.many_to_one,
                 s.nmi,
                 s.boundaries.f1,
                 s.key_boundaries

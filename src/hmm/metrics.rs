@@ -71,6 +71,20 @@ pub fn matched_accuracy(truth: &[i64], pred: &[usize]) -> f64 {
     total as f64 / truth.len() as f64
 }
 
+/// Many-to-one frame accuracy: every predicted state takes the truth label it
+/// overlaps most, so several states may serve one label (0 for empty input or
+/// mismatched lengths).
+pub fn many_to_one_accuracy(truth: &[i64], pred: &[usize]) -> f64 {
+    if truth.is_empty() || truth.len() != pred.len() {
+        return 0.0;
+    }
+    let (c, _, np) = contingency(truth, pred);
+    let best: i64 = (0..np)
+        .map(|j| c.iter().map(|row| row[j]).max().unwrap_or(0))
+        .sum();
+    best as f64 / truth.len() as f64
+}
+
 /// Normalised mutual information (arithmetic-mean normalisation); 1 when both
 /// labelings are a single constant label.
 pub fn nmi(truth: &[i64], pred: &[usize]) -> f64 {
@@ -164,5 +178,20 @@ pub fn boundary_score(predicted: &[f64], truth: &[f64], tolerance: f64) -> Bound
         predicted: predicted.len(),
         truth: truth.len(),
         matched,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn many_to_one_lets_two_states_serve_one_label() {
+        let truth = [0, 0, 0, 0, 1, 1];
+        assert_eq!(many_to_one_accuracy(&truth, &[0, 0, 1, 1, 2, 2]), 1.0);
+        // One-to-one matching must leave one of the two states unmatched.
+        assert!((matched_accuracy(&truth, &[0, 0, 1, 1, 2, 2]) - 4.0 / 6.0).abs() < 1e-12);
+        assert!((many_to_one_accuracy(&truth, &[0, 0, 0, 0, 0, 1]) - 5.0 / 6.0).abs() < 1e-12);
+        assert_eq!(many_to_one_accuracy(&[], &[]), 0.0);
     }
 }
