@@ -149,6 +149,51 @@ impl HdpState {
         Ok(log_pi)
     }
 
+    /// `γ | m̄` in the weak limit, β integrated out:
+    /// `p(γ | m̄) ∝ p(γ) Γ(γ)/Γ(γ + m̄_··) Π_k Γ(γ/L + m̄_·k)/Γ(γ/L)`.
+    /// Each `Γ(γ/L + m̄_·k)/Γ(γ/L)` is augmented with its Antoniak table count
+    /// `u_k = Σ_{i<m̄_·k} Bern((γ/L)/(i + γ/L))` (Teh et al. 2006 §4; the same
+    /// draw as the tables m), which leaves `γ^{u_·}`; then `η ~ Beta(γ + 1, m̄_··)`
+    /// and the two-component Gamma mixture of Escobar & West (1995) with `u_·` in
+    /// place of the number of used components. (The DP formula with `K̄`, the
+    /// number of states with m̄_·k > 0, is the L → ∞ limit of this and biased at
+    /// finite L; the Geweke test in tests/it/hmm_geweke.rs detects it.)
+    fn sample_gamma<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        mbar: &[u64],
+        gamma_prior: GammaPrior,
+    ) -> Result<(), NumericsError> {
+        let l = self.l();
+        let mbar_total: u64 = mbar.iter().sum();
+        if mbar_total == 0 {
+            self.gamma = gamma_shape_rate(rng, gamma_prior.shape, gamma_prior.rate)?;
+            return Ok(());
+        }
+        let g = self.gamma / l as f64;
+        let mut u = 0u64;
+        for k in 0..l {
+            let mk: u64 = (0..l).map(|j| mbar[j * l + k]).sum();
+            for i in 0..mk {
+                if rng.random::<f64>() < g / (i as f64 + g) {
+                    u += 1;
+                }
+            }
+        }
+        let u = u as f64;
+        let eta = beta_draw(rng, self.gamma + 1.0, mbar_total as f64)?;
+        let rate = gamma_prior.rate - eta.max(f64::MIN_POSITIVE).ln();
+        let odds = (gamma_prior.shape + u - 1.0) / (mbar_total as f64 * rate);
+        let p = odds / (1.0 + odds);
+        let shape = if rng.random::<f64>() < p {
+            gamma_prior.shape + u
+        } else {
+            gamma_prior.shape + u - 1.0
+        };
+        self.gamma = gamma_shape_rate(rng, shape, rate)?;
+        Ok(())
+    }
+
     /// Resample (α+κ), γ and ρ under their priors (Fox et al. 2011, App. C), then set
     /// α = (1 − ρ)(α+κ) and κ = ρ(α+κ).
     pub fn sample_concentrations<R: Rng + ?Sized>(
@@ -181,29 +226,7 @@ impl HdpState {
             alpha_kappa_prior.shape + m_total as f64 - sum_s as f64,
             alpha_kappa_prior.rate - sum_log_r,
         )?;
-        // γ: η ~ Beta(γ + 1, m̄_··), two-component Gamma mixture.
-        let mbar_total: u64 = t.mbar.iter().sum();
-        let k_bar = (0..l)
-            .filter(|&k| (0..l).any(|j| t.mbar[j * l + k] > 0))
-            .count() as f64;
-        if mbar_total > 0 && k_bar > 0.0 {
-            let eta = beta_draw(rng, self.gamma + 1.0, mbar_total as f64)?;
-            let rate = gamma_prior.rate - eta.max(f64::MIN_POSITIVE).ln();
-            let odds = (gamma_prior.shape + k_bar - 1.0) / (mbar_total as f64 * rate);
-            let p = odds / (1.0 + odds);
-            let shape = if rng.random::<f64>() < p {
-                gamma_prior.shape + k_bar
-            } else {
-                gamma_prior.shape + k_bar - 1.0
-            };
-            self.gamma = if shape > 0.0 {
-                gamma_shape_rate(rng, shape, rate)?
-            } else {
-                gamma_shape_rate(rng, gamma_prior.shape + k_bar, rate)?
-            };
-        } else {
-            self.gamma = gamma_shape_rate(rng, gamma_prior.shape, gamma_prior.rate)?;
-        }
+        self.sample_gamma(rng, &t.mbar, gamma_prior)?;
         // ρ ~ Beta(c + Σ w_j, d + m_·· − Σ w_j).
         let sum_w: u64 = t.w.iter().sum();
         let rho = beta_draw(

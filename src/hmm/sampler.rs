@@ -24,9 +24,9 @@
 
 use super::design::Design;
 use super::dwell::{backward_dwell, sample_states_dwell};
-use super::hdp::HdpState;
+use super::hdp::{HdpState, TableCounts};
 use super::messages::{backward, emission_logliks, sample_states, Emission, Transitions};
-use super::mniw::{MniwPrior, SuffStats};
+use super::mniw::{cholesky_jittered, MniwPrior, SuffStats};
 use super::model::HdpVarHmm;
 use super::params::HdpVarHmmParams;
 use super::HmmError;
@@ -249,6 +249,29 @@ fn sample_theta(
     Ok(theta)
 }
 
+impl Theta {
+    /// Dynamics from given (A_k, Σ_k), e.g. a draw from the prior.
+    fn from_parts(
+        prior: &MniwPrior,
+        a: Vec<DMatrix<f64>>,
+        sigma: Vec<DMatrix<f64>>,
+    ) -> Result<Self, HmmError> {
+        let mut emissions = Vec::with_capacity(a.len());
+        let mut log_prior = 0.0;
+        for (ak, sk) in a.iter().zip(&sigma) {
+            let (chol, _) = cholesky_jittered(sk)?;
+            log_prior += prior.log_density(ak, &chol);
+            emissions.push(Emission::new(ak, &chol.l()));
+        }
+        Ok(Self {
+            a,
+            sigma,
+            emissions,
+            log_prior,
+        })
+    }
+}
+
 fn transition_counts(z: &[Vec<usize>], l: usize) -> Vec<u64> {
     let mut n = vec![0u64; l * l];
     for zs in z {
@@ -314,6 +337,25 @@ pub struct SweepStats {
     pub states_used: usize,
 }
 
+/// Everything a chain carries from one sweep to the next: with
+/// [`Chain::from_state`] and [`Chain::into_state`] a chain can be continued on
+/// other data (the successive-conditional simulator of a Geweke test) or resumed.
+#[derive(Debug)]
+pub struct ChainState {
+    /// The chain's random stream.
+    pub rng: StdRng,
+    /// β, α, κ, γ.
+    pub hdp: HdpState,
+    /// State sequence per sequence (modelled samples).
+    pub z: Vec<Vec<usize>>,
+    /// A_k (d×p) per state.
+    pub a: Vec<DMatrix<f64>>,
+    /// Σ_k (d×d) per state.
+    pub sigma: Vec<DMatrix<f64>>,
+    /// log π (L×L row-major).
+    pub log_pi: Vec<f64>,
+}
+
 /// One Markov chain of the blocked Gibbs sampler.
 pub struct Chain<'a> {
     designs: &'a [Design],
@@ -328,6 +370,7 @@ pub struct Chain<'a> {
     log_pi0: Vec<f64>,
     ll: Vec<f64>,
     msg: Vec<f64>,
+    tables: Option<TableCounts>,
 }
 
 impl<'a> Chain<'a> {
@@ -364,7 +407,60 @@ impl<'a> Chain<'a> {
             log_pi0: vec![-(l as f64).ln(); l],
             ll: Vec::new(),
             msg: Vec::new(),
+            tables: None,
         })
+    }
+
+    /// Continue a chain from `state` on `designs` (which must match the state's
+    /// sequence lengths and the prior's dimensions).
+    pub fn from_state(
+        designs: &'a [Design],
+        params: &'a HdpVarHmmParams,
+        prior: &'a MniwPrior,
+        chain: usize,
+        state: ChainState,
+    ) -> Result<Self, HmmError> {
+        let l = params.truncation;
+        let lengths_match = state.z.len() == designs.len()
+            && state.z.iter().zip(designs).all(|(z, s)| z.len() == s.n);
+        if !lengths_match || state.a.len() != l || state.log_pi.len() != l * l {
+            return Err(HmmError::Data(
+                "chain state does not match the data or the truncation".into(),
+            ));
+        }
+        Ok(Self {
+            designs,
+            params,
+            prior,
+            chain,
+            rng: state.rng,
+            hdp: state.hdp,
+            z: state.z,
+            theta: Theta::from_parts(prior, state.a, state.sigma)?,
+            log_pi: state.log_pi,
+            log_pi0: vec![-(l as f64).ln(); l],
+            ll: Vec::new(),
+            msg: Vec::new(),
+            tables: None,
+        })
+    }
+
+    /// The chain's state after the last sweep.
+    pub fn into_state(self) -> ChainState {
+        ChainState {
+            rng: self.rng,
+            hdp: self.hdp,
+            z: self.z,
+            a: self.theta.a,
+            sigma: self.theta.sigma,
+            log_pi: self.log_pi,
+        }
+    }
+
+    /// The table counts m, overrides w and m̄ drawn in the last sweep (None before
+    /// the first).
+    pub fn tables(&self) -> Option<&TableCounts> {
+        self.tables.as_ref()
     }
 
     fn num(&self, e: impl std::fmt::Display) -> HmmError {
@@ -457,6 +553,7 @@ impl<'a> Chain<'a> {
             .hdp
             .sample_pi(&mut self.rng, &n)
             .map_err(|e| self.num(e))?;
+        self.tables = Some(tables);
         Ok(stats)
     }
 }

@@ -10,6 +10,7 @@ mod cli_segment;
 mod diagnoser;
 mod fuzz_corpus;
 mod gp;
+mod hmm_geweke;
 mod hmm_messages;
 mod hmm_sampler;
 mod model_file;
