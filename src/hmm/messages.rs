@@ -15,7 +15,7 @@
 //! probability is ever clamped; impossible transitions stay exactly −∞.
 
 use super::design::Design;
-use super::random::sample_log_weights;
+use super::random::sample_log_weights_with;
 use super::NumericsError;
 use nalgebra::DMatrix;
 use rand::Rng;
@@ -100,17 +100,37 @@ pub struct Transitions {
     pub log_pi: Vec<f64>,
     /// log π_0(k), the initial distribution.
     pub log_pi0: Vec<f64>,
+    /// πᵀ (column k of π contiguous), so the backward step accumulates all rows j
+    /// at once.
+    pub pi_t: Vec<f64>,
 }
 
 impl Transitions {
+    /// Replace π by `exp(log_pi)` in place (L×L), reusing the buffers.
+    pub fn set_log(&mut self, log_pi: &[f64]) {
+        let l = self.l;
+        self.log_pi.clear();
+        self.log_pi.extend_from_slice(log_pi);
+        self.pi.clear();
+        self.pi.extend(log_pi.iter().map(|v| v.exp()));
+        self.pi_t.resize(l * l, 0.0);
+        for j in 0..l {
+            for k in 0..l {
+                self.pi_t[k * l + j] = self.pi[j * l + k];
+            }
+        }
+    }
+
     /// From log-probabilities.
     pub fn from_log(l: usize, log_pi: Vec<f64>, log_pi0: Vec<f64>) -> Self {
-        let pi = log_pi.iter().map(|v| v.exp()).collect();
+        let pi: Vec<f64> = log_pi.iter().map(|v| v.exp()).collect();
+        let pi_t = (0..l * l).map(|i| pi[(i % l) * l + i / l]).collect();
         Self {
             l,
             pi,
             log_pi,
             log_pi0,
+            pi_t,
         }
     }
 }
@@ -130,8 +150,196 @@ pub fn emission_logliks(design: &Design, states: &[Emission], ll: &mut Vec<f64>)
     }
 }
 
+/// The emission parameters of all L states in a states-contiguous layout, for
+/// evaluating `ℓ_t(k)` of one sample under every state at once (the inner loops
+/// run over k and vectorise). Each `ℓ_t(k)` is computed with exactly the
+/// operations, in the same order, of [`Emission::loglik`], so the values are
+/// bit-identical to [`emission_logliks`].
+#[derive(Debug, Clone, Default)]
+pub struct EmissionBank {
+    l: usize,
+    d: usize,
+    p: usize,
+    /// A_k[i, j] at `(i·p + j)·L + k`.
+    a: Vec<f64>,
+    /// L_k[i, j] (j < i) at `(i·d + j)·L + k`.
+    lsub: Vec<f64>,
+    /// 1 / L_k[i, i] at `i·L + k`.
+    inv_diag: Vec<f64>,
+    /// c_k.
+    log_norm: Vec<f64>,
+}
+
+impl EmissionBank {
+    /// Load the parameters of `states` (all with the same d and p), reusing buffers.
+    pub fn set(&mut self, states: &[Emission]) {
+        let l = states.len();
+        let (d, p) = states.first().map_or((0, 0), |s| (s.d, s.p));
+        (self.l, self.d, self.p) = (l, d, p);
+        self.a.resize(d * p * l, 0.0);
+        self.lsub.resize(d * d * l, 0.0);
+        self.inv_diag.resize(d * l, 0.0);
+        self.log_norm.resize(l, 0.0);
+        for (k, s) in states.iter().enumerate() {
+            for (ij, v) in s.a.iter().enumerate() {
+                self.a[ij * l + k] = *v;
+            }
+            for (ij, v) in s.l.iter().enumerate() {
+                self.lsub[ij * l + k] = *v;
+            }
+            for (i, v) in s.inv_diag.iter().enumerate() {
+                self.inv_diag[i * l + k] = *v;
+            }
+            self.log_norm[k] = s.log_norm;
+        }
+    }
+
+    /// Fill `ll` (n×L row-major) with `ℓ_t(k)`; `scratch` is resized to (d+2)·L.
+    pub fn fill(&self, design: &Design, ll: &mut Vec<f64>, scratch: &mut Vec<f64>) {
+        let l = self.l;
+        ll.clear();
+        ll.resize(design.n * l, 0.0);
+        scratch.clear();
+        scratch.resize((self.d + 2) * l, 0.0);
+        for (t, out) in ll.chunks_exact_mut(l.max(1)).enumerate() {
+            self.row(design.y(t), design.x(t), out, scratch);
+        }
+    }
+
+    /// `out[k] = c_k − ½‖L_k⁻¹(y − A_k x)‖²` for all k.
+    #[inline]
+    fn row(&self, y: &[f64], x: &[f64], out: &mut [f64], scratch: &mut [f64]) {
+        let (l, d, p) = (self.l, self.d, self.p);
+        let (r, rest) = scratch.split_at_mut(l);
+        let (quad, v) = rest.split_at_mut(l);
+        quad.fill(0.0);
+        for i in 0..d {
+            r.fill(y[i]);
+            for (j, &xj) in x.iter().enumerate().take(p) {
+                let col = &self.a[(i * p + j) * l..(i * p + j + 1) * l];
+                for (rk, ak) in r.iter_mut().zip(col) {
+                    *rk -= ak * xj;
+                }
+            }
+            let (done, vi) = v.split_at_mut(i * l);
+            for j in 0..i {
+                let col = &self.lsub[(i * d + j) * l..(i * d + j + 1) * l];
+                let vj = &done[j * l..(j + 1) * l];
+                for ((rk, lk), vk) in r.iter_mut().zip(col).zip(vj) {
+                    *rk -= lk * vk;
+                }
+            }
+            let inv = &self.inv_diag[i * l..(i + 1) * l];
+            for (((vk, rk), ik), qk) in vi[..l].iter_mut().zip(&*r).zip(inv).zip(quad.iter_mut()) {
+                *vk = rk * ik;
+                *qk += *vk * *vk;
+            }
+        }
+        for ((o, c), q) in out.iter_mut().zip(&self.log_norm).zip(&*quad) {
+            *o = c - 0.5 * q;
+        }
+    }
+}
+
+/// Reusable buffers of [`backward_into`] and [`sample_states_into`].
+#[derive(Debug, Clone, Default)]
+pub struct MessageScratch {
+    b: Vec<f64>,
+    e: Vec<f64>,
+    s: Vec<f64>,
+}
+
 /// Backward messages: fills `msg` ((n+1)×L) with `log m_t(j)`; returns `log p(y)`.
 pub fn backward(tr: &Transitions, ll: &[f64], n: usize, msg: &mut Vec<f64>) -> f64 {
+    backward_into(tr, ll, n, msg, &mut MessageScratch::default())
+}
+
+/// [`backward`] with caller-owned buffers (no allocation once they are sized).
+/// The row sums `Σ_k π_jk e_k` are accumulated for all j at once over k (through
+/// πᵀ), each in the order k = 0, 1, …, L−1.
+pub fn backward_into(
+    tr: &Transitions,
+    ll: &[f64],
+    n: usize,
+    msg: &mut Vec<f64>,
+    ws: &mut MessageScratch,
+) -> f64 {
+    let l = tr.l;
+    msg.clear();
+    msg.resize((n + 1) * l, 0.0);
+    for v in [&mut ws.b, &mut ws.e, &mut ws.s] {
+        v.clear();
+        v.resize(l, 0.0);
+    }
+    for t in (1..n).rev() {
+        let (head, tail) = msg.split_at_mut((t + 1) * l);
+        let cur = &mut head[t * l..(t + 1) * l];
+        backward_step(tr, &ll[t * l..(t + 1) * l], &tail[..l], cur, ws);
+    }
+    for k in 0..l {
+        ws.b[k] = tr.log_pi0[k] + ll[k] + if n > 1 { msg[l + k] } else { 0.0 };
+    }
+    super::random::log_sum_exp(&ws.b)
+}
+
+/// One step `log m_t(j) = logsumexp_k [log π_jk + ℓ_t(k) + log m_{t+1}(k)]`.
+#[inline]
+fn backward_step(
+    tr: &Transitions,
+    llt: &[f64],
+    next: &[f64],
+    cur: &mut [f64],
+    ws: &mut MessageScratch,
+) {
+    let l = tr.l;
+    let (b, e, s) = (&mut ws.b, &mut ws.e, &mut ws.s);
+    let mut mx = f64::NEG_INFINITY;
+    for k in 0..l {
+        b[k] = llt[k] + next[k];
+        mx = mx.max(b[k]);
+    }
+    for k in 0..l {
+        e[k] = (b[k] - mx).exp();
+    }
+    s.fill(0.0);
+    for (k, &ek) in e.iter().enumerate() {
+        let col = &tr.pi_t[k * l..(k + 1) * l];
+        for (sj, pjk) in s.iter_mut().zip(col) {
+            *sj += pjk * ek;
+        }
+    }
+    for j in 0..l {
+        cur[j] = if s[j] > 0.0 {
+            mx + s[j].ln()
+        } else {
+            exact_row(&tr.log_pi[j * l..(j + 1) * l], b)
+        };
+    }
+}
+
+/// Underflow or truly impossible: exact log-sum-exp of `lrow + b` with its own
+/// maximum (terms more than ~745 below it contribute exactly 0).
+fn exact_row(lrow: &[f64], b: &[f64]) -> f64 {
+    let mut row_max = f64::NEG_INFINITY;
+    for (lp, bk) in lrow.iter().zip(b) {
+        row_max = row_max.max(lp + bk);
+    }
+    if row_max == f64::NEG_INFINITY {
+        return f64::NEG_INFINITY;
+    }
+    let mut acc = 0.0;
+    for (lp, bk) in lrow.iter().zip(b) {
+        let v = lp + bk - row_max;
+        if v > -746.0 {
+            acc += v.exp();
+        }
+    }
+    row_max + acc.ln()
+}
+
+/// The previous implementation of [`backward`] (one row sum at a time), kept as
+/// the baseline of `benches/hmm_sweep.rs`.
+pub fn backward_rowwise(tr: &Transitions, ll: &[f64], n: usize, msg: &mut Vec<f64>) -> f64 {
     let l = tr.l;
     msg.clear();
     msg.resize((n + 1) * l, 0.0);
@@ -193,24 +401,35 @@ pub fn sample_states<R: Rng + ?Sized>(
     n: usize,
     z: &mut Vec<usize>,
 ) -> Result<(), NumericsError> {
+    sample_states_into(rng, tr, ll, msg, n, z, &mut MessageScratch::default())
+}
+
+/// [`sample_states`] with caller-owned buffers; the same draws.
+pub fn sample_states_into<R: Rng + ?Sized>(
+    rng: &mut R,
+    tr: &Transitions,
+    ll: &[f64],
+    msg: &[f64],
+    n: usize,
+    z: &mut Vec<usize>,
+    ws: &mut MessageScratch,
+) -> Result<(), NumericsError> {
     let l = tr.l;
     z.clear();
-    let mut w = vec![0.0; l];
+    let (w, buf) = (&mut ws.b, &mut ws.e);
+    w.clear();
+    w.resize(l, 0.0);
     for t in 0..n {
-        let next = if t + 1 < n {
-            &msg[(t + 1) * l..(t + 2) * l]
+        let next = &msg[(t + 1) * l..(t + 2) * l];
+        let prior = if t == 0 {
+            &tr.log_pi0[..]
         } else {
-            &msg[n * l..(n + 1) * l]
+            &tr.log_pi[z[t - 1] * l..z[t - 1] * l + l]
         };
         for k in 0..l {
-            let prior = if t == 0 {
-                tr.log_pi0[k]
-            } else {
-                tr.log_pi[z[t - 1] * l + k]
-            };
-            w[k] = prior + ll[t * l + k] + next[k];
+            w[k] = prior[k] + ll[t * l + k] + next[k];
         }
-        let k = sample_log_weights(rng, &w).ok_or(NumericsError::ZeroProbability(t))?;
+        let k = sample_log_weights_with(rng, w, buf).ok_or(NumericsError::ZeroProbability(t))?;
         z.push(k);
     }
     Ok(())

@@ -116,6 +116,34 @@ pub fn sample_log_weights<R: Rng + ?Sized>(rng: &mut R, logw: &[f64]) -> Option<
     last
 }
 
+/// [`sample_log_weights`] with a caller-owned buffer for the weights
+/// `exp(logw_i − max)`, each computed once; the same draw.
+pub fn sample_log_weights_with<R: Rng + ?Sized>(
+    rng: &mut R,
+    logw: &[f64],
+    buf: &mut Vec<f64>,
+) -> Option<usize> {
+    let m = logw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !m.is_finite() {
+        return None;
+    }
+    buf.clear();
+    buf.extend(logw.iter().map(|x| (x - m).exp()));
+    let total: f64 = buf.iter().sum();
+    let mut u = rng.random::<f64>() * total;
+    let mut last = None;
+    for (i, &w) in buf.iter().enumerate() {
+        if w > 0.0 {
+            last = Some(i);
+            if u < w {
+                return Some(i);
+            }
+            u -= w;
+        }
+    }
+    last
+}
+
 /// A distribution's refusal of its parameters, named by `context`.
 pub(crate) fn distribution(context: &'static str, e: impl std::fmt::Display) -> NumericsError {
     NumericsError::Distribution {

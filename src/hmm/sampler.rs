@@ -25,14 +25,17 @@
 use super::design::Design;
 use super::dwell::{backward_dwell, sample_states_dwell};
 use super::hdp::{HdpState, TableCounts};
-use super::messages::{backward, emission_logliks, sample_states, Emission, Transitions};
+use super::messages::{
+    backward_into, sample_states_into, Emission, EmissionBank, MessageScratch, Transitions,
+};
+use super::NumericsError;
 use super::mniw::{cholesky_jittered, MniwPrior, SuffStats};
 use super::model::HdpVarHmm;
 use super::params::HdpVarHmmParams;
 use super::HmmError;
 use nalgebra::DMatrix;
 use rand::rngs::StdRng;
-use rand::{RngExt, SeedableRng};
+use rand::{Rng, RngExt, SeedableRng};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use statrs::function::gamma::ln_gamma;
@@ -367,10 +370,52 @@ pub struct Chain<'a> {
     z: Vec<Vec<usize>>,
     theta: Theta,
     log_pi: Vec<f64>,
-    log_pi0: Vec<f64>,
+    tr: Transitions,
+    bank: EmissionBank,
+    work: Vec<SeqWork>,
+    tables: Option<TableCounts>,
+}
+
+/// Buffers of one sequence's z step, reused across sweeps (O(n·L) each).
+#[derive(Debug, Clone, Default)]
+struct SeqWork {
     ll: Vec<f64>,
     msg: Vec<f64>,
-    tables: Option<TableCounts>,
+    scratch: MessageScratch,
+    em: Vec<f64>,
+    counts: Vec<u64>,
+    loglik: f64,
+    log_y_given_z: f64,
+}
+
+/// `z | θ, π` for one sequence: emission log-likelihoods of every (t, k), backward
+/// messages, forward sampling; fills `w` with the transition counts where π acts,
+/// `log p(y)` and `log p(y | z, θ)`.
+fn z_step_sequence<R: Rng + ?Sized>(
+    rng: &mut R,
+    design: &Design,
+    bank: &EmissionBank,
+    tr: &Transitions,
+    dwell: usize,
+    z: &mut Vec<usize>,
+    w: &mut SeqWork,
+) -> Result<(), NumericsError> {
+    let l = tr.l;
+    bank.fill(design, &mut w.ll, &mut w.em);
+    w.counts.clear();
+    w.counts.resize(l * l, 0);
+    if dwell > 1 {
+        w.loglik = backward_dwell(tr, &w.ll, design.n, dwell, &mut w.msg);
+        sample_states_dwell(rng, tr, &w.ll, &w.msg, design.n, dwell, z, &mut w.counts)?;
+    } else {
+        w.loglik = backward_into(tr, &w.ll, design.n, &mut w.msg, &mut w.scratch);
+        sample_states_into(rng, tr, &w.ll, &w.msg, design.n, z, &mut w.scratch)?;
+        for p in z.windows(2) {
+            w.counts[p[0] * l + p[1]] += 1;
+        }
+    }
+    w.log_y_given_z = z.iter().enumerate().map(|(t, &k)| w.ll[t * l + k]).sum();
+    Ok(())
 }
 
 impl<'a> Chain<'a> {
@@ -404,9 +449,9 @@ impl<'a> Chain<'a> {
             z,
             theta,
             log_pi,
-            log_pi0: vec![-(l as f64).ln(); l],
-            ll: Vec::new(),
-            msg: Vec::new(),
+            tr: Transitions::from_log(l, vec![0.0; l * l], vec![-(l as f64).ln(); l]),
+            bank: EmissionBank::default(),
+            work: vec![SeqWork::default(); designs.len()],
             tables: None,
         })
     }
@@ -438,9 +483,9 @@ impl<'a> Chain<'a> {
             z: state.z,
             theta: Theta::from_parts(prior, state.a, state.sigma)?,
             log_pi: state.log_pi,
-            log_pi0: vec![-(l as f64).ln(); l],
-            ll: Vec::new(),
-            msg: Vec::new(),
+            tr: Transitions::from_log(l, vec![0.0; l * l], vec![-(l as f64).ln(); l]),
+            bank: EmissionBank::default(),
+            work: vec![SeqWork::default(); designs.len()],
             tables: None,
         })
     }
@@ -481,38 +526,18 @@ impl<'a> Chain<'a> {
     ) -> Result<SweepStats, HmmError> {
         let l = self.params.truncation;
         let dwell = self.params.min_dwell;
-        let tr = Transitions::from_log(l, self.log_pi.clone(), self.log_pi0.clone());
-        let mut loglik = 0.0;
-        let mut log_y_given_z = 0.0;
+        self.tr.set_log(&self.log_pi);
+        self.bank.set(&self.theta.emissions);
+        let (mut loglik, mut log_y_given_z) = (0.0, 0.0);
         let mut n_counts = vec![0u64; l * l];
-        for (s, zs) in self.designs.iter().zip(self.z.iter_mut()) {
-            emission_logliks(s, &self.theta.emissions, &mut self.ll);
-            let drawn = if dwell > 1 {
-                loglik += backward_dwell(&tr, &self.ll, s.n, dwell, &mut self.msg);
-                sample_states_dwell(
-                    &mut self.rng,
-                    &tr,
-                    &self.ll,
-                    &self.msg,
-                    s.n,
-                    dwell,
-                    zs,
-                    &mut n_counts,
-                )
-            } else {
-                loglik += backward(&tr, &self.ll, s.n, &mut self.msg);
-                let r = sample_states(&mut self.rng, &tr, &self.ll, &self.msg, s.n, zs);
-                for w in zs.windows(2) {
-                    n_counts[w[0] * l + w[1]] += 1;
-                }
-                r
-            };
-            drawn.map_err(|e| HmmError::Numerics(format!("chain {}: {e}", self.chain)))?;
-            log_y_given_z += zs
-                .iter()
-                .enumerate()
-                .map(|(t, &k)| self.ll[t * l + k])
-                .sum::<f64>();
+        for ((s, zs), w) in self.designs.iter().zip(&mut self.z).zip(&mut self.work) {
+            z_step_sequence(&mut self.rng, s, &self.bank, &self.tr, dwell, zs, w)
+                .map_err(|e| HmmError::Numerics(format!("chain {}: {e}", self.chain)))?;
+            loglik += w.loglik;
+            log_y_given_z += w.log_y_given_z;
+            for (n, c) in n_counts.iter_mut().zip(&w.counts) {
+                *n += c;
+            }
         }
         let log_joint = log_y_given_z
             + self.theta.log_prior
