@@ -1,11 +1,36 @@
-//! One Gibbs sweep of the sticky HDP-VAR-HMM for T ∈ {1e3, 1e4, 1e5},
-//! L ∈ {10, 20, 40}, d = 6, r = 1 (cost O(T·L² + T·L·d²r)).
+//! The sticky HDP-VAR-HMM Gibbs sweep, d = 6, r = 1 with affine term (p = 7).
+//!
+//! - `gibbs_sweep_d6_r1`: one full sweep (z, θ, tables, concentrations, β, π) for
+//!   T ∈ {1e3, 1e4, 1e5} in one sequence and for 10 × 600 samples (the pyhsmm
+//!   comparison of docs/speed.md), L ∈ {10, 20, 40}; throughput in (sample, state)
+//!   pairs, so criterion's "elem/s" is the reciprocal of the time per pair.
+//! - `z_step_d6_L20`: the z step of one 10 000-sample sequence, single-threaded:
+//!   the batched implementation (`EmissionBank`, `backward_into`,
+//!   `sample_states_into`) against the previous one (per-pair `Emission::loglik`,
+//!   row-wise backward sums, two exponentials per weight when sampling), in the
+//!   same run.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use spair::hmm::messages::{
+    backward_into, backward_rowwise, emission_logliks, sample_states_into, Emission, EmissionBank,
+    MessageScratch, Transitions,
+};
+use spair::hmm::random::sample_log_weights;
 use spair::hmm::sampler::{data_prior, Chain};
 use spair::hmm::synthetic::switching_var;
 use spair::hmm::{Design, HdpVarHmmParams};
 use std::time::Duration;
+
+fn designs(sequences: usize, t: usize) -> Vec<Design> {
+    (0..sequences)
+        .map(|i| {
+            let seq = switching_var(1 + i as u64, t + 1, 6, 5, 50, 400);
+            Design::from_rows(&seq.data, 6, 1, true).expect("design")
+        })
+        .collect()
+}
 
 fn sweep(c: &mut Criterion) {
     let mut group = c.benchmark_group("gibbs_sweep_d6_r1");
@@ -13,10 +38,13 @@ fn sweep(c: &mut Criterion) {
         .sample_size(10)
         .measurement_time(Duration::from_secs(4))
         .warm_up_time(Duration::from_secs(1));
-    for &t in &[1_000usize, 10_000, 100_000] {
-        let seq = switching_var(1, t + 1, 6, 5, 50, 400);
-        let designs = vec![Design::from_rows(&seq.data, 6, 1, true).expect("design")];
+    let sets = [(1usize, 1_000usize), (1, 10_000), (1, 100_000), (10, 600)];
+    for &(n_seq, t) in &sets {
+        let designs = designs(n_seq, t);
         for &l in &[10usize, 20, 40] {
+            if n_seq > 1 && l != 20 {
+                continue;
+            }
             let params = HdpVarHmmParams::default()
                 .truncation(l)
                 .seed(3)
@@ -24,13 +52,99 @@ fn sweep(c: &mut Criterion) {
                 .expect("params");
             let prior = data_prior(&designs, &params).expect("prior");
             let mut chain = Chain::new(&designs, &params, &prior, 0).expect("chain");
-            group.bench_with_input(BenchmarkId::new(format!("L{l}"), t), &t, |b, _| {
-                b.iter(|| chain.sweep().expect("sweep"))
-            });
+            group.throughput(Throughput::Elements((n_seq * t * l) as u64));
+            let id = BenchmarkId::new(format!("L{l}"), format!("{n_seq}x{t}"));
+            group.bench_function(id, |b| b.iter(|| chain.sweep().expect("sweep")));
         }
     }
     group.finish();
 }
 
-criterion_group!(benches, sweep);
+/// The previous sampling step: weights exponentiated twice per draw.
+fn sample_states_baseline(
+    rng: &mut StdRng,
+    tr: &Transitions,
+    ll: &[f64],
+    msg: &[f64],
+    n: usize,
+    z: &mut Vec<usize>,
+) {
+    let l = tr.l;
+    z.clear();
+    let mut w = vec![0.0; l];
+    for t in 0..n {
+        for k in 0..l {
+            let prior = if t == 0 {
+                tr.log_pi0[k]
+            } else {
+                tr.log_pi[z[t - 1] * l + k]
+            };
+            w[k] = prior + ll[t * l + k] + msg[(t + 1) * l + k];
+        }
+        z.push(sample_log_weights(rng, &w).expect("weights"));
+    }
+}
+
+/// Emissions and transitions of a fitted-looking model: a few sweeps of a chain.
+fn z_step_inputs(design: &[Design], l: usize) -> (Vec<Emission>, Transitions) {
+    let params = HdpVarHmmParams::default().truncation(l).seed(5);
+    let fit =
+        spair::hmm::fit(design, &params.iterations(3).burn_in(1).chains(1), || {}).expect("fit");
+    let em = (0..l)
+        .map(|k| {
+            let chol = fit.model.sigma[k].clone().cholesky().expect("SPD").l();
+            Emission::new(&fit.model.a[k], &chol)
+        })
+        .collect();
+    let tr = Transitions::from_log(l, fit.model.log_pi.clone(), fit.model.log_pi0.clone());
+    (em, tr)
+}
+
+fn z_step(c: &mut Criterion) {
+    let (t, l) = (10_000usize, 20usize);
+    let design = designs(1, t);
+    let (em, tr) = z_step_inputs(&design, l);
+    let d = &design[0];
+    let mut group = c.benchmark_group("z_step_d6_L20");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(4))
+        .warm_up_time(Duration::from_secs(1))
+        .throughput(Throughput::Elements((d.n * l) as u64));
+    let (mut ll, mut msg, mut z) = (Vec::new(), Vec::new(), Vec::new());
+    let mut rng = StdRng::seed_from_u64(1);
+    group.bench_function("previous", |b| {
+        b.iter(|| {
+            emission_logliks(d, &em, &mut ll);
+            backward_rowwise(&tr, &ll, d.n, &mut msg);
+            sample_states_baseline(&mut rng, &tr, &ll, &msg, d.n, &mut z);
+        })
+    });
+    let mut bank = EmissionBank::default();
+    bank.set(&em);
+    let (mut scratch, mut em_scratch) = (MessageScratch::default(), Vec::new());
+    group.bench_function("batched", |b| {
+        b.iter(|| {
+            bank.fill(d, &mut ll, &mut em_scratch);
+            backward_into(&tr, &ll, d.n, &mut msg, &mut scratch);
+            sample_states_into(&mut rng, &tr, &ll, &msg, d.n, &mut z, &mut scratch)
+                .expect("sample");
+        })
+    });
+    group.bench_function("emissions_previous", |b| {
+        b.iter(|| emission_logliks(d, &em, &mut ll))
+    });
+    group.bench_function("emissions_batched", |b| {
+        b.iter(|| bank.fill(d, &mut ll, &mut em_scratch))
+    });
+    group.bench_function("backward_previous", |b| {
+        b.iter(|| backward_rowwise(&tr, &ll, d.n, &mut msg))
+    });
+    group.bench_function("backward_batched", |b| {
+        b.iter(|| backward_into(&tr, &ll, d.n, &mut msg, &mut scratch))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, z_step, sweep);
 criterion_main!(benches);

@@ -14,6 +14,10 @@
 //! The initial distribution of each sequence, π_0, is **uniform** over the L
 //! states (it is not learned), so β only receives transition counts.
 //!
+//! The z step samples the sequences in parallel (rayon); sequence i of a sweep
+//! draws from its own stream, seeded by [`chain_seed`]`(u, i)` with `u` one draw
+//! of the chain's stream, so a seed gives the same bytes for any thread count.
+//!
 //! After burn-in, the sample with the highest log joint
 //! `log p(y | z, θ) + Σ_k log p(A_k, Σ_k) + log p(z | β, α, κ)` (π integrated out,
 //! which keeps the score free of the Dirichlet density of unused states) is kept —
@@ -28,11 +32,11 @@ use super::hdp::{HdpState, TableCounts};
 use super::messages::{
     backward_into, sample_states_into, Emission, EmissionBank, MessageScratch, Transitions,
 };
-use super::NumericsError;
 use super::mniw::{cholesky_jittered, MniwPrior, SuffStats};
 use super::model::HdpVarHmm;
 use super::params::HdpVarHmmParams;
 use super::HmmError;
+use super::NumericsError;
 use nalgebra::DMatrix;
 use rand::rngs::StdRng;
 use rand::{Rng, RngExt, SeedableRng};
@@ -528,11 +532,23 @@ impl<'a> Chain<'a> {
         let dwell = self.params.min_dwell;
         self.tr.set_log(&self.log_pi);
         self.bank.set(&self.theta.emissions);
+        // One random stream per sequence, derived from the chain's stream, so the
+        // draws do not depend on how many threads sample the sequences.
+        let base: u64 = self.rng.random();
+        let (designs, bank, tr) = (self.designs, &self.bank, &self.tr);
+        designs
+            .par_iter()
+            .zip(self.z.par_iter_mut())
+            .zip(self.work.par_iter_mut())
+            .enumerate()
+            .try_for_each(|(i, ((s, zs), w))| {
+                let mut rng = StdRng::seed_from_u64(chain_seed(base, i));
+                z_step_sequence(&mut rng, s, bank, tr, dwell, zs, w)
+            })
+            .map_err(|e| self.num(e))?;
         let (mut loglik, mut log_y_given_z) = (0.0, 0.0);
         let mut n_counts = vec![0u64; l * l];
-        for ((s, zs), w) in self.designs.iter().zip(&mut self.z).zip(&mut self.work) {
-            z_step_sequence(&mut self.rng, s, &self.bank, &self.tr, dwell, zs, w)
-                .map_err(|e| HmmError::Numerics(format!("chain {}: {e}", self.chain)))?;
+        for w in &self.work {
             loglik += w.loglik;
             log_y_given_z += w.log_y_given_z;
             for (n, c) in n_counts.iter_mut().zip(&w.counts) {

@@ -156,11 +156,10 @@ fn test_functions(st: &ChainState, m: &[u64], w: &[u64]) -> [f64; 13] {
     let l = st.a.len();
     let mut used = vec![false; l];
     st.z.iter().flatten().for_each(|&k| used[k] = true);
-    let switches: usize = st
-        .z
-        .iter()
-        .map(|z| z.windows(2).filter(|p| p[0] != p[1]).count())
-        .sum();
+    let switches: usize =
+        st.z.iter()
+            .map(|z| z.windows(2).filter(|p| p[0] != p[1]).count())
+            .sum();
     let n: usize = st.z.iter().map(Vec::len).sum();
     let in0 = st.z.iter().flatten().filter(|&&k| k == 0).count();
     let beta: Vec<f64> = st.hdp.log_beta.iter().map(|v| v.exp()).collect();
@@ -236,10 +235,7 @@ fn successive_conditional(s: &Setup, iterations: usize, seed: u64) -> Vec<[f64; 
         let designs = draw_y(&mut rng, &st, s.d);
         let mut chain = Chain::from_state(&designs, &s.params, &s.prior, 0, st).unwrap();
         chain.sweep().unwrap();
-        let (m, w) = chain
-            .tables()
-            .map(|t| (t.m.clone(), t.w.clone()))
-            .unwrap();
+        let (m, w) = chain.tables().map(|t| (t.m.clone(), t.w.clone())).unwrap();
         st = chain.into_state();
         out.push(test_functions(&st, &m, &w));
     }
@@ -249,7 +245,10 @@ fn successive_conditional(s: &Setup, iterations: usize, seed: u64) -> Vec<[f64; 
 fn mean_var(x: &[f64]) -> (f64, f64) {
     let n = x.len() as f64;
     let m = x.iter().sum::<f64>() / n;
-    (m, x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0))
+    (
+        m,
+        x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0),
+    )
 }
 
 /// Variance of the mean of an autocorrelated series by non-overlapping batch means.
@@ -275,7 +274,11 @@ fn geweke_z(s: &Setup, draws: usize, iterations: usize, burn: usize) -> Vec<(f64
             let vb = batch_mean_var(&b, 50);
             let se = (va / a.len() as f64 + vb).sqrt();
             // A function that is constant in both simulators agrees exactly.
-            let z = if se == 0.0 && ma == mb { 0.0 } else { (mb - ma) / se };
+            let z = if se == 0.0 && ma == mb {
+                0.0
+            } else {
+                (mb - ma) / se
+            };
             (z, ma, mb)
         })
         .collect()
@@ -290,7 +293,10 @@ fn assert_geweke(d: usize, dwell: usize) {
         .zip(&z)
         .map(|(n, (z, a, b))| format!("{n}: z = {z:.2} (marginal {a:.4}, successive {b:.4})"))
         .collect();
-    eprintln!("Geweke d = {d}, dwell = {dwell}, |z| ≤ {crit:.2}:\n{}", report.join("\n"));
+    eprintln!(
+        "Geweke d = {d}, dwell = {dwell}, |z| ≤ {crit:.2}:\n{}",
+        report.join("\n")
+    );
     let failed: Vec<&String> = report
         .iter()
         .zip(&z)

@@ -13,6 +13,7 @@ mod gp;
 mod hmm_geweke;
 mod hmm_messages;
 mod hmm_sampler;
+mod hmm_sweep_paths;
 mod model_file;
 mod model_file_hardening;
 mod monitor;
