@@ -300,7 +300,7 @@ fn assert_geweke(d: usize, dwell: usize) {
     let failed: Vec<&String> = report
         .iter()
         .zip(&z)
-        .filter(|(_, (z, _, _))| !(z.abs() <= crit))
+        .filter(|(_, (z, _, _))| z.is_nan() || z.abs() > crit)
         .map(|(r, _)| r)
         .collect();
     assert!(failed.is_empty(), "Geweke test failed: {failed:?}");
