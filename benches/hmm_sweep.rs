@@ -6,7 +6,9 @@
 //!   pairs, so criterion's "elem/s" is the reciprocal of the time per pair.
 //! - `z_step_d6_L20`: the z step of one 10 000-sample sequence, single-threaded:
 //!   the batched implementation (`EmissionBank`, `backward_into`,
-//!   `sample_states_into`) against the previous one (per-pair `Emission::loglik`,
+//!   `sample_states_into`), the same with scaled probability-space messages
+//!   (`backward_scaled`, `sample_states_scaled`, what the sampler runs), against the
+//!   previous one (per-pair `Emission::loglik`,
 //!   row-wise backward sums, two exponentials per weight when sampling), in the
 //!   same run.
 
@@ -14,8 +16,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use spair::hmm::messages::{
-    backward_into, backward_rowwise, emission_logliks, sample_states_into, Emission, EmissionBank,
-    MessageScratch, Transitions,
+    backward_into, backward_rowwise, backward_scaled, emission_logliks, sample_states_into,
+    sample_states_scaled, Emission, EmissionBank, MessageScratch, Transitions,
 };
 use spair::hmm::random::sample_log_weights;
 use spair::hmm::sampler::{data_prior, Chain};
@@ -130,6 +132,18 @@ fn z_step(c: &mut Criterion) {
             sample_states_into(&mut rng, &tr, &ll, &msg, d.n, &mut z, &mut scratch)
                 .expect("sample");
         })
+    });
+    let mut e = Vec::new();
+    group.bench_function("batched_scaled", |b| {
+        b.iter(|| {
+            bank.fill(d, &mut ll, &mut em_scratch);
+            backward_scaled(&tr, &ll, d.n, &mut msg, &mut e, &mut scratch).expect("scaled");
+            sample_states_scaled(&mut rng, &tr, &e, &msg, d.n, &mut z, &mut scratch)
+                .expect("sample");
+        })
+    });
+    group.bench_function("backward_scaled", |b| {
+        b.iter(|| backward_scaled(&tr, &ll, d.n, &mut msg, &mut e, &mut scratch))
     });
     group.bench_function("emissions_previous", |b| {
         b.iter(|| emission_logliks(d, &em, &mut ll))

@@ -18,7 +18,7 @@ use super::design::Design;
 use super::random::sample_log_weights_with;
 use super::NumericsError;
 use nalgebra::DMatrix;
-use rand::Rng;
+use rand::{Rng, RngExt};
 
 /// Emission parameters of one state prepared for fast evaluation:
 /// `ℓ(y | ȳ) = c − ½‖L⁻¹(y − A ȳ)‖²`, `c = −½(d log 2π + log|Σ|)`.
@@ -335,6 +335,145 @@ fn exact_row(lrow: &[f64], b: &[f64]) -> f64 {
         }
     }
     row_max + acc.ln()
+}
+
+/// Backward messages in scaled probability space (Rabiner 1989 §V-A; pyhsmm's
+/// form): with `mx_t = max_k ℓ_t(k)` and `E_t(k) = exp(ℓ_t(k) − mx_t)` (written to
+/// `e`, n×L), `M_t(j) = Σ_k π_jk E_t(k) M_{t+1}(k) / c_t`, `M_n = 1`, `c_t` the
+/// largest unnormalised entry, so `log m_t(j) = log M_t(j) + Σ_{u ≥ t}(mx_u + log c_u)`.
+/// One exponential per (t, k) and one logarithm per t, against L more logarithms
+/// per t in log space. Fills `msg` ((n+1)×L) with M; returns `log p(y)`, or None when
+/// a step underflows entirely (then use [`backward_into`]).
+pub fn backward_scaled(
+    tr: &Transitions,
+    ll: &[f64],
+    n: usize,
+    msg: &mut Vec<f64>,
+    e: &mut Vec<f64>,
+    ws: &mut MessageScratch,
+) -> Option<f64> {
+    let l = tr.l;
+    if n == 0 {
+        return Some(0.0);
+    }
+    msg.clear();
+    msg.resize((n + 1) * l, 1.0);
+    e.clear();
+    e.resize(n * l, 0.0);
+    ws.b.clear();
+    ws.b.resize(l, 0.0);
+    ws.s.clear();
+    ws.s.resize(l, 0.0);
+    let mut log_scale = 0.0;
+    for t in (0..n).rev() {
+        let llt = &ll[t * l..(t + 1) * l];
+        let mx = llt.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if !mx.is_finite() {
+            return None;
+        }
+        let et = &mut e[t * l..(t + 1) * l];
+        for (ek, lk) in et.iter_mut().zip(llt) {
+            *ek = (lk - mx).exp();
+        }
+        log_scale += mx;
+        if t == 0 {
+            break;
+        }
+        let (head, tail) = msg.split_at_mut((t + 1) * l);
+        let c = scaled_step(&tr.pi_t, et, &tail[..l], &mut head[t * l..(t + 1) * l], ws);
+        if !(c > 0.0 && c.is_finite()) {
+            return None;
+        }
+        log_scale += c.ln();
+    }
+    let first: f64 = (0..l)
+        .map(|k| tr.log_pi0[k].exp() * e[k] * msg[l + k])
+        .sum();
+    (first > 0.0).then(|| log_scale + first.ln())
+}
+
+/// `cur_j = Σ_k π_jk e_k next_k / c` with `c` the largest of the sums; returns c.
+#[inline]
+fn scaled_step(
+    pi_t: &[f64],
+    et: &[f64],
+    next: &[f64],
+    cur: &mut [f64],
+    ws: &mut MessageScratch,
+) -> f64 {
+    let l = et.len();
+    let (b, s) = (&mut ws.b, &mut ws.s);
+    for ((bk, ek), nk) in b.iter_mut().zip(et).zip(next) {
+        *bk = ek * nk;
+    }
+    s.fill(0.0);
+    for (k, &bk) in b.iter().enumerate() {
+        let col = &pi_t[k * l..(k + 1) * l];
+        for (sj, pjk) in s.iter_mut().zip(col) {
+            *sj += pjk * bk;
+        }
+    }
+    let c = s.iter().copied().fold(0.0, f64::max);
+    let inv = 1.0 / c;
+    for (cj, sj) in cur.iter_mut().zip(&*s) {
+        *cj = sj * inv;
+    }
+    c
+}
+
+/// Forward sampling from the scaled messages of [`backward_scaled`]:
+/// `z_t ∝ π_{z_{t−1} k} E_t(k) M_{t+1}(k)` (no exponentials).
+pub fn sample_states_scaled<R: Rng + ?Sized>(
+    rng: &mut R,
+    tr: &Transitions,
+    e: &[f64],
+    msg: &[f64],
+    n: usize,
+    z: &mut Vec<usize>,
+    ws: &mut MessageScratch,
+) -> Result<(), NumericsError> {
+    let l = tr.l;
+    z.clear();
+    let w = &mut ws.b;
+    w.clear();
+    w.resize(l, 0.0);
+    for t in 0..n {
+        let next = &msg[(t + 1) * l..(t + 2) * l];
+        let et = &e[t * l..(t + 1) * l];
+        if t == 0 {
+            for k in 0..l {
+                w[k] = tr.log_pi0[k].exp() * et[k] * next[k];
+            }
+        } else {
+            let row = &tr.pi[z[t - 1] * l..z[t - 1] * l + l];
+            for k in 0..l {
+                w[k] = row[k] * et[k] * next[k];
+            }
+        }
+        let k = sample_weights(rng, w).ok_or(NumericsError::ZeroProbability(t))?;
+        z.push(k);
+    }
+    Ok(())
+}
+
+/// Draw an index with probability proportional to `w_i ≥ 0` (one uniform).
+fn sample_weights<R: Rng + ?Sized>(rng: &mut R, w: &[f64]) -> Option<usize> {
+    let total: f64 = w.iter().sum();
+    if !(total > 0.0 && total.is_finite()) {
+        return None;
+    }
+    let mut u = rng.random::<f64>() * total;
+    let mut last = None;
+    for (i, &wi) in w.iter().enumerate() {
+        if wi > 0.0 {
+            last = Some(i);
+            if u < wi {
+                return Some(i);
+            }
+            u -= wi;
+        }
+    }
+    last
 }
 
 /// The previous implementation of [`backward`] (one row sum at a time), kept as

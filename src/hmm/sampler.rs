@@ -30,7 +30,8 @@ use super::design::Design;
 use super::dwell::{backward_dwell, sample_states_dwell};
 use super::hdp::{HdpState, TableCounts};
 use super::messages::{
-    backward_into, sample_states_into, Emission, EmissionBank, MessageScratch, Transitions,
+    backward_into, backward_scaled, sample_states_into, sample_states_scaled, Emission,
+    EmissionBank, MessageScratch, Transitions,
 };
 use super::mniw::{cholesky_jittered, MniwPrior, SuffStats};
 use super::model::HdpVarHmm;
@@ -385,6 +386,7 @@ pub struct Chain<'a> {
 struct SeqWork {
     ll: Vec<f64>,
     msg: Vec<f64>,
+    e: Vec<f64>,
     scratch: MessageScratch,
     em: Vec<f64>,
     counts: Vec<u64>,
@@ -412,8 +414,15 @@ fn z_step_sequence<R: Rng + ?Sized>(
         w.loglik = backward_dwell(tr, &w.ll, design.n, dwell, &mut w.msg);
         sample_states_dwell(rng, tr, &w.ll, &w.msg, design.n, dwell, z, &mut w.counts)?;
     } else {
-        w.loglik = backward_into(tr, &w.ll, design.n, &mut w.msg, &mut w.scratch);
-        sample_states_into(rng, tr, &w.ll, &w.msg, design.n, z, &mut w.scratch)?;
+        let n = design.n;
+        if let Some(lp) = backward_scaled(tr, &w.ll, n, &mut w.msg, &mut w.e, &mut w.scratch) {
+            w.loglik = lp;
+            sample_states_scaled(rng, tr, &w.e, &w.msg, n, z, &mut w.scratch)?;
+        } else {
+            // A step whose every continuation underflows in probability space.
+            w.loglik = backward_into(tr, &w.ll, n, &mut w.msg, &mut w.scratch);
+            sample_states_into(rng, tr, &w.ll, &w.msg, n, z, &mut w.scratch)?;
+        }
         for p in z.windows(2) {
             w.counts[p[0] * l + p[1]] += 1;
         }

@@ -4,8 +4,8 @@
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use spair::hmm::messages::{
-    backward, backward_into, backward_rowwise, emission_logliks, sample_states_into, Emission,
-    EmissionBank, MessageScratch, Transitions,
+    backward, backward_into, backward_rowwise, backward_scaled, emission_logliks,
+    sample_states_into, sample_states_scaled, Emission, EmissionBank, MessageScratch, Transitions,
 };
 use spair::hmm::random::{log_dirichlet, sample_log_weights, std_normal};
 use spair::hmm::synthetic::switching_var;
@@ -116,4 +116,28 @@ fn parallel_z_step_does_not_depend_on_thread_count() {
     assert_eq!(one.states, three.states);
     assert_eq!(one.model, three.model);
     assert_eq!(one.traces[1].log_joint, three.traces[1].log_joint);
+}
+
+#[test]
+fn scaled_messages_agree_with_log_space() {
+    let mut rng = StdRng::seed_from_u64(12);
+    for &(d, l, n) in &[(1usize, 2usize, 2usize), (2, 5, 300), (6, 20, 2000)] {
+        let seq = switching_var(30 + d as u64, n + 1, d, 3, 20, 60);
+        let design = Design::from_rows(&seq.data, d, 1, true).unwrap();
+        let (em, tr) = model(&mut rng, d, design.p, l);
+        let (mut ll, mut msg, mut m2, mut e) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        emission_logliks(&design, &em, &mut ll);
+        let mut ws = MessageScratch::default();
+        let exact = backward_into(&tr, &ll, design.n, &mut msg, &mut ws);
+        let scaled = backward_scaled(&tr, &ll, design.n, &mut m2, &mut e, &mut ws).unwrap();
+        assert!(
+            (exact - scaled).abs() <= 1e-9 * exact.abs().max(1.0),
+            "log p(y): {exact} vs {scaled}"
+        );
+        let (mut za, mut zb) = (Vec::new(), Vec::new());
+        let (mut ra, mut rb) = (StdRng::seed_from_u64(4), StdRng::seed_from_u64(4));
+        sample_states_into(&mut ra, &tr, &ll, &msg, design.n, &mut za, &mut ws).unwrap();
+        sample_states_scaled(&mut rb, &tr, &e, &m2, design.n, &mut zb, &mut ws).unwrap();
+        assert_eq!(za, zb, "d = {d}, L = {l}");
+    }
 }
