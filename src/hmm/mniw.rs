@@ -87,21 +87,25 @@ impl SuffStats {
         }
     }
 
-    /// Add one (target, regressor) pair.
+    /// Add one (target, regressor) pair (lower triangles of ȳȳᵀ and yyᵀ only; see
+    /// [`SuffStats::symmetrize`]). Works on the column-major storage directly, one
+    /// contiguous column at a time.
     pub fn add(&mut self, y: &[f64], x: &[f64]) {
         let (d, p) = (y.len(), x.len());
         self.n += 1;
-        for j in 0..p {
-            for i in j..p {
-                self.xx[(i, j)] += x[i] * x[j];
+        let (xx, yx) = (self.xx.as_mut_slice(), self.yx.as_mut_slice());
+        for (j, &xj) in x.iter().enumerate() {
+            for (c, xi) in xx[j * p + j..(j + 1) * p].iter_mut().zip(&x[j..]) {
+                *c += xi * xj;
             }
-            for i in 0..d {
-                self.yx[(i, j)] += y[i] * x[j];
+            for (c, yi) in yx[j * d..(j + 1) * d].iter_mut().zip(y) {
+                *c += yi * xj;
             }
         }
-        for j in 0..d {
-            for i in j..d {
-                self.yy[(i, j)] += y[i] * y[j];
+        let yy = self.yy.as_mut_slice();
+        for (j, &yj) in y.iter().enumerate() {
+            for (c, yi) in yy[j * d + j..(j + 1) * d].iter_mut().zip(&y[j..]) {
+                *c += yi * yj;
             }
         }
     }
