@@ -14,6 +14,10 @@
 //! The initial distribution of each sequence, π_0, is **uniform** over the L
 //! states (it is not learned), so β only receives transition counts.
 //!
+//! The z step samples the sequences in parallel (rayon); sequence i of a sweep
+//! draws from its own stream, seeded by [`chain_seed`]`(u, i)` with `u` one draw
+//! of the chain's stream, so a seed gives the same bytes for any thread count.
+//!
 //! After burn-in, the sample with the highest log joint
 //! `log p(y | z, θ) + Σ_k log p(A_k, Σ_k) + log p(z | β, α, κ)` (π integrated out,
 //! which keeps the score free of the Dirichlet density of unused states) is kept —
@@ -24,15 +28,19 @@
 
 use super::design::Design;
 use super::dwell::{backward_dwell, sample_states_dwell};
-use super::hdp::HdpState;
-use super::messages::{backward, emission_logliks, sample_states, Emission, Transitions};
-use super::mniw::{MniwPrior, SuffStats};
+use super::hdp::{HdpState, TableCounts};
+use super::messages::{
+    backward_into, backward_scaled, sample_states_into, sample_states_scaled, Emission,
+    EmissionBank, MessageScratch, Transitions,
+};
+use super::mniw::{cholesky_jittered, MniwPrior, SuffStats};
 use super::model::HdpVarHmm;
 use super::params::HdpVarHmmParams;
 use super::HmmError;
+use super::NumericsError;
 use nalgebra::DMatrix;
 use rand::rngs::StdRng;
-use rand::{RngExt, SeedableRng};
+use rand::{Rng, RngExt, SeedableRng};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use statrs::function::gamma::ln_gamma;
@@ -249,6 +257,29 @@ fn sample_theta(
     Ok(theta)
 }
 
+impl Theta {
+    /// Dynamics from given (A_k, Σ_k), e.g. a draw from the prior.
+    fn from_parts(
+        prior: &MniwPrior,
+        a: Vec<DMatrix<f64>>,
+        sigma: Vec<DMatrix<f64>>,
+    ) -> Result<Self, HmmError> {
+        let mut emissions = Vec::with_capacity(a.len());
+        let mut log_prior = 0.0;
+        for (ak, sk) in a.iter().zip(&sigma) {
+            let (chol, _) = cholesky_jittered(sk)?;
+            log_prior += prior.log_density(ak, &chol);
+            emissions.push(Emission::new(ak, &chol.l()));
+        }
+        Ok(Self {
+            a,
+            sigma,
+            emissions,
+            log_prior,
+        })
+    }
+}
+
 fn transition_counts(z: &[Vec<usize>], l: usize) -> Vec<u64> {
     let mut n = vec![0u64; l * l];
     for zs in z {
@@ -314,6 +345,25 @@ pub struct SweepStats {
     pub states_used: usize,
 }
 
+/// Everything a chain carries from one sweep to the next: with
+/// [`Chain::from_state`] and [`Chain::into_state`] a chain can be continued on
+/// other data (the successive-conditional simulator of a Geweke test) or resumed.
+#[derive(Debug)]
+pub struct ChainState {
+    /// The chain's random stream.
+    pub rng: StdRng,
+    /// β, α, κ, γ.
+    pub hdp: HdpState,
+    /// State sequence per sequence (modelled samples).
+    pub z: Vec<Vec<usize>>,
+    /// A_k (d×p) per state.
+    pub a: Vec<DMatrix<f64>>,
+    /// Σ_k (d×d) per state.
+    pub sigma: Vec<DMatrix<f64>>,
+    /// log π (L×L row-major).
+    pub log_pi: Vec<f64>,
+}
+
 /// One Markov chain of the blocked Gibbs sampler.
 pub struct Chain<'a> {
     designs: &'a [Design],
@@ -325,9 +375,60 @@ pub struct Chain<'a> {
     z: Vec<Vec<usize>>,
     theta: Theta,
     log_pi: Vec<f64>,
-    log_pi0: Vec<f64>,
+    tr: Transitions,
+    bank: EmissionBank,
+    work: Vec<SeqWork>,
+    tables: Option<TableCounts>,
+}
+
+/// Buffers of one sequence's z step, reused across sweeps (O(n·L) each).
+#[derive(Debug, Clone, Default)]
+struct SeqWork {
     ll: Vec<f64>,
     msg: Vec<f64>,
+    e: Vec<f64>,
+    scratch: MessageScratch,
+    em: Vec<f64>,
+    counts: Vec<u64>,
+    loglik: f64,
+    log_y_given_z: f64,
+}
+
+/// `z | θ, π` for one sequence: emission log-likelihoods of every (t, k), backward
+/// messages, forward sampling; fills `w` with the transition counts where π acts,
+/// `log p(y)` and `log p(y | z, θ)`.
+fn z_step_sequence<R: Rng + ?Sized>(
+    rng: &mut R,
+    design: &Design,
+    bank: &EmissionBank,
+    tr: &Transitions,
+    dwell: usize,
+    z: &mut Vec<usize>,
+    w: &mut SeqWork,
+) -> Result<(), NumericsError> {
+    let l = tr.l;
+    bank.fill(design, &mut w.ll, &mut w.em);
+    w.counts.clear();
+    w.counts.resize(l * l, 0);
+    if dwell > 1 {
+        w.loglik = backward_dwell(tr, &w.ll, design.n, dwell, &mut w.msg);
+        sample_states_dwell(rng, tr, &w.ll, &w.msg, design.n, dwell, z, &mut w.counts)?;
+    } else {
+        let n = design.n;
+        if let Some(lp) = backward_scaled(tr, &w.ll, n, &mut w.msg, &mut w.e, &mut w.scratch) {
+            w.loglik = lp;
+            sample_states_scaled(rng, tr, &w.e, &w.msg, n, z, &mut w.scratch)?;
+        } else {
+            // A step whose every continuation underflows in probability space.
+            w.loglik = backward_into(tr, &w.ll, n, &mut w.msg, &mut w.scratch);
+            sample_states_into(rng, tr, &w.ll, &w.msg, n, z, &mut w.scratch)?;
+        }
+        for p in z.windows(2) {
+            w.counts[p[0] * l + p[1]] += 1;
+        }
+    }
+    w.log_y_given_z = z.iter().enumerate().map(|(t, &k)| w.ll[t * l + k]).sum();
+    Ok(())
 }
 
 impl<'a> Chain<'a> {
@@ -361,10 +462,63 @@ impl<'a> Chain<'a> {
             z,
             theta,
             log_pi,
-            log_pi0: vec![-(l as f64).ln(); l],
-            ll: Vec::new(),
-            msg: Vec::new(),
+            tr: Transitions::from_log(l, vec![0.0; l * l], vec![-(l as f64).ln(); l]),
+            bank: EmissionBank::default(),
+            work: vec![SeqWork::default(); designs.len()],
+            tables: None,
         })
+    }
+
+    /// Continue a chain from `state` on `designs` (which must match the state's
+    /// sequence lengths and the prior's dimensions).
+    pub fn from_state(
+        designs: &'a [Design],
+        params: &'a HdpVarHmmParams,
+        prior: &'a MniwPrior,
+        chain: usize,
+        state: ChainState,
+    ) -> Result<Self, HmmError> {
+        let l = params.truncation;
+        let lengths_match = state.z.len() == designs.len()
+            && state.z.iter().zip(designs).all(|(z, s)| z.len() == s.n);
+        if !lengths_match || state.a.len() != l || state.log_pi.len() != l * l {
+            return Err(HmmError::Data(
+                "chain state does not match the data or the truncation".into(),
+            ));
+        }
+        Ok(Self {
+            designs,
+            params,
+            prior,
+            chain,
+            rng: state.rng,
+            hdp: state.hdp,
+            z: state.z,
+            theta: Theta::from_parts(prior, state.a, state.sigma)?,
+            log_pi: state.log_pi,
+            tr: Transitions::from_log(l, vec![0.0; l * l], vec![-(l as f64).ln(); l]),
+            bank: EmissionBank::default(),
+            work: vec![SeqWork::default(); designs.len()],
+            tables: None,
+        })
+    }
+
+    /// The chain's state after the last sweep.
+    pub fn into_state(self) -> ChainState {
+        ChainState {
+            rng: self.rng,
+            hdp: self.hdp,
+            z: self.z,
+            a: self.theta.a,
+            sigma: self.theta.sigma,
+            log_pi: self.log_pi,
+        }
+    }
+
+    /// The table counts m, overrides w and m̄ drawn in the last sweep (None before
+    /// the first).
+    pub fn tables(&self) -> Option<&TableCounts> {
+        self.tables.as_ref()
     }
 
     fn num(&self, e: impl std::fmt::Display) -> HmmError {
@@ -385,38 +539,30 @@ impl<'a> Chain<'a> {
     ) -> Result<SweepStats, HmmError> {
         let l = self.params.truncation;
         let dwell = self.params.min_dwell;
-        let tr = Transitions::from_log(l, self.log_pi.clone(), self.log_pi0.clone());
-        let mut loglik = 0.0;
-        let mut log_y_given_z = 0.0;
+        self.tr.set_log(&self.log_pi);
+        self.bank.set(&self.theta.emissions);
+        // One random stream per sequence, derived from the chain's stream, so the
+        // draws do not depend on how many threads sample the sequences.
+        let base: u64 = self.rng.random();
+        let (designs, bank, tr) = (self.designs, &self.bank, &self.tr);
+        designs
+            .par_iter()
+            .zip(self.z.par_iter_mut())
+            .zip(self.work.par_iter_mut())
+            .enumerate()
+            .try_for_each(|(i, ((s, zs), w))| {
+                let mut rng = StdRng::seed_from_u64(chain_seed(base, i));
+                z_step_sequence(&mut rng, s, bank, tr, dwell, zs, w)
+            })
+            .map_err(|e| self.num(e))?;
+        let (mut loglik, mut log_y_given_z) = (0.0, 0.0);
         let mut n_counts = vec![0u64; l * l];
-        for (s, zs) in self.designs.iter().zip(self.z.iter_mut()) {
-            emission_logliks(s, &self.theta.emissions, &mut self.ll);
-            let drawn = if dwell > 1 {
-                loglik += backward_dwell(&tr, &self.ll, s.n, dwell, &mut self.msg);
-                sample_states_dwell(
-                    &mut self.rng,
-                    &tr,
-                    &self.ll,
-                    &self.msg,
-                    s.n,
-                    dwell,
-                    zs,
-                    &mut n_counts,
-                )
-            } else {
-                loglik += backward(&tr, &self.ll, s.n, &mut self.msg);
-                let r = sample_states(&mut self.rng, &tr, &self.ll, &self.msg, s.n, zs);
-                for w in zs.windows(2) {
-                    n_counts[w[0] * l + w[1]] += 1;
-                }
-                r
-            };
-            drawn.map_err(|e| HmmError::Numerics(format!("chain {}: {e}", self.chain)))?;
-            log_y_given_z += zs
-                .iter()
-                .enumerate()
-                .map(|(t, &k)| self.ll[t * l + k])
-                .sum::<f64>();
+        for w in &self.work {
+            loglik += w.loglik;
+            log_y_given_z += w.log_y_given_z;
+            for (n, c) in n_counts.iter_mut().zip(&w.counts) {
+                *n += c;
+            }
         }
         let log_joint = log_y_given_z
             + self.theta.log_prior
@@ -457,6 +603,7 @@ impl<'a> Chain<'a> {
             .hdp
             .sample_pi(&mut self.rng, &n)
             .map_err(|e| self.num(e))?;
+        self.tables = Some(tables);
         Ok(stats)
     }
 }
