@@ -18,6 +18,10 @@
 //!   retries; `ChangeLane` handles persistent ones and takes escalations; it asks
 //!   the human which lane to use.
 //!
+//! A policy runs step-wise: `start` sets an attempt going (back off, change
+//! lane), each `tick` takes one world step of the retry watched by the detector,
+//! until the attempt is done; the supervisor can budget and cancel the ticks.
+//!
 //! A policy asks the world for what it needs through a capability trait
 //! ([`BackOff`], [`Lanes`]), not through the concrete world type, so the same
 //! policy serves any world that offers the capability — that is how spair's own
@@ -25,7 +29,7 @@
 
 use spair::anomaly::{
     Anomaly, Attempt, Detector, Diagnoser, Diagnosis, Human, Nature, Observation, Outcome,
-    RecoveryPolicy, Sample, Supervisor, World,
+    RecoveryPolicy, Sample, Supervisor, Tick, World,
 };
 
 /// Control period (s) and push speed (m per step).
@@ -178,16 +182,48 @@ impl Diagnoser for ByForce {
     }
 }
 
-/// Step the world for up to `steps` steps, feeding the detector: `false` on an alarm.
-fn runs_nominally<W: World>(world: &mut W, detector: &mut dyn Detector, steps: usize) -> bool {
-    detector.reset();
-    for _ in 0..steps {
-        let Some(s) = world.step() else { return true };
-        if detector.observe(s.as_observation()).is_some() {
-            return false;
+/// World steps a retry must run without an alarm.
+const RETRY_STEPS: usize = 10;
+
+/// A retry under way: what the policy did and the world steps still to watch.
+struct Retry {
+    action: String,
+    left: usize,
+}
+
+impl Retry {
+    /// Start watching (the detector forgets its run).
+    fn start(action: String, detector: &mut dyn Detector) -> Self {
+        detector.reset();
+        Self {
+            action,
+            left: RETRY_STEPS,
         }
     }
-    true
+
+    /// One tick: one world step fed to the detector. `Some(true)` when the
+    /// retry ran its steps (or the task ended) without an alarm, `Some(false)`
+    /// on an alarm, `None` while it is still running.
+    fn tick<W: World>(&mut self, world: &mut W, detector: &mut dyn Detector) -> Option<bool> {
+        if self.left == 0 {
+            return Some(true);
+        }
+        self.left -= 1;
+        let Some(s) = world.step() else {
+            return Some(true);
+        };
+        if detector.observe(s.as_observation()).is_some() {
+            return Some(false);
+        }
+        (self.left == 0).then_some(true)
+    }
+}
+
+/// The attempt ticked without a running retry.
+fn not_started() -> Tick {
+    Tick::Done(Attempt::Failed {
+        action: "no retry running".into(),
+    })
 }
 
 /// Accidental anomalies: back off 10 cm and push again; escalate after two failures.
@@ -195,6 +231,7 @@ fn runs_nominally<W: World>(world: &mut W, detector: &mut dyn Detector, steps: u
 struct BackOffAndRetry {
     failures: usize,
     resolved: usize,
+    running: Option<Retry>,
 }
 
 impl<W: World + BackOff> RecoveryPolicy<W> for BackOffAndRetry {
@@ -204,27 +241,51 @@ impl<W: World + BackOff> RecoveryPolicy<W> for BackOffAndRetry {
     fn handles(&self, d: &Diagnosis) -> bool {
         d.nature == Nature::Accidental
     }
-    fn recover(
+    fn start(
         &mut self,
         _a: &Anomaly,
         _d: &Diagnosis,
         world: &mut W,
         _human: &mut dyn Human<W>,
         detector: &mut dyn Detector,
-    ) -> Attempt {
+    ) -> Tick {
         if self.failures >= 2 {
             self.failures = 0;
-            return Attempt::Escalate {
+            return Tick::Done(Attempt::Escalate {
                 reason: "two retries failed".into(),
-            };
+            });
         }
         world.back_off(0.1);
         let action = "back off 0.1 m and push again".to_string();
-        if runs_nominally(world, detector, 10) {
-            Attempt::Resolved { action }
+        self.running = Some(Retry::start(action, detector));
+        Tick::Running
+    }
+    fn tick(
+        &mut self,
+        _a: &Anomaly,
+        _d: &Diagnosis,
+        world: &mut W,
+        _human: &mut dyn Human<W>,
+        detector: &mut dyn Detector,
+    ) -> Tick {
+        let Some(retry) = self.running.as_mut() else {
+            return not_started();
+        };
+        let Some(ok) = retry.tick(world, detector) else {
+            return Tick::Running;
+        };
+        let action = std::mem::take(&mut retry.action);
+        self.running = None;
+        if ok {
+            Tick::Done(Attempt::Resolved { action })
         } else {
             self.failures += 1;
-            Attempt::Failed { action }
+            Tick::Done(Attempt::Failed { action })
+        }
+    }
+    fn cancel(&mut self, _world: &mut W) {
+        if self.running.take().is_some() {
+            self.failures += 1;
         }
     }
     fn learn(&mut self, outcome: &Outcome) {
@@ -236,7 +297,10 @@ impl<W: World + BackOff> RecoveryPolicy<W> for BackOffAndRetry {
 }
 
 /// Persistent anomalies (and escalations): change lane, the human chooses which.
-struct ChangeLane;
+#[derive(Default)]
+struct ChangeLane {
+    running: Option<Retry>,
+}
 
 impl<W: World + BackOff + Lanes> RecoveryPolicy<W> for ChangeLane {
     fn name(&self) -> &str {
@@ -248,24 +312,46 @@ impl<W: World + BackOff + Lanes> RecoveryPolicy<W> for ChangeLane {
     fn accepts_escalation(&self, _d: &Diagnosis) -> bool {
         true
     }
-    fn recover(
+    fn start(
         &mut self,
         a: &Anomaly,
         d: &Diagnosis,
         world: &mut W,
         human: &mut dyn Human<W>,
         detector: &mut dyn Detector,
-    ) -> Attempt {
+    ) -> Tick {
         let lanes = world.lanes();
         let lane = human.choose(world, a, d, &lanes).unwrap_or(lanes.len() - 1);
         world.back_off(0.1);
         world.change_lane(lane);
         let action = format!("change to {}", lanes[lane]);
-        if runs_nominally(world, detector, 10) {
+        self.running = Some(Retry::start(action, detector));
+        Tick::Running
+    }
+    fn tick(
+        &mut self,
+        _a: &Anomaly,
+        _d: &Diagnosis,
+        world: &mut W,
+        _human: &mut dyn Human<W>,
+        detector: &mut dyn Detector,
+    ) -> Tick {
+        let Some(retry) = self.running.as_mut() else {
+            return not_started();
+        };
+        let Some(ok) = retry.tick(world, detector) else {
+            return Tick::Running;
+        };
+        let action = std::mem::take(&mut retry.action);
+        self.running = None;
+        Tick::Done(if ok {
             Attempt::Resolved { action }
         } else {
             Attempt::Failed { action }
-        }
+        })
+    }
+    fn cancel(&mut self, _world: &mut W) {
+        self.running = None;
     }
     fn learn(&mut self, _outcome: &Outcome) {}
 }
@@ -304,7 +390,7 @@ fn main() {
         Box::new(ByForce),
     )
     .with_policy(Box::new(BackOffAndRetry::default()))
-    .with_policy(Box::new(ChangeLane));
+    .with_policy(Box::new(ChangeLane::default()));
     let report = supervisor.run(&mut world, &mut Operator);
     for o in &report.outcomes {
         println!(

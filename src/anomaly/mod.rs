@@ -8,7 +8,7 @@
 //!            ┌──────────── learn from the outcome ────────────┐
 //!            ▼                                                │
 //! World ─► Detector ─► (Human confirms) ─► Diagnoser ─► RecoveryPolicy ─► World
-//! step()   observe()     confirm()          diagnose()   recover() / escalate
+//! step()   observe()     confirm()          diagnose()   start(), tick()… / escalate
 //! ```
 //!
 //! | step | type / trait | manipulation (IMP/SPAIR) | navigation (Del Duchetto et al. 2018) |
@@ -16,13 +16,15 @@
 //! | detect | [`Detector`] → [`Anomaly`] | per-skill HMM log-likelihood below `μ − cσ` ([`crate::introspect::MonitorRunner`]) | GP classifier on the virtual-scan window, p > 0.78 |
 //! | confirm | [`Human::confirm`] | (the operator trusts the monitor) | operator confirms or rejects; a rejection is a negative example ([`Detector::learn`]) |
 //! | diagnose | [`Diagnoser`] → [`Diagnosis`] | per-type HMM likelihoods; accidental vs persistent | one failure kind per place |
-//! | recover | [`RecoveryPolicy::recover`] → [`Attempt`] | reverse execution; human demonstration of a new branch | GP regressor drives while its variance is low |
+//! | recover | [`RecoveryPolicy::start`], [`RecoveryPolicy::tick`] → [`Tick`] → [`Attempt`] | reverse execution; human demonstration of a new branch | GP regressor drives while its variance is low |
 //! | escalate | [`Attempt::Escalate`] | after two failed reversals, ask a human | variance above τ, ask for a demonstration |
 //! | learn | [`RecoveryPolicy::learn`] ← [`Outcome`] | Dirichlet–multinomial counts of successful reverse targets; new task-graph branch | the demonstration joins the GP's training set |
 //!
 //! The [`Supervisor`] owns the loop: it steps the [`World`], feeds the detector,
 //! and on an alarm asks the human to confirm, diagnoses, runs the first policy that
-//! handles the diagnosis, follows escalations to the next policy, records the
+//! handles the diagnosis tick by tick (within a budget of ticks, cancelling it
+//! when the budget runs out or the human stops it), follows escalations to the
+//! next policy, records the
 //! [`Outcome`] and lets every policy that acted learn from the [`Outcome`].
 //!
 //! The human is a role behind the [`Human`] trait: in simulation a scripted
@@ -98,6 +100,13 @@ pub trait Human<W: World + ?Sized> {
         None
     }
 
+    /// Stop the recovery `policy` is running (polled before every tick, like a
+    /// person with a hand on the stop button). A stopped attempt is cancelled
+    /// and escalated to the next policy. Default: never.
+    fn stops_recovery(&mut self, _world: &W, _policy: &str) -> bool {
+        false
+    }
+
     /// Choose one of `options` (e.g. the primitive to go back to); `None`: no
     /// opinion, let the robot decide.
     fn choose(
@@ -117,8 +126,34 @@ pub trait Human<W: World + ?Sized> {
     ) -> Option<W::Demonstration>;
 }
 
+/// What a running recovery behaviour reports after [`RecoveryPolicy::start`] or
+/// one [`RecoveryPolicy::tick`]: nav2's behaviour-tree action status. `Running`
+/// is nav2's RUNNING; a finished behaviour hands over its [`Attempt`]
+/// ([`Attempt::Resolved`] is SUCCEEDED, [`Attempt::Failed`] and
+/// [`Attempt::Escalate`] are FAILED, the latter naming the next policy's turn).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Tick {
+    /// The behaviour is still acting: tick it again (or cancel it).
+    Running,
+    /// The behaviour finished with this attempt.
+    Done(Attempt),
+}
+
 /// A recovery behaviour: reverse execution, human interaction, a learned GP
 /// recovery controller… Each is one implementation of this trait.
+///
+/// A behaviour runs step-wise, as nav2's recovery behaviours do, so that the
+/// [`Supervisor`] can budget and cancel it: [`start`](Self::start) begins one
+/// attempt on an anomaly, then [`tick`](Self::tick) is called until it returns
+/// [`Tick::Done`]; [`cancel`](Self::cancel) stops a running attempt.
+///
+/// **The tick unit is one action on the world: at most one control step**
+/// (one [`World::step`] of a retried motion watched by the detector, one
+/// velocity command of a mobile base). A tick that only decides or asks (choose
+/// a reverse target, a human demonstration, learning from it) takes no control
+/// step of its own; a human demonstration is one tick however long the person
+/// drives. A budget of `n` ticks is therefore at most `n` control periods of
+/// robot motion.
 pub trait RecoveryPolicy<W: World + ?Sized> {
     /// Name used in reports and escalation records.
     fn name(&self) -> &str;
@@ -133,9 +168,38 @@ pub trait RecoveryPolicy<W: World + ?Sized> {
         false
     }
 
-    /// Try to recover the world from `anomaly`. May ask the human, and may step
-    /// the world while feeding `detector` to see whether the retried motion runs
-    /// nominally (a new alarm during the retry is a failed attempt).
+    /// Begin one attempt to recover the world from `anomaly`: decide what to do
+    /// (may ask the human) and set it going. Returns [`Tick::Done`] when the
+    /// attempt finished at once (e.g. an escalation), else [`Tick::Running`].
+    fn start(
+        &mut self,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        world: &mut W,
+        human: &mut dyn Human<W>,
+        detector: &mut dyn Detector,
+    ) -> Tick;
+
+    /// Advance the running attempt by one tick (see the trait docs for the
+    /// unit). A retried motion is watched by `detector`: a new alarm during the
+    /// retry fails the attempt. Ticking a policy with no running attempt
+    /// returns a failed attempt.
+    fn tick(
+        &mut self,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        world: &mut W,
+        human: &mut dyn Human<W>,
+        detector: &mut dyn Detector,
+    ) -> Tick;
+
+    /// Stop the running attempt (its budget ran out, or the operator stopped
+    /// it): leave the world to its nominal controller and count the attempt as
+    /// failed in what the policy learns. Default: nothing to stop.
+    fn cancel(&mut self, _world: &mut W) {}
+
+    /// Run one attempt to its end without a budget: [`start`](Self::start),
+    /// then [`tick`](Self::tick) until done.
     fn recover(
         &mut self,
         anomaly: &Anomaly,
@@ -143,7 +207,15 @@ pub trait RecoveryPolicy<W: World + ?Sized> {
         world: &mut W,
         human: &mut dyn Human<W>,
         detector: &mut dyn Detector,
-    ) -> Attempt;
+    ) -> Attempt {
+        let mut status = self.start(anomaly, diagnosis, world, human, detector);
+        loop {
+            match status {
+                Tick::Done(attempt) => return attempt,
+                Tick::Running => status = self.tick(anomaly, diagnosis, world, human, detector),
+            }
+        }
+    }
 
     /// Learn from how the whole episode ended (also when another policy resolved it).
     fn learn(&mut self, outcome: &Outcome);
@@ -186,15 +258,28 @@ impl<W: World + ?Sized, P: RecoveryPolicy<W> + ?Sized> RecoveryPolicy<W> for &mu
     fn accepts_escalation(&self, diagnosis: &Diagnosis) -> bool {
         (**self).accepts_escalation(diagnosis)
     }
-    fn recover(
+    fn start(
         &mut self,
         anomaly: &Anomaly,
         diagnosis: &Diagnosis,
         world: &mut W,
         human: &mut dyn Human<W>,
         detector: &mut dyn Detector,
-    ) -> Attempt {
-        (**self).recover(anomaly, diagnosis, world, human, detector)
+    ) -> Tick {
+        (**self).start(anomaly, diagnosis, world, human, detector)
+    }
+    fn tick(
+        &mut self,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        world: &mut W,
+        human: &mut dyn Human<W>,
+        detector: &mut dyn Detector,
+    ) -> Tick {
+        (**self).tick(anomaly, diagnosis, world, human, detector)
+    }
+    fn cancel(&mut self, world: &mut W) {
+        (**self).cancel(world)
     }
     fn learn(&mut self, outcome: &Outcome) {
         (**self).learn(outcome)

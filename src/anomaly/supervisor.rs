@@ -2,7 +2,8 @@
 //! escalate, learn.
 
 use super::{
-    Anomaly, Attempt, Detector, Diagnoser, Human, Observation, Outcome, RecoveryPolicy, World,
+    Anomaly, Attempt, Detector, Diagnoser, Diagnosis, Human, Observation, Outcome, RecoveryPolicy,
+    Tick, World,
 };
 use serde::{Deserialize, Serialize};
 
@@ -27,11 +28,18 @@ pub struct SupervisorReport {
 /// shown to the human, who may reject it (the detector learns a false alarm and
 /// the task goes on) — or the human may report a failure the detector missed.
 /// A confirmed anomaly is diagnosed; the first policy that
-/// [`handles`](RecoveryPolicy::handles) the diagnosis is called until it resolves
-/// the anomaly or escalates; an escalation goes to the next policy (in the
-/// supervisor's order) that
+/// [`handles`](RecoveryPolicy::handles) the diagnosis makes attempts until it
+/// resolves the anomaly or escalates; an escalation goes to the next policy (in
+/// the supervisor's order) that
 /// [`accepts_escalation`](RecoveryPolicy::accepts_escalation). At most
-/// `max_attempts` attempts are made per anomaly. Every policy then learns from
+/// `max_attempts` attempts are made per anomaly.
+///
+/// Each attempt is [started](RecoveryPolicy::start) and then
+/// [ticked](RecoveryPolicy::tick) until it finishes. Before every tick the
+/// human may [stop it](Human::stops_recovery) (the attempt is cancelled and
+/// escalated), and an attempt that has used `max_ticks` ticks is cancelled and
+/// counts as failed (the same policy may try again). Without a tick budget an
+/// attempt runs until the policy's own limits end it. Every policy then learns from
 /// the outcome, the detector is reset (the recovered skill starts afresh), and
 /// the task continues — or, if the anomaly stayed unresolved, the run stops.
 pub struct Supervisor<'a, W: World + ?Sized> {
@@ -39,17 +47,19 @@ pub struct Supervisor<'a, W: World + ?Sized> {
     diagnoser: Box<dyn Diagnoser + 'a>,
     policies: Vec<Box<dyn RecoveryPolicy<W> + 'a>>,
     max_attempts: usize,
+    max_ticks: Option<usize>,
 }
 
 impl<'a, W: World + ?Sized> Supervisor<'a, W> {
     /// A supervisor with a detector, a diagnoser and no policies yet; at most 8
-    /// attempts per anomaly.
+    /// attempts per anomaly, no tick budget.
     pub fn new(detector: Box<dyn Detector + 'a>, diagnoser: Box<dyn Diagnoser + 'a>) -> Self {
         Self {
             detector,
             diagnoser,
             policies: Vec::new(),
             max_attempts: 8,
+            max_ticks: None,
         }
     }
 
@@ -62,6 +72,14 @@ impl<'a, W: World + ?Sized> Supervisor<'a, W> {
     /// Cap on attempts per anomaly (≥ 1).
     pub fn max_attempts(mut self, n: usize) -> Self {
         self.max_attempts = n.max(1);
+        self
+    }
+
+    /// Budget of one attempt, in [ticks](RecoveryPolicy) (control
+    /// steps of recovery motion): an attempt still running after `n` ticks is
+    /// cancelled and counts as failed.
+    pub fn max_ticks(mut self, n: usize) -> Self {
+        self.max_ticks = Some(n);
         self
     }
 
@@ -139,13 +157,20 @@ impl<'a, W: World + ?Sized> Supervisor<'a, W> {
             if attempts.len() >= self.max_attempts {
                 break;
             }
-            let policy = &mut self.policies[i];
             let mut recording = Recording {
                 inner: self.detector.as_mut(),
                 alarms: &mut retry_alarms,
                 retrain: &mut retrain,
             };
-            let attempt = policy.recover(&anomaly, &diagnosis, world, human, &mut recording);
+            let policy = self.policies[i].as_mut();
+            let attempt = attempt(
+                policy,
+                self.max_ticks,
+                (&anomaly, &diagnosis),
+                world,
+                human,
+                &mut recording,
+            );
             attempts.push((policy.name().to_string(), attempt.clone()));
             match attempt {
                 Attempt::Resolved { .. } => {
@@ -172,6 +197,40 @@ impl<'a, W: World + ?Sized> Supervisor<'a, W> {
             retry_alarms,
             retrain,
         }
+    }
+}
+
+/// One attempt of `policy`: start it, then tick it until it finishes, the
+/// human stops it (cancelled, escalated) or `max_ticks` ticks are used
+/// (cancelled, failed).
+fn attempt<W: World + ?Sized>(
+    policy: &mut (dyn RecoveryPolicy<W> + '_),
+    max_ticks: Option<usize>,
+    (anomaly, diagnosis): (&Anomaly, &Diagnosis),
+    world: &mut W,
+    human: &mut dyn Human<W>,
+    detector: &mut dyn Detector,
+) -> Attempt {
+    let mut status = policy.start(anomaly, diagnosis, world, human, detector);
+    let mut ticks = 0;
+    loop {
+        if let Tick::Done(attempt) = status {
+            return attempt;
+        }
+        if human.stops_recovery(world, policy.name()) {
+            policy.cancel(world);
+            return Attempt::Escalate {
+                reason: format!("stopped by the human after {ticks} ticks"),
+            };
+        }
+        if max_ticks.is_some_and(|max| ticks >= max) {
+            policy.cancel(world);
+            return Attempt::Failed {
+                action: format!("cancelled: budget of {ticks} ticks used"),
+            };
+        }
+        status = policy.tick(anomaly, diagnosis, world, human, detector);
+        ticks += 1;
     }
 }
 

@@ -12,9 +12,10 @@
 //! ([`Detector::request_retraining`]; the book's "exploration of exploration").
 
 use super::branch::{BehaviourSpan, BranchLibrary, JointDemonstration, ToolKinematics};
-use super::{watch_retry, CapabilityError, TaskProgress};
-use crate::anomaly::RecoveryPolicy;
+use super::reverse::not_started;
+use super::{CapabilityError, RetryWatch, TaskProgress};
 use crate::anomaly::{Anomaly, Attempt, Detector, Diagnosis, Human, Nature, Outcome};
+use crate::anomaly::{RecoveryPolicy, Tick};
 use crate::primitive::DmpParams;
 use std::collections::BTreeMap;
 
@@ -55,6 +56,19 @@ pub struct HumanInteraction<A> {
     pub dmp: DmpParams,
     arm: A,
     failed_branch: Option<(String, usize)>,
+    running: Option<BranchRun>,
+}
+
+/// A branch under way: the world executes it, watched step by step.
+struct BranchRun {
+    /// `fault|behaviour`.
+    pair: String,
+    /// The branch taken.
+    id: usize,
+    action: String,
+    /// Task position of the replaced behaviour: the run passes beyond it.
+    faulty: usize,
+    watch: RetryWatch,
 }
 
 /// Name of the human-interaction policy in reports.
@@ -77,6 +91,7 @@ impl<A: ToolKinematics> HumanInteraction<A> {
             dmp: DmpParams::default(),
             arm,
             failed_branch: None,
+            running: None,
         }
     }
 
@@ -136,6 +151,26 @@ impl<A: ToolKinematics> HumanInteraction<A> {
     }
 }
 
+impl<A: ToolKinematics> HumanInteraction<A> {
+    /// Have `world` run branch `id` in place of the behaviour at `span`.
+    fn execute<W: Teachable + ?Sized>(
+        &mut self,
+        id: usize,
+        span: &BehaviourSpan,
+        world: &mut W,
+    ) -> Result<(), String> {
+        let dt = world.sample_period();
+        let path = self
+            .library
+            .motion(id, span, &self.arm, dt)
+            .map_err(|e| e.to_string())?;
+        let label = self.library.branches[id].label.clone();
+        world
+            .execute_in_place(span, &label, path)
+            .map_err(|e| e.to_string())
+    }
+}
+
 fn not_in_task(behaviour: &str) -> String {
     format!("no primitive `{behaviour}` in the cycle")
 }
@@ -157,54 +192,82 @@ where
         true
     }
 
-    fn recover(
+    /// Take a learned branch (or learn one from a demonstration) and have the
+    /// world execute it in place of the faulty behaviour; the ticks then watch
+    /// its run.
+    fn start(
         &mut self,
         anomaly: &Anomaly,
         diagnosis: &Diagnosis,
         world: &mut W,
         human: &mut dyn Human<W>,
         detector: &mut dyn Detector,
-    ) -> Attempt {
+    ) -> Tick {
         let pair = format!("{}|{}", diagnosis.label, anomaly.skill);
         let span = world.behaviour_span(&anomaly.skill);
         let (id, action) =
             match self.branch(anomaly, diagnosis, span.as_ref(), world, human, detector) {
                 Ok(b) => b,
-                Err(attempt) => return attempt,
+                Err(attempt) => return Tick::Done(attempt),
             };
         let Some(span) = span else {
-            return Attempt::Failed {
+            return Tick::Done(Attempt::Failed {
                 action: format!("{action}: {}", not_in_task(&anomaly.skill)),
-            };
-        };
-        let dt = world.sample_period();
-        let taken = self
-            .library
-            .motion(id, &span, &self.arm, dt)
-            .map_err(|e| e.to_string())
-            .and_then(|path| {
-                let label = self.library.branches[id].label.clone();
-                world
-                    .execute_in_place(&span, &label, path)
-                    .map_err(|e| e.to_string())
             });
-        if let Err(e) = taken {
-            return Attempt::Failed {
+        };
+        if let Err(e) = self.execute(id, &span, world) {
+            return Tick::Done(Attempt::Failed {
                 action: format!("{action}: {e}"),
-            };
+            });
         }
-        let faulty = world.task_position();
-        let result = watch_retry(world, detector, self.max_retry_steps, |w| {
-            w.task_position() > faulty
+        self.running = Some(BranchRun {
+            pair,
+            id,
+            action,
+            faulty: world.task_position(),
+            watch: RetryWatch::start(detector, self.max_retry_steps),
         });
-        if result.ok() {
+        Tick::Running
+    }
+
+    /// One world step of the branch, watched by the detector.
+    fn tick(
+        &mut self,
+        _anomaly: &Anomaly,
+        _diagnosis: &Diagnosis,
+        world: &mut W,
+        _human: &mut dyn Human<W>,
+        detector: &mut dyn Detector,
+    ) -> Tick {
+        let Some(run) = self.running.as_mut() else {
+            return Tick::Done(not_started());
+        };
+        let faulty = run.faulty;
+        let Some(result) = run
+            .watch
+            .tick(world, detector, |w| w.task_position() > faulty)
+        else {
+            return Tick::Running;
+        };
+        let Some(run) = self.running.take() else {
+            return Tick::Done(not_started());
+        };
+        Tick::Done(if result.ok() {
             self.failed_branch = None;
-            Attempt::Resolved { action }
+            Attempt::Resolved { action: run.action }
         } else {
-            self.failed_branch = Some((pair, id));
+            self.failed_branch = Some((run.pair, run.id));
             Attempt::Failed {
-                action: format!("{action}: {}", result.describe()),
+                action: format!("{}: {}", run.action, result.describe()),
             }
+        })
+    }
+
+    /// Drop the running branch; it counts as failed for this anomaly (the
+    /// next attempt asks for a new demonstration).
+    fn cancel(&mut self, _world: &mut W) {
+        if let Some(run) = self.running.take() {
+            self.failed_branch = Some((run.pair, run.id));
         }
     }
 

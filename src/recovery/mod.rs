@@ -79,6 +79,64 @@ pub enum Retry {
     },
 }
 
+/// A retried stretch of the task watched one world step at a time: the
+/// step-wise form of [`watch_retry`], for a policy's
+/// [`tick`](crate::anomaly::RecoveryPolicy::tick).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RetryWatch {
+    max_steps: usize,
+    steps: usize,
+    settle: Option<usize>,
+}
+
+impl RetryWatch {
+    /// Start watching (the detector forgets its run): at most `max_steps`
+    /// ticks, settling included.
+    pub fn start(detector: &mut dyn Detector, max_steps: usize) -> Self {
+        detector.reset();
+        Self {
+            max_steps,
+            steps: 0,
+            settle: None,
+        }
+    }
+
+    /// One tick: once `past(world)` holds (the faulty part is behind), count
+    /// down the detector's [`Detector::settle_steps`]; otherwise step the world
+    /// once, feeding the detector. `None` while the retry is still running.
+    pub fn tick<W: World + ?Sized>(
+        &mut self,
+        world: &mut W,
+        detector: &mut dyn Detector,
+        past: impl Fn(&W) -> bool,
+    ) -> Option<Retry> {
+        if self.steps >= self.max_steps {
+            return Some(Retry::Timeout);
+        }
+        self.steps += 1;
+        if self.settle.is_none() && past(world) {
+            self.settle = Some(detector.settle_steps());
+        }
+        match self.settle.as_mut() {
+            Some(0) => return Some(Retry::Passed),
+            Some(left) => *left -= 1,
+            None => {}
+        }
+        let Some(s) = world.step() else {
+            return Some(Retry::Ended {
+                succeeded: world.succeeded(),
+            });
+        };
+        if let Some(a) = detector.observe(s.as_observation()) {
+            return Some(Retry::Alarm {
+                skill: a.skill,
+                time: a.time,
+            });
+        }
+        (self.steps >= self.max_steps).then_some(Retry::Timeout)
+    }
+}
+
 /// Step `world` feeding `detector` until `past(world)` holds (the faulty part
 /// is behind) and the detector's [`Detector::settle_steps`] more samples have
 /// passed without a verdict on it, a new alarm is raised, or the world ends.
@@ -89,34 +147,12 @@ pub fn watch_retry<W: World + ?Sized>(
     max_steps: usize,
     past: impl Fn(&W) -> bool,
 ) -> Retry {
-    detector.reset();
-    let mut settle: Option<usize> = None;
-    for _ in 0..max_steps {
-        if settle.is_none() && past(world) {
-            settle = Some(detector.settle_steps());
-        }
-        match settle.as_mut() {
-            Some(0) => return Retry::Passed,
-            Some(left) => *left -= 1,
-            None => {}
-        }
-        match world.step() {
-            None => {
-                return Retry::Ended {
-                    succeeded: world.succeeded(),
-                }
-            }
-            Some(s) => {
-                if let Some(a) = detector.observe(s.as_observation()) {
-                    return Retry::Alarm {
-                        skill: a.skill,
-                        time: a.time,
-                    };
-                }
-            }
+    let mut watch = RetryWatch::start(detector, max_steps);
+    loop {
+        if let Some(result) = watch.tick(world, detector, &past) {
+            return result;
         }
     }
-    Retry::Timeout
 }
 
 impl Retry {

@@ -7,12 +7,13 @@
 //! 4. back up 0.30 m at 0.05 m/s,
 //!
 //! each followed by navigation retried by the stack, up to 6 retries per edge.
-//! Every call of [`RecoveryPolicy::recover`] runs the next behaviour and hands
-//! back; the supervisor calls again when the stack fails again. This is what a
+//! Every attempt runs the next behaviour, one velocity command per tick, and
+//! hands back; the supervisor starts another when the stack fails again. This is what a
 //! ROS user would run instead of a learned recovery.
 
 use super::nav_gp::{MobileBase, VelocityCommand};
-use crate::anomaly::{Anomaly, Attempt, Detector, Diagnosis, Human, Outcome, RecoveryPolicy};
+use super::reverse::not_started;
+use crate::anomaly::{Anomaly, Attempt, Detector, Diagnosis, Human, Outcome, RecoveryPolicy, Tick};
 use serde::{Deserialize, Serialize};
 
 /// What nav2's recovery behaviours need beyond a [`MobileBase`].
@@ -70,6 +71,30 @@ pub struct Nav2Recovery {
     next: usize,
     /// Edge index and recoveries run on it.
     used: (usize, usize),
+    /// The behaviour under way.
+    running: Option<Motion>,
+}
+
+/// A spin, wait or back-up under way.
+#[derive(Debug, Clone, PartialEq)]
+struct Motion {
+    name: &'static str,
+    cmd: VelocityCommand,
+    /// Control steps allowed, and taken.
+    steps: usize,
+    taken: usize,
+    goal: MotionGoal,
+}
+
+/// When a motion is complete (before its time runs out).
+#[derive(Debug, Clone, PartialEq)]
+enum MotionGoal {
+    /// Turned `spin_dist`: the last heading and the angle turned so far.
+    Spin { last: f64, turned: f64 },
+    /// Only the time ends a wait.
+    Wait,
+    /// `backup_dist` from the start position.
+    BackUp { start: (f64, f64) },
 }
 
 impl Nav2Recovery {
@@ -84,58 +109,69 @@ impl Nav2Recovery {
         }
     }
 
-    /// Drive `cmd` until `done` or `seconds` pass (or the route ends).
-    fn drive_for<W: Nav2Base>(
-        world: &mut W,
-        cmd: VelocityCommand,
-        seconds: f64,
-        mut done: impl FnMut(&W) -> bool,
-    ) {
-        let steps = (seconds / world.control_period()).round() as usize;
-        for _ in 0..steps {
-            if done(&*world) || world.route_finished() {
-                break;
+    /// Begin behaviour `k` of the round robin: clearing the costmaps is done
+    /// at once (`None`), the others return the motion to drive.
+    fn begin<W: Nav2Base>(&self, world: &mut W, k: usize) -> Option<Motion> {
+        let p = self.params;
+        let steps = |seconds: f64| (seconds / world.control_period()).round() as usize;
+        let (name, cmd, seconds, goal) = match k % 4 {
+            0 => {
+                world.clear_costmaps();
+                return None;
             }
-            world.drive_command(cmd);
+            1 => (
+                "spin",
+                VelocityCommand::new(0.0, p.spin_speed),
+                p.time_allowance,
+                MotionGoal::Spin {
+                    last: world.heading(),
+                    turned: 0.0,
+                },
+            ),
+            2 => ("wait", VelocityCommand::default(), p.wait, MotionGoal::Wait),
+            _ => (
+                "back up",
+                VelocityCommand::new(-p.backup_speed, 0.0),
+                p.time_allowance,
+                MotionGoal::BackUp {
+                    start: world.position(),
+                },
+            ),
+        };
+        Some(Motion {
+            name,
+            cmd,
+            steps: steps(seconds),
+            taken: 0,
+            goal,
+        })
+    }
+
+    /// Whether `motion` reached its goal (a spin counts the turn since the last call).
+    fn reached<W: Nav2Base>(p: &Nav2Params, motion: &mut Motion, world: &W) -> bool {
+        match &mut motion.goal {
+            MotionGoal::Spin { last, turned } => {
+                let h = world.heading();
+                let d = (h - *last + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI;
+                *turned += d.abs();
+                *last = h;
+                *turned >= p.spin_dist
+            }
+            MotionGoal::Wait => false,
+            MotionGoal::BackUp { start } => {
+                let q = world.position();
+                (q.0 - start.0).hypot(q.1 - start.1) >= p.backup_dist
+            }
         }
     }
 
-    /// Run behaviour `k` of the round robin; returns its name.
-    fn behave<W: Nav2Base>(&self, world: &mut W, k: usize) -> &'static str {
-        let p = self.params;
-        match k % 4 {
-            0 => {
-                world.clear_costmaps();
-                "clear costmaps"
-            }
-            1 => {
-                let mut last = world.heading();
-                let mut turned = 0.0;
-                let cmd = VelocityCommand::new(0.0, p.spin_speed);
-                Self::drive_for(world, cmd, p.time_allowance, |w| {
-                    let h = w.heading();
-                    let d = (h - last + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                        - std::f64::consts::PI;
-                    turned += d.abs();
-                    last = h;
-                    turned >= p.spin_dist
-                });
-                "spin"
-            }
-            2 => {
-                Self::drive_for(world, VelocityCommand::default(), p.wait, |_| false);
-                "wait"
-            }
-            _ => {
-                let start = world.position();
-                let cmd = VelocityCommand::new(-p.backup_speed, 0.0);
-                Self::drive_for(world, cmd, p.time_allowance, |w| {
-                    let q = w.position();
-                    (q.0 - start.0).hypot(q.1 - start.1) >= p.backup_dist
-                });
-                "back up"
-            }
-        }
+    /// The attempt of a finished behaviour: navigation resumes.
+    fn hand_back<W: Nav2Base>(world: &mut W, name: &str) -> Tick {
+        world.hand_back();
+        Tick::Done(Attempt::Resolved {
+            action: format!("nav2 {name}; navigation resumes"),
+        })
     }
 }
 
@@ -148,30 +184,69 @@ impl<W: Nav2Base> RecoveryPolicy<W> for Nav2Recovery {
         true
     }
 
-    fn recover(
+    /// Count the recovery against the edge's retries and begin the next
+    /// behaviour of the round robin.
+    fn start(
         &mut self,
         _anomaly: &Anomaly,
         _diagnosis: &Diagnosis,
         world: &mut W,
         _human: &mut dyn Human<W>,
         _detector: &mut dyn Detector,
-    ) -> Attempt {
+    ) -> Tick {
         let edge = world.edge_index();
         if self.used.0 != edge {
             self.used = (edge, 0);
         }
         if self.used.1 >= self.params.retries {
-            return Attempt::Escalate {
+            return Tick::Done(Attempt::Escalate {
                 reason: format!("{} nav2 recoveries used on this edge", self.used.1),
-            };
+            });
         }
         self.used.1 += 1;
         let k = self.next;
         self.next += 1;
-        let name = self.behave(world, k);
-        world.hand_back();
-        Attempt::Resolved {
-            action: format!("nav2 {name}; navigation resumes"),
+        self.running = self.begin(world, k);
+        match self.running {
+            None => Self::hand_back(world, "clear costmaps"),
+            Some(_) => Tick::Running,
+        }
+    }
+
+    /// One velocity command of the spin, wait or back-up, until it reaches its
+    /// goal, its time runs out, or the route ends.
+    fn tick(
+        &mut self,
+        _anomaly: &Anomaly,
+        _diagnosis: &Diagnosis,
+        world: &mut W,
+        _human: &mut dyn Human<W>,
+        _detector: &mut dyn Detector,
+    ) -> Tick {
+        let p = self.params;
+        let Some(motion) = self.running.as_mut() else {
+            return Tick::Done(not_started());
+        };
+        let over = motion.taken >= motion.steps;
+        if over || Self::reached(&p, motion, world) || world.route_finished() {
+            let name = motion.name;
+            self.running = None;
+            return Self::hand_back(world, name);
+        }
+        world.drive_command(motion.cmd);
+        motion.taken += 1;
+        if motion.taken >= motion.steps {
+            let name = motion.name;
+            self.running = None;
+            return Self::hand_back(world, name);
+        }
+        Tick::Running
+    }
+
+    /// Stop the motion and hand back to the navigation stack.
+    fn cancel(&mut self, world: &mut W) {
+        if self.running.take().is_some() {
+            world.hand_back();
         }
     }
 

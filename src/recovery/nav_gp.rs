@@ -30,8 +30,9 @@ mod detector;
 pub use base::{MobileBase, NavDemonstration, VelocityCommand};
 pub use detector::{DetectorParams, GpFailureDetector};
 
+use super::reverse::not_started;
 use crate::anomaly::{
-    Anomaly, Attempt, Detector, Diagnoser, Diagnosis, Human, Nature, Outcome, RecoveryPolicy,
+    Anomaly, Attempt, Detector, Diagnoser, Diagnosis, Human, Nature, Outcome, RecoveryPolicy, Tick,
 };
 use crate::gp::{GpError, GpRegression, GpRegressionParams, SquaredExponential};
 use serde::{Deserialize, Serialize};
@@ -151,6 +152,8 @@ pub struct NavGpRecovery {
     pub places: BTreeMap<String, PlaceModel>,
     /// Statistics.
     pub stats: NavGpStats,
+    /// The GP-driven recovery under way.
+    running: Option<GpDrive>,
 }
 
 /// Median pairwise distance of (at most 200) rows: the starting length-scale.
@@ -175,14 +178,23 @@ fn median_distance(x: &[Vec<f64>]) -> f64 {
     d[d.len() / 2].max(1e-3)
 }
 
-/// How one GP-driven recovery went.
+/// A GP-driven recovery under way.
+#[derive(Debug, Clone)]
 struct GpDrive {
+    /// The place's regressor and variance threshold.
+    gp: GpRegression<SquaredExponential>,
+    tau: f64,
+    place: String,
+    /// Edge index at the start: a new one means its goal was reached.
+    edge: usize,
     /// Positions driven, from the start.
     path: Vec<(f64, f64)>,
     /// Distance driven, m.
     driven: f64,
-    /// How it ended.
-    end: GpEnd,
+    /// Commands driven so far.
+    steps: usize,
+    /// Consecutive near-zero commands.
+    settled: usize,
 }
 
 /// Why a GP-driven recovery stopped.
@@ -193,6 +205,62 @@ enum GpEnd {
     Unsure(String),
     /// `max_steps` passed.
     OutOfSteps,
+}
+
+impl GpDrive {
+    /// Drive one control step with the regressor's mean command, if its
+    /// variance is below `tau`; `Some` when the recovery ends (the edge's goal
+    /// reached, the commands settled near zero, `max_steps` passed, or unsure).
+    fn step<W: MobileBase>(
+        &mut self,
+        p: &NavGpParams,
+        world: &mut W,
+        gp_steps: &mut usize,
+    ) -> Option<GpEnd> {
+        if self.steps >= p.max_steps {
+            return Some(GpEnd::OutOfSteps);
+        }
+        let step = self.steps;
+        let Some(f) = world.scan_window(p.window) else {
+            return Some(GpEnd::Unsure("no feature window".to_string()));
+        };
+        let Ok((mean, var)) = self.gp.predict_one(&f) else {
+            return Some(GpEnd::Unsure("prediction failed".to_string()));
+        };
+        if var >= self.tau {
+            let tau = self.tau;
+            return Some(GpEnd::Unsure(format!(
+                "variance {var:.3} > τ = {tau:.3} after {step} steps"
+            )));
+        }
+        let cmd = VelocityCommand::new(mean[0], mean[1]);
+        let before = world.position();
+        world.drive_command(cmd);
+        *gp_steps += 1;
+        let now = world.position();
+        self.driven += (now.0 - before.0).hypot(now.1 - before.1);
+        self.path.push(now);
+        self.steps += 1;
+        if world.edge_index() != self.edge || world.route_finished() {
+            let place = &self.place;
+            return Some(GpEnd::HandBack(format!(
+                "GP reached the goal of {place} in {} steps",
+                step + 1
+            )));
+        }
+        self.settled = if cmd.v.abs() < 0.03 && cmd.w.abs() < 0.05 {
+            self.settled + 1
+        } else {
+            0
+        };
+        if self.settled >= p.settle_steps {
+            return Some(GpEnd::HandBack(format!(
+                "GP settled after {} steps; navigation resumes",
+                step + 1
+            )));
+        }
+        (self.steps >= p.max_steps).then_some(GpEnd::OutOfSteps)
+    }
 }
 
 impl NavGpRecovery {
@@ -305,67 +373,39 @@ impl NavGpRecovery {
         );
     }
 
-    /// Drive with the regressor's mean command while its variance stays below
-    /// `tau`, until the edge's goal is reached, the commands settle near zero,
-    /// or `max_steps` pass.
-    fn drive_gp<W: MobileBase>(
+    /// The attempt of a finished GP drive: hand back, or ask for a
+    /// demonstration when the regressor was unsure before making progress.
+    fn finish<W: MobileBase>(
         &mut self,
+        run: GpDrive,
+        end: GpEnd,
+        (anomaly, diagnosis): (&Anomaly, &Diagnosis),
         world: &mut W,
-        gp: &GpRegression<SquaredExponential>,
-        tau: f64,
-        place: &str,
-    ) -> GpDrive {
-        let p = self.params;
-        let edge = world.edge_index();
-        let mut run = GpDrive {
-            path: vec![world.position()],
-            driven: 0.0,
-            end: GpEnd::OutOfSteps,
-        };
-        let mut settled = 0;
-        for step in 0..p.max_steps {
-            let Some(f) = world.scan_window(p.window) else {
-                run.end = GpEnd::Unsure("no feature window".to_string());
-                break;
-            };
-            let Ok((mean, var)) = gp.predict_one(&f) else {
-                run.end = GpEnd::Unsure("prediction failed".to_string());
-                break;
-            };
-            if var >= tau {
-                run.end = GpEnd::Unsure(format!(
-                    "variance {var:.3} > τ = {tau:.3} after {step} steps"
-                ));
-                break;
+        human: &mut dyn Human<W>,
+    ) -> Attempt {
+        self.stats.recovered_paths.push((run.place, run.path));
+        match end {
+            GpEnd::HandBack(action) => {
+                world.hand_back();
+                Attempt::Resolved { action }
             }
-            let cmd = VelocityCommand::new(mean[0], mean[1]);
-            let before = world.position();
-            world.drive_command(cmd);
-            self.stats.gp_steps += 1;
-            let now = world.position();
-            run.driven += (now.0 - before.0).hypot(now.1 - before.1);
-            run.path.push(now);
-            if world.edge_index() != edge || world.route_finished() {
-                run.end = GpEnd::HandBack(format!(
-                    "GP reached the goal of {place} in {} steps",
-                    step + 1
-                ));
-                break;
+            GpEnd::Unsure(why) if run.driven >= self.params.min_progress => {
+                world.hand_back();
+                Attempt::Resolved {
+                    action: format!(
+                        "GP drove {:.2} m, then {why}; navigation resumes",
+                        run.driven
+                    ),
+                }
             }
-            settled = if cmd.v.abs() < 0.03 && cmd.w.abs() < 0.05 {
-                settled + 1
-            } else {
-                0
-            };
-            if settled >= p.settle_steps {
-                run.end = GpEnd::HandBack(format!(
-                    "GP settled after {} steps; navigation resumes",
-                    step + 1
-                ));
-                break;
+            GpEnd::Unsure(why) => self.ask(world, human, anomaly, diagnosis, why),
+            GpEnd::OutOfSteps => {
+                world.hand_back();
+                Attempt::Failed {
+                    action: format!("GP drove {} steps without finishing", self.params.max_steps),
+                }
             }
         }
-        run
     }
 
     fn ask<W: MobileBase>(
@@ -418,52 +458,66 @@ impl<W: MobileBase> RecoveryPolicy<W> for NavGpRecovery {
         true
     }
 
-    fn recover(
+    /// Take the place's regressor (or ask for a first demonstration when
+    /// there is none); the ticks then drive with it.
+    fn start(
         &mut self,
         anomaly: &Anomaly,
         diagnosis: &Diagnosis,
         world: &mut W,
         human: &mut dyn Human<W>,
         _detector: &mut dyn Detector,
-    ) -> Attempt {
+    ) -> Tick {
         let place = diagnosis.label.clone();
         let Some((gp, tau)) = self
             .places
             .get(&place)
             .and_then(|m| m.gp.clone().map(|g| (g, m.tau)))
         else {
-            return self.ask(
-                world,
-                human,
-                anomaly,
-                diagnosis,
-                format!("no model for {place}"),
-            );
+            let why = format!("no model for {place}");
+            return Tick::Done(self.ask(world, human, anomaly, diagnosis, why));
         };
         self.stats.recoveries += 1;
-        let run = self.drive_gp(world, &gp, tau, &place);
-        self.stats.recovered_paths.push((place, run.path));
-        match run.end {
-            GpEnd::HandBack(action) => {
-                world.hand_back();
-                Attempt::Resolved { action }
-            }
-            GpEnd::Unsure(why) if run.driven >= self.params.min_progress => {
-                world.hand_back();
-                Attempt::Resolved {
-                    action: format!(
-                        "GP drove {:.2} m, then {why}; navigation resumes",
-                        run.driven
-                    ),
-                }
-            }
-            GpEnd::Unsure(why) => self.ask(world, human, anomaly, diagnosis, why),
-            GpEnd::OutOfSteps => {
-                world.hand_back();
-                Attempt::Failed {
-                    action: format!("GP drove {} steps without finishing", self.params.max_steps),
-                }
-            }
+        self.running = Some(GpDrive {
+            gp,
+            tau,
+            place,
+            edge: world.edge_index(),
+            path: vec![world.position()],
+            driven: 0.0,
+            steps: 0,
+            settled: 0,
+        });
+        Tick::Running
+    }
+
+    /// One velocity command from the regressor (see [`NavGpRecovery`]).
+    fn tick(
+        &mut self,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        world: &mut W,
+        human: &mut dyn Human<W>,
+        _detector: &mut dyn Detector,
+    ) -> Tick {
+        let p = self.params;
+        let Some(run) = self.running.as_mut() else {
+            return Tick::Done(not_started());
+        };
+        let Some(end) = run.step(&p, world, &mut self.stats.gp_steps) else {
+            return Tick::Running;
+        };
+        let Some(run) = self.running.take() else {
+            return Tick::Done(not_started());
+        };
+        Tick::Done(self.finish(run, end, (anomaly, diagnosis), world, human))
+    }
+
+    /// Stop driving (the path so far is recorded) and hand back.
+    fn cancel(&mut self, world: &mut W) {
+        if let Some(run) = self.running.take() {
+            self.stats.recovered_paths.push((run.place, run.path));
+            world.hand_back();
         }
     }
 

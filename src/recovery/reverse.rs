@@ -18,9 +18,9 @@
 //! After `max_failures` failed reversals for one anomaly the policy escalates
 //! (to human interaction).
 
-use super::{watch_retry, CapabilityError, TaskProgress};
-use crate::anomaly::RecoveryPolicy;
+use super::{CapabilityError, RetryWatch, TaskProgress};
 use crate::anomaly::{Anomaly, Attempt, Detector, Diagnosis, Human, Nature, Outcome};
+use crate::anomaly::{RecoveryPolicy, Tick};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -163,6 +163,17 @@ struct EpisodeState {
     tried: Vec<usize>,
     human_chose: bool,
     succeeded_with: Option<usize>,
+    running: Option<Reversal>,
+}
+
+/// A reversal under way: the retry from the target watched step by step.
+#[derive(Debug, Clone)]
+struct Reversal {
+    target: usize,
+    action: String,
+    /// Task position of the faulty behaviour: the retry passes beyond it.
+    faulty: usize,
+    watch: RetryWatch,
 }
 
 impl Default for ReverseExecution {
@@ -181,6 +192,67 @@ impl Default for ReverseExecution {
 impl ReverseExecution {
     /// Name used in reports.
     pub const NAME: &'static str = "reverse_execution";
+
+    /// Open the episode of `anomaly` over `n` candidate behaviours, unless it
+    /// is the one already open (same fault in the same behaviour).
+    fn open_episode(&mut self, anomaly: &Anomaly, diagnosis: &Diagnosis, n: usize) {
+        let open = matches!(&self.episode, Some(e) if e.fault == diagnosis.label && e.behaviour == anomaly.skill);
+        if !open {
+            self.episode = Some(EpisodeState {
+                fault: diagnosis.label.clone(),
+                behaviour: anomaly.skill.clone(),
+                n,
+                tried: Vec::new(),
+                human_chose: false,
+                succeeded_with: None,
+                running: None,
+            });
+        }
+    }
+
+    /// The behaviour to go back to (an index into `names`) and who chose it,
+    /// or why there is none (the reason to escalate).
+    fn choose_target<W: Reversible + ?Sized>(
+        &mut self,
+        anomaly: &Anomaly,
+        diagnosis: &Diagnosis,
+        names: &[String],
+        world: &W,
+        human: &mut dyn Human<W>,
+    ) -> Result<(usize, &'static str), String> {
+        let n = names.len();
+        self.open_episode(anomaly, diagnosis, n);
+        let Some(ep) = self.episode.as_mut() else {
+            return Err("no episode state".into());
+        };
+        let failures = ep.tried.len();
+        if failures >= self.max_failures {
+            return Err(format!("{failures} reversals failed"));
+        }
+        if n == 0 {
+            return Err("no behaviour to go back to".into());
+        }
+        let learned = self.table.successes(&ep.fault, &ep.behaviour) >= self.ask_until;
+        let human_pick = if learned {
+            None
+        } else {
+            human
+                .choose(world, anomaly, diagnosis, names)
+                .filter(|&j| j < n && !ep.tried.contains(&j))
+        };
+        ep.human_chose |= human_pick.is_some();
+        let target = human_pick.or_else(|| self.table.best(&ep.fault, &ep.behaviour, n, &ep.tried));
+        let Some(target) = target else {
+            return Err("every earlier behaviour was tried".into());
+        };
+        ep.tried.push(target);
+        let who = if human_pick.is_some() {
+            "human's choice"
+        } else {
+            "learned policy"
+        };
+        Ok((target, who))
+    }
 }
 
 impl<W: Reversible + ?Sized> RecoveryPolicy<W> for ReverseExecution {
@@ -192,66 +264,22 @@ impl<W: Reversible + ?Sized> RecoveryPolicy<W> for ReverseExecution {
         diagnosis.nature == Nature::Accidental
     }
 
-    fn recover(
+    /// Choose a target behaviour (the human while the pair is not learned, else
+    /// the posterior mode of Eq. 6.3) and reverse to it; the ticks then watch
+    /// the retry from there.
+    fn start(
         &mut self,
         anomaly: &Anomaly,
         diagnosis: &Diagnosis,
         world: &mut W,
         human: &mut dyn Human<W>,
         detector: &mut dyn Detector,
-    ) -> Attempt {
+    ) -> Tick {
         let names = world.behaviours_so_far();
         let n = names.len();
-        let fresh = !matches!(&self.episode, Some(e) if e.fault == diagnosis.label && e.behaviour == anomaly.skill);
-        if fresh {
-            self.episode = Some(EpisodeState {
-                fault: diagnosis.label.clone(),
-                behaviour: anomaly.skill.clone(),
-                n,
-                tried: Vec::new(),
-                human_chose: false,
-                succeeded_with: None,
-            });
-        }
-        let Some(ep) = self.episode.as_mut() else {
-            return Attempt::Escalate {
-                reason: "no episode state".into(),
-            };
-        };
-        let failures = ep.tried.len();
-        if failures >= self.max_failures {
-            return Attempt::Escalate {
-                reason: format!("{failures} reversals failed"),
-            };
-        }
-        if n == 0 {
-            return Attempt::Escalate {
-                reason: "no behaviour to go back to".into(),
-            };
-        }
-        let learned = self.table.successes(&ep.fault, &ep.behaviour) >= self.ask_until;
-        let human_pick = if learned {
-            None
-        } else {
-            human
-                .choose(world, anomaly, diagnosis, &names)
-                .filter(|&j| j < n && !ep.tried.contains(&j))
-        };
-        ep.human_chose |= human_pick.is_some();
-        let target =
-            match human_pick.or_else(|| self.table.best(&ep.fault, &ep.behaviour, n, &ep.tried)) {
-                Some(t) => t,
-                None => {
-                    return Attempt::Escalate {
-                        reason: "every earlier behaviour was tried".into(),
-                    }
-                }
-            };
-        ep.tried.push(target);
-        let who = if human_pick.is_some() {
-            "human's choice"
-        } else {
-            "learned policy"
+        let (target, who) = match self.choose_target(anomaly, diagnosis, &names, world, human) {
+            Ok(t) => t,
+            Err(reason) => return Tick::Done(Attempt::Escalate { reason }),
         };
         let action = format!(
             "reverse to {} ({} back, {who})",
@@ -259,21 +287,62 @@ impl<W: Reversible + ?Sized> RecoveryPolicy<W> for ReverseExecution {
             n - 1 - target
         );
         if let Err(e) = world.reverse_to(target) {
-            return Attempt::Failed {
+            return Tick::Done(Attempt::Failed {
                 action: format!("{action}: {e}"),
-            };
+            });
         }
         let faulty = world.task_position() + (n - 1 - target);
-        let result = watch_retry(world, detector, self.max_retry_steps, |w| {
-            w.task_position() > faulty
-        });
-        if result.ok() {
-            ep.succeeded_with = Some(target);
-            Attempt::Resolved { action }
+        let watch = RetryWatch::start(detector, self.max_retry_steps);
+        if let Some(ep) = self.episode.as_mut() {
+            ep.running = Some(Reversal {
+                target,
+                action,
+                faulty,
+                watch,
+            });
+        }
+        Tick::Running
+    }
+
+    /// One world step of the retry, watched by the detector.
+    fn tick(
+        &mut self,
+        _anomaly: &Anomaly,
+        _diagnosis: &Diagnosis,
+        world: &mut W,
+        _human: &mut dyn Human<W>,
+        detector: &mut dyn Detector,
+    ) -> Tick {
+        let Some(ep) = self.episode.as_mut() else {
+            return Tick::Done(not_started());
+        };
+        let Some(run) = ep.running.as_mut() else {
+            return Tick::Done(not_started());
+        };
+        let faulty = run.faulty;
+        let Some(result) = run
+            .watch
+            .tick(world, detector, |w| w.task_position() > faulty)
+        else {
+            return Tick::Running;
+        };
+        let Some(run) = ep.running.take() else {
+            return Tick::Done(not_started());
+        };
+        Tick::Done(if result.ok() {
+            ep.succeeded_with = Some(run.target);
+            Attempt::Resolved { action: run.action }
         } else {
             Attempt::Failed {
-                action: format!("{action}: {}", result.describe()),
+                action: format!("{}: {}", run.action, result.describe()),
             }
+        })
+    }
+
+    /// Drop the running retry; its target stays tried (a failed reversal).
+    fn cancel(&mut self, _world: &mut W) {
+        if let Some(ep) = self.episode.as_mut() {
+            ep.running = None;
         }
     }
 
@@ -283,5 +352,12 @@ impl<W: Reversible + ?Sized> RecoveryPolicy<W> for ReverseExecution {
                 self.table.record_success(&ep.fault, &ep.behaviour, ep.n, t);
             }
         }
+    }
+}
+
+/// The attempt reported when a policy is ticked without a running attempt.
+pub(crate) fn not_started() -> Attempt {
+    Attempt::Failed {
+        action: "no recovery running".into(),
     }
 }

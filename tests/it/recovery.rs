@@ -500,3 +500,140 @@ fn a_retry_is_judged_only_after_the_detector_has_settled() {
     // Redoing `lift` is not recorded as a success.
     assert_eq!(reverse.table.counts("missed_grasp", "pick", 4)[3], 0);
 }
+
+/// The operator of [`operator`], with a hand on the stop button: stops a
+/// running recovery of `policy` at its `after`-th poll.
+struct Stopping {
+    inner: Operator,
+    policy: &'static str,
+    after: usize,
+    polls: usize,
+}
+
+impl Human<ScriptedWorld> for Stopping {
+    fn stops_recovery(&mut self, _w: &ScriptedWorld, policy: &str) -> bool {
+        if policy != self.policy {
+            return false;
+        }
+        self.polls += 1;
+        self.polls > self.after
+    }
+    fn choose(
+        &mut self,
+        w: &ScriptedWorld,
+        a: &Anomaly,
+        d: &Diagnosis,
+        o: &[String],
+    ) -> Option<usize> {
+        self.inner.choose(w, a, d, o)
+    }
+    fn demonstrate(
+        &mut self,
+        w: &mut ScriptedWorld,
+        a: &Anomaly,
+        d: &Diagnosis,
+    ) -> Option<JointDemonstration> {
+        self.inner.demonstrate(w, a, d)
+    }
+}
+
+/// The accidental `slip` in `lift` (cleared by going back to `pre_pick`) under
+/// reverse execution alone, one attempt of at most `max_ticks` ticks.
+fn slip_with_budget(max_ticks: usize) -> (ScriptedWorld, spair::anomaly::SupervisorReport, u64) {
+    let mut reverse = ReverseExecution::default();
+    let mut w = ScriptedWorld::new(Some(3), false, 1);
+    let mut op = operator(Some(1));
+    let mut det = ThresholdDetector::default();
+    let diag = FixedDiagnoser("slip", Nature::Accidental);
+    let report = Supervisor::new(Box::new(&mut det), Box::new(&diag))
+        .with_policy(Box::new(&mut reverse))
+        .max_attempts(1)
+        .max_ticks(max_ticks)
+        .run(&mut w, &mut op);
+    let learned = reverse.table.successes("slip", "lift");
+    (w, report, learned)
+}
+
+#[test]
+fn a_recovery_whose_tick_budget_runs_out_is_cancelled_and_fails() {
+    // The alarm comes on the first sample of `lift` (step 16, t = 1.6 s); the
+    // retry from `pre_pick` needs 15 world steps to get past `lift`.
+    let (w, report, learned) = slip_with_budget(5);
+    assert!(report.aborted && !report.succeeded, "{report:?}");
+    let o = &report.outcomes[0];
+    assert!(!o.resolved);
+    assert_eq!(o.attempts.len(), 1);
+    let (policy, attempt) = &o.attempts[0];
+    assert_eq!(policy, ReverseExecution::NAME);
+    assert!(
+        matches!(attempt, Attempt::Failed { action } if action.contains("budget of 5 ticks")),
+        "{attempt:?}"
+    );
+    // One tick is one control step: the world moved 5 steps after the reversal.
+    assert_eq!(w.reversals, vec![1]);
+    assert!((w.t - 2.1).abs() < 1e-9, "t = {}", w.t);
+    assert_eq!((w.pos, w.step_in), (1, 5), "the 5 steps of pre_pick done");
+    // A cancelled reversal is not a success to learn from.
+    assert_eq!(learned, 0);
+
+    // The retry needs 17 ticks (15 steps through pre_pick, pick and lift, one
+    // into pre_place, one to see it passed): with 16 it is cancelled, with 17
+    // the same attempt resolves.
+    let (_, report, _) = slip_with_budget(16);
+    assert!(report.aborted, "{report:?}");
+    let (_, report, learned) = slip_with_budget(17);
+    assert!(report.succeeded, "{report:?}");
+    assert_eq!(
+        report.outcomes[0].resolved_by(),
+        Some(ReverseExecution::NAME)
+    );
+    assert_eq!(learned, 1);
+}
+
+#[test]
+fn the_human_stops_a_running_recovery_and_it_escalates() {
+    let mut reverse = ReverseExecution::default();
+    let mut human = human_interaction();
+    let mut w = ScriptedWorld::new(Some(3), false, 1);
+    let mut op = Stopping {
+        inner: operator(Some(1)),
+        policy: ReverseExecution::NAME,
+        after: 3,
+        polls: 0,
+    };
+    let mut det = ThresholdDetector::default();
+    let diag = FixedDiagnoser("slip", Nature::Accidental);
+    let report = Supervisor::new(Box::new(&mut det), Box::new(&diag))
+        .with_policy(Box::new(&mut reverse))
+        .with_policy(Box::new(&mut human))
+        .run(&mut w, &mut op);
+    assert!(report.succeeded, "{report:?}");
+    let o = &report.outcomes[0];
+    assert_eq!(o.attempts.len(), 2, "{:?}", o.attempts);
+    assert_eq!(o.attempts[0].0, ReverseExecution::NAME);
+    assert!(
+        matches!(&o.attempts[0].1, Attempt::Escalate { reason } if reason.contains("stopped by the human after 3 ticks")),
+        "{:?}",
+        o.attempts[0].1
+    );
+    assert_eq!(o.resolved_by(), Some(HUMAN_INTERACTION));
+    assert_eq!(op.inner.demos, 1);
+    assert!(w.branch_taken);
+    // The stopped reversal taught the table nothing.
+    assert_eq!(reverse.table.successes("slip", "lift"), 0);
+}
+
+#[test]
+fn a_policy_ticked_without_a_running_attempt_fails() {
+    use spair::anomaly::{RecoveryPolicy, Tick};
+    let mut reverse = ReverseExecution::default();
+    let mut w = ScriptedWorld::new(None, false, 0);
+    let mut op = operator(None);
+    let mut det = ThresholdDetector::default();
+    let a = Anomaly::noticed_by_human(0.0, "home".into(), 0.0, Vec::new());
+    let d = Diagnosis::new("slip", 1.0, Nature::Accidental);
+    let human: &mut dyn Human<ScriptedWorld> = &mut op;
+    let t = RecoveryPolicy::<ScriptedWorld>::tick(&mut reverse, &a, &d, &mut w, human, &mut det);
+    assert!(matches!(t, Tick::Done(Attempt::Failed { .. })), "{t:?}");
+    assert_eq!(w.t, 0.0, "no world step taken");
+}
