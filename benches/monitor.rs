@@ -29,9 +29,11 @@ fn per_sample(c: &mut Criterion) {
     let stream = switching_var(99, 10_000, 6, 3, 40, 120);
     for &l in &[5usize, 10, 20] {
         let params = MonitorParams {
-            truncation: l,
-            iterations: 10,
-            burn_in: 2,
+            hmm: MonitorParams::default()
+                .hmm
+                .truncation(l)
+                .iterations(10)
+                .burn_in(2),
             ..Default::default()
         };
         let model = train(&runs, &params).expect("train");

@@ -131,19 +131,19 @@ pub enum MonitorCommand {
         #[arg(long)]
         grid_columns: Option<String>,
         /// Truncation L per skill.
-        #[arg(long, default_value_t = MonitorParams::default().truncation)]
+        #[arg(long, default_value_t = MonitorParams::default().hmm.truncation)]
         truncation: usize,
         /// VAR order.
-        #[arg(long, default_value_t = MonitorParams::default().ar_order)]
+        #[arg(long, default_value_t = MonitorParams::default().hmm.ar_order)]
         ar_order: usize,
         /// Block-average this many samples.
         #[arg(long, default_value_t = 1)]
         downsample: usize,
         /// Gibbs iterations per fit.
-        #[arg(long, default_value_t = MonitorParams::default().iterations)]
+        #[arg(long, default_value_t = MonitorParams::default().hmm.iterations)]
         iterations: usize,
         /// Seed.
-        #[arg(long, default_value_t = MonitorParams::default().seed)]
+        #[arg(long, default_value_t = MonitorParams::default().hmm.seed)]
         seed: u64,
         /// Output model file.
         #[arg(long)]
@@ -310,15 +310,18 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             if data.columns.is_empty() {
                 bail!("--columns is required for training");
             }
+            let hmm = MonitorParams::default()
+                .hmm
+                .truncation(truncation)
+                .ar_order(ar_order)
+                .iterations(iterations)
+                .burn_in(iterations / 3)
+                .seed(seed);
             let mut params = MonitorParams {
-                truncation,
-                ar_order,
+                hmm,
                 c,
                 folds,
                 downsample,
-                iterations,
-                burn_in: iterations / 3,
-                seed,
                 threshold,
                 band,
                 persistence,
@@ -372,8 +375,8 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                 })?;
                 let best = &report.rows[report.best];
                 println!("best: {}", selection_line(best, true));
-                params.truncation = best.setting.truncation;
-                params.ar_order = best.setting.ar_order;
+                params.hmm.truncation = best.setting.truncation;
+                params.hmm.ar_order = best.setting.ar_order;
                 columns = best.setting.columns.clone();
                 selection = Some(report);
             }
@@ -416,8 +419,8 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                 "trained {} skill monitor(s) on {} runs (L = {}, r = {}, columns {}, {}); unmonitored: {:?}; wrote {}",
                 model.skills.len(),
                 runs.len(),
-                params.truncation,
-                params.ar_order,
+                params.hmm.truncation,
+                params.hmm.ar_order,
                 columns.join(","),
                 params.detection(),
                 model.unmonitored,

@@ -127,7 +127,9 @@ pub(super) fn plot(
             let mut out = Vec::new();
             for r in runs {
                 for (skill, a, b) in r.executions() {
-                    if skill != sm.skill || b - a < (m.params.ar_order + 2) * m.params.downsample {
+                    if skill != sm.skill
+                        || b - a < (m.params.hmm.ar_order + 2) * m.params.downsample
+                    {
                         continue;
                     }
                     let s = spair::signal::TimeSeries {

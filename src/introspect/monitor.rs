@@ -39,24 +39,16 @@ use serde::{Deserialize, Serialize};
 /// Hyper-parameters of monitor training.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MonitorParams {
-    /// Truncation L of each skill's model (IMP: 5).
-    pub truncation: usize,
-    /// VAR order r.
-    pub ar_order: usize,
+    /// The model and sampler of each skill's HDP-VAR-HMM (default
+    /// [`HdpVarHmmParams::monitoring`], IMP: L = 5). Its seed is the monitor's
+    /// master seed: the fold split and every fit's sampler seed derive from it.
+    pub hmm: HdpVarHmmParams,
     /// Threshold width c in μ − c·σ.
     pub c: f64,
     /// Folds for threshold calibration.
     pub folds: usize,
     /// Block-average this many samples (1 = monitor at the input rate).
     pub downsample: usize,
-    /// Gibbs iterations per fit.
-    pub iterations: usize,
-    /// Burn-in per fit.
-    pub burn_in: usize,
-    /// Chains per fit.
-    pub chains: usize,
-    /// Seed.
-    pub seed: u64,
     /// Samples of recent history an alarm carries (at the input rate).
     pub window: usize,
     /// Which threshold the runner tests against (both are always trained).
@@ -163,17 +155,11 @@ impl std::fmt::Display for Detection {
 impl Default for MonitorParams {
     /// The sampler settings of [`HdpVarHmmParams::monitoring`]; c = 3, 3 folds.
     fn default() -> Self {
-        let hmm = crate::hmm::HdpVarHmmParams::monitoring();
         Self {
-            truncation: hmm.truncation,
-            ar_order: hmm.ar_order,
+            hmm: HdpVarHmmParams::monitoring(),
             c: 3.0,
             folds: 3,
             downsample: 1,
-            iterations: hmm.iterations,
-            burn_in: hmm.burn_in,
-            chains: hmm.chains,
-            seed: hmm.seed,
             window: 50,
             threshold: ThresholdKind::Cumulative,
             band: Band::Student,
@@ -214,15 +200,40 @@ impl MonitorParams {
         }
     }
 
+    /// The sampler parameters of fit number `salt` (its seed derived from the master seed).
     fn hmm_params(&self, salt: u64) -> HdpVarHmmParams {
-        HdpVarHmmParams::default()
-            .truncation(self.truncation)
-            .ar_order(self.ar_order)
-            .iterations(self.iterations)
-            .burn_in(self.burn_in)
-            .chains(self.chains)
-            .seed(self.seed.wrapping_add(salt.wrapping_mul(0x9E37_79B9)))
+        let seed = self.hmm.seed.wrapping_add(salt.wrapping_mul(0x9E37_79B9));
+        self.hmm.clone().seed(seed)
     }
+
+    /// The master seed ([`HdpVarHmmParams::seed`] of [`hmm`](Self::hmm)).
+    pub fn seed(&self) -> u64 {
+        self.hmm.seed
+    }
+}
+
+/// The [`HdpVarHmmParams`] of a version-1 monitor file's `params` (the six
+/// sampler fields it stored, which it loses; the rest at their defaults, as
+/// version 1 trained with).
+fn v1_hmm_params(
+    params: &mut serde_json::Map<String, serde_json::Value>,
+) -> Result<serde_json::Value, ModelProblem> {
+    let mut hmm = serde_json::to_value(HdpVarHmmParams::default())
+        .map_err(|e| ModelProblem(e.to_string()))?;
+    for key in [
+        "truncation",
+        "ar_order",
+        "iterations",
+        "burn_in",
+        "chains",
+        "seed",
+    ] {
+        let v = params
+            .remove(key)
+            .ok_or_else(|| ModelProblem(format!("missing field `{key}` in `params`")))?;
+        hmm[key] = v;
+    }
+    Ok(hmm)
 }
 
 /// A recorded run: time, the skill of each row, and the signal columns.
@@ -349,7 +360,25 @@ impl MonitorModel {
 
 impl ModelFormat for MonitorModel {
     const FORMAT: &'static str = "spair.monitor";
-    const VERSION: u32 = 1;
+    /// Version 2: `params.hmm` embeds the [`HdpVarHmmParams`] (version 1 had
+    /// `truncation`, `ar_order`, `iterations`, `burn_in`, `chains` and `seed`
+    /// in `params`, the other sampler settings at their defaults).
+    const VERSION: u32 = 2;
+
+    fn migrate(
+        from: u32,
+        mut payload: serde_json::Value,
+    ) -> Option<Result<serde_json::Value, ModelProblem>> {
+        (from == 1).then(|| {
+            let params = payload
+                .get_mut("params")
+                .and_then(|p| p.as_object_mut())
+                .ok_or_else(|| ModelProblem::from("no `params` object"))?;
+            let hmm = v1_hmm_params(params)?;
+            params.insert("hmm".into(), hmm);
+            Ok(payload)
+        })
+    }
 
     /// Refuse a file whose parts disagree (it would fail or panic when run).
     fn validate(&self) -> Result<(), ModelProblem> {
@@ -365,7 +394,7 @@ impl ModelFormat for MonitorModel {
         }
         for s in &self.skills {
             let bad = |m: String| Err(ModelProblem(format!("skill `{}`: {m}", s.skill)));
-            if s.hmm.d != d || s.hmm.ar_order != self.params.ar_order {
+            if s.hmm.d != d || s.hmm.ar_order != self.params.hmm.ar_order {
                 return bad(format!("model of dimension {} for {d} columns", s.hmm.d));
             }
             s.hmm
@@ -407,7 +436,7 @@ pub fn design_of(
     p: &MonitorParams,
 ) -> Result<Design, DesignError> {
     let ds = block_average(&std.apply(s)?, p.downsample);
-    Ok(Design::new(&ds, p.ar_order, true)?)
+    Ok(Design::new(&ds, p.hmm.ar_order, p.hmm.affine)?)
 }
 
 /// Cumulative log-likelihood curve `L_0, L_1, …` of a design under `model`.
@@ -455,7 +484,7 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
             }
         }
     }
-    let min_len = (params.ar_order + 2) * params.downsample;
+    let min_len = (params.hmm.ar_order + 2) * params.downsample;
     let mut out = Vec::new();
     let mut unmonitored = Vec::new();
     for (si, (skill, execs)) in skills.into_iter().enumerate() {
@@ -476,7 +505,7 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
             .map(|s| design_of(&standardizer, s, params))
             .collect::<Result<_, _>>()?;
         let mut order: Vec<usize> = (0..designs.len()).collect();
-        order.shuffle(&mut StdRng::seed_from_u64(params.seed ^ si as u64));
+        order.shuffle(&mut StdRng::seed_from_u64(params.seed() ^ si as u64));
         let mut curves = Vec::new();
         let mut optimism = Vec::new();
         let w = params.latent_window;

@@ -215,8 +215,11 @@ pub fn select(
             return Err(IntrospectError::Params("a grid column set is empty".into()));
         }
         let params = MonitorParams {
-            truncation: s.truncation,
-            ar_order: s.ar_order,
+            hmm: base
+                .hmm
+                .clone()
+                .truncation(s.truncation)
+                .ar_order(s.ar_order),
             ..base.clone()
         };
         params.check()?;

@@ -74,8 +74,7 @@ fn monitor_quiet_on_nominal_fires_on_anomaly() {
     // Same dynamics (same generator parameters), different noise draws.
     let train_runs: Vec<Run> = (0..9).map(|i| run(100 + i, 500, None)).collect();
     let params = MonitorParams {
-        iterations: 30,
-        burn_in: 10,
+        hmm: MonitorParams::default().hmm.iterations(30).burn_in(10),
         ..Default::default()
     };
     let model = train(&train_runs, &params).unwrap();
@@ -111,8 +110,7 @@ fn latent_variant_and_persistence() {
     use spair::introspect::ThresholdKind;
     let train_runs: Vec<Run> = (0..9).map(|i| run(100 + i, 500, None)).collect();
     let params = MonitorParams {
-        iterations: 30,
-        burn_in: 10,
+        hmm: MonitorParams::default().hmm.iterations(30).burn_in(10),
         ..Default::default()
     };
     let model = train(&train_runs, &params).unwrap();
@@ -173,8 +171,7 @@ fn selection_prefers_the_columns_that_show_the_anomaly() {
     let nominal: Vec<Run> = (0..6).map(|i| run(400 + i, 400, None)).collect();
     let anomalous: Vec<Run> = (0..3).map(|i| run(500 + i, 400, Some(200))).collect();
     let params = MonitorParams {
-        iterations: 20,
-        burn_in: 5,
+        hmm: MonitorParams::default().hmm.iterations(20).burn_in(5),
         ..Default::default()
     };
     let g = grid(
@@ -226,4 +223,64 @@ fn filter_survives_an_outlier_the_current_state_cannot_explain() {
         (batch - online).abs() < 1e-9 * batch.abs(),
         "batch {batch} vs online {online}"
     );
+}
+
+/// The monitor file format: version 2 embeds the HMM parameters in
+/// `params.hmm`; a version-1 file (the six sampler fields flat in `params`)
+/// still reads, to the same parameters.
+#[test]
+fn monitor_files_of_version_2_and_1_read_to_the_same_model() {
+    use spair::introspect::MonitorModel;
+    use spair::model_file::{self, ModelFormat};
+    let runs: Vec<Run> = (0..6).map(|i| run(700 + i, 300, None)).collect();
+    let params = MonitorParams {
+        hmm: MonitorParams::default()
+            .hmm
+            .iterations(10)
+            .burn_in(3)
+            .seed(7),
+        ..Default::default()
+    };
+    let model = train(&runs, &params).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let v2 = dir.path().join("v2.json");
+    model_file::save(&v2, &model).unwrap();
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&v2).unwrap()).unwrap();
+    assert_eq!(json["version"], MonitorModel::VERSION);
+    assert_eq!(MonitorModel::VERSION, 2);
+    assert_eq!(json["model"]["params"]["hmm"]["iterations"], 10);
+    let back: MonitorModel = model_file::load(&v2).unwrap();
+    assert_eq!(back.params, params);
+
+    // Version 1: the six fields flat in `params`, no `hmm`.
+    let p = json["model"]["params"].as_object_mut().unwrap();
+    let hmm = p.remove("hmm").unwrap();
+    for key in [
+        "truncation",
+        "ar_order",
+        "iterations",
+        "burn_in",
+        "chains",
+        "seed",
+    ] {
+        p.insert(key.into(), hmm[key].clone());
+    }
+    json["version"] = 1.into();
+    let v1 = dir.path().join("v1.json");
+    std::fs::write(&v1, serde_json::to_string(&json).unwrap()).unwrap();
+    let old: MonitorModel = model_file::load(&v1).unwrap();
+    assert_eq!(old.params, params);
+    assert_eq!(old.skills.len(), model.skills.len());
+
+    // A version-1 file without one of the six fields is refused, naming it.
+    json["model"]["params"]
+        .as_object_mut()
+        .unwrap()
+        .remove("chains");
+    std::fs::write(&v1, serde_json::to_string(&json).unwrap()).unwrap();
+    let err = model_file::load::<MonitorModel>(&v1)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("missing field `chains`"), "{err}");
 }

@@ -66,8 +66,7 @@ fn observe_does_not_allocate() {
         })
         .collect();
     let params = MonitorParams {
-        iterations: 10,
-        burn_in: 2,
+        hmm: MonitorParams::default().hmm.iterations(10).burn_in(2),
         downsample: 2,
         ..Default::default()
     };

@@ -46,8 +46,7 @@ fn csv(r: &Run) -> (String, Vec<String>) {
 fn model_file(dir: &std::path::Path) -> std::path::PathBuf {
     let runs: Vec<Run> = (0..9).map(|i| run(100 + i, 500, None)).collect();
     let params = MonitorParams {
-        iterations: 30,
-        burn_in: 10,
+        hmm: MonitorParams::default().hmm.iterations(30).burn_in(10),
         ..Default::default()
     };
     let model = train(&runs, &params).unwrap();

@@ -131,7 +131,7 @@ impl KittingRunParams {
             // 0–1 the median/MAD band detected more but raised 1.8–3.5× the
             // false alarms on anomaly-free cycles (report.json, `detector_replay`).
             spread: Spread::Moments,
-            seed,
+            hmm: MonitorParams::default().hmm.seed(seed),
             ..MonitorParams::default()
         };
         Self {
