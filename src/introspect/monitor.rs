@@ -21,7 +21,7 @@
 //! runner tests is a [`Detection`] choice, so one trained model serves both.
 
 use super::filter::ForwardFilter;
-use super::latent::{latent_trace, pooled, LatentThreshold};
+use super::latent::{latent_trace, pooled, LatentThreshold, Moments};
 pub use super::runner::{MonitorRunner, MonitorStatus};
 use super::threshold::{Band, Spread, ThresholdCurve};
 use super::IntrospectError;
@@ -460,16 +460,9 @@ pub fn loglik_curve(
     Ok(out)
 }
 
-/// Train a monitor on nominal runs.
-pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, IntrospectError> {
-    params.check()?;
-    let first = runs
-        .first()
-        .ok_or_else(|| IntrospectError::Data("no training run".into()))?;
-    let series: Vec<TimeSeries> = runs.iter().map(|r| r.series.clone()).collect();
-    let standardizer = Standardizer::fit(&series)?;
-    let d = first.series.dim();
-    // Executions per skill, in order of first appearance.
+/// The executions of every skill in `runs` (`d` columns), skills in order of
+/// first appearance.
+fn executions_by_skill(runs: &[Run], d: usize) -> Vec<(String, Vec<TimeSeries>)> {
     let mut skills: Vec<(String, Vec<TimeSeries>)> = Vec::new();
     for r in runs {
         for (skill, a, b) in r.executions() {
@@ -484,71 +477,108 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
             }
         }
     }
+    skills
+}
+
+/// Held-out log-likelihood curves of skill number `si` by k-fold
+/// cross-validation (module docs), and per fold the latent-state traces of
+/// the training and the held-out executions (the fit's optimism).
+#[allow(clippy::type_complexity)]
+fn held_out_curves(
+    designs: &[Design],
+    params: &MonitorParams,
+    si: usize,
+    d: usize,
+) -> Result<(Vec<Vec<f64>>, Vec<(Moments, Moments)>), IntrospectError> {
+    let mut order: Vec<usize> = (0..designs.len()).collect();
+    order.shuffle(&mut StdRng::seed_from_u64(params.seed() ^ si as u64));
+    let mut curves = Vec::new();
+    let mut optimism = Vec::new();
+    let w = params.latent_window;
+    for fold in 0..params.folds {
+        let held: Vec<usize> = order
+            .iter()
+            .copied()
+            .skip(fold)
+            .step_by(params.folds)
+            .collect();
+        let train_set: Vec<Design> = (0..designs.len())
+            .filter(|i| !held.contains(i))
+            .map(|i| designs[i].clone())
+            .collect();
+        let salt = (si * 100 + fold + 1) as u64;
+        let fitted = fit(&train_set, &params.hmm_params(salt), || {})?;
+        let mut held_traces = Vec::new();
+        for &i in &held {
+            curves.push(loglik_curve(&fitted.model, &designs[i], d)?);
+            held_traces.push(latent_trace(&fitted.model, &designs[i], d, w)?);
+        }
+        let in_traces = train_set
+            .iter()
+            .map(|x| latent_trace(&fitted.model, x, d, w))
+            .collect::<Result<Vec<_>, _>>()?;
+        optimism.push((pooled(&in_traces), pooled(&held_traces)));
+    }
+    Ok((curves, optimism))
+}
+
+/// The monitor of skill number `si` from its executions' `designs`: the
+/// thresholds from held-out curves, the model fitted on all executions.
+fn train_skill(
+    skill: String,
+    designs: Vec<Design>,
+    params: &MonitorParams,
+    si: usize,
+    d: usize,
+) -> Result<SkillMonitor, IntrospectError> {
+    let (curves, optimism) = held_out_curves(&designs, params, si, d)?;
+    let w = params.latent_window;
+    let curve = ThresholdCurve::fit_with(&curves, params.spread)
+        .map_err(|e| IntrospectError::Data(format!("skill `{skill}`: {e}")))?;
+    let fitted = fit(&designs, &params.hmm_params((si * 100) as u64), || {})?;
+    let traces = designs
+        .iter()
+        .map(|x| latent_trace(&fitted.model, x, d, w))
+        .collect::<Result<Vec<_>, _>>()?;
+    let latent = LatentThreshold::fit(&traces, fitted.model.num_states(), w, &optimism)
+        .map_err(|e| IntrospectError::Data(format!("skill `{skill}`: {e}")))?;
+    Ok(SkillMonitor {
+        skill,
+        hmm: fitted.model,
+        curve,
+        executions: designs.len(),
+        latent: Some(latent),
+    })
+}
+
+/// Train a monitor on nominal runs.
+pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, IntrospectError> {
+    params.check()?;
+    let first = runs
+        .first()
+        .ok_or_else(|| IntrospectError::Data("no training run".into()))?;
+    let series: Vec<TimeSeries> = runs.iter().map(|r| r.series.clone()).collect();
+    let standardizer = Standardizer::fit(&series)?;
+    let d = first.series.dim();
     let min_len = (params.hmm.ar_order + 2) * params.downsample;
+    let needed = params.folds.max(super::threshold::MIN_RUNS);
     let mut out = Vec::new();
     let mut unmonitored = Vec::new();
-    for (si, (skill, execs)) in skills.into_iter().enumerate() {
+    for (si, (skill, execs)) in executions_by_skill(runs, d).into_iter().enumerate() {
         let usable: Vec<&TimeSeries> = execs.iter().filter(|s| s.len() >= min_len).collect();
-        if usable.len() < params.folds.max(super::threshold::MIN_RUNS) {
-            unmonitored.push((
-                skill,
-                format!(
-                    "{} executions of at least {min_len} samples; {} needed",
-                    usable.len(),
-                    params.folds.max(super::threshold::MIN_RUNS)
-                ),
-            ));
+        if usable.len() < needed {
+            let why = format!(
+                "{} executions of at least {min_len} samples; {needed} needed",
+                usable.len()
+            );
+            unmonitored.push((skill, why));
             continue;
         }
         let designs: Vec<Design> = usable
             .iter()
             .map(|s| design_of(&standardizer, s, params))
             .collect::<Result<_, _>>()?;
-        let mut order: Vec<usize> = (0..designs.len()).collect();
-        order.shuffle(&mut StdRng::seed_from_u64(params.seed() ^ si as u64));
-        let mut curves = Vec::new();
-        let mut optimism = Vec::new();
-        let w = params.latent_window;
-        for fold in 0..params.folds {
-            let held: Vec<usize> = order
-                .iter()
-                .copied()
-                .skip(fold)
-                .step_by(params.folds)
-                .collect();
-            let train_set: Vec<Design> = (0..designs.len())
-                .filter(|i| !held.contains(i))
-                .map(|i| designs[i].clone())
-                .collect();
-            let salt = (si * 100 + fold + 1) as u64;
-            let fitted = fit(&train_set, &params.hmm_params(salt), || {})?;
-            let mut held_traces = Vec::new();
-            for &i in &held {
-                curves.push(loglik_curve(&fitted.model, &designs[i], d)?);
-                held_traces.push(latent_trace(&fitted.model, &designs[i], d, w)?);
-            }
-            let in_traces = train_set
-                .iter()
-                .map(|x| latent_trace(&fitted.model, x, d, w))
-                .collect::<Result<Vec<_>, _>>()?;
-            optimism.push((pooled(&in_traces), pooled(&held_traces)));
-        }
-        let curve = ThresholdCurve::fit_with(&curves, params.spread)
-            .map_err(|e| IntrospectError::Data(format!("skill `{skill}`: {e}")))?;
-        let fitted = fit(&designs, &params.hmm_params((si * 100) as u64), || {})?;
-        let traces = designs
-            .iter()
-            .map(|x| latent_trace(&fitted.model, x, d, w))
-            .collect::<Result<Vec<_>, _>>()?;
-        let latent = LatentThreshold::fit(&traces, fitted.model.num_states(), w, &optimism)
-            .map_err(|e| IntrospectError::Data(format!("skill `{skill}`: {e}")))?;
-        out.push(SkillMonitor {
-            skill,
-            hmm: fitted.model,
-            curve,
-            executions: designs.len(),
-            latent: Some(latent),
-        });
+        out.push(train_skill(skill, designs, params, si, d)?);
     }
     if out.is_empty() {
         return Err(IntrospectError::Data(format!(

@@ -22,66 +22,95 @@ pub fn plot_histograms(path: &Path, its: &[IterationReport]) -> Result<(), PlotE
     let root = SVGBackend::new(path, (1000, 380)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let areas = root.split_evenly((1, 2));
-    for (k, area) in areas.iter().enumerate() {
-        let hist = |r: &IterationReport| {
-            if k == 0 {
-                r.v_hist.clone()
-            } else {
-                r.w_hist.clone()
-            }
-        };
-        let Some(first) = its.first().map(hist) else {
-            continue;
-        };
-        let (lo, hi) = (first.lo, first.hi);
-        let ymax = its
-            .iter()
-            .filter_map(|r| outline(&hist(r)))
-            .flat_map(|(pts, _)| pts.into_iter().map(|p| p.1))
-            .fold(0.05, f64::max);
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                if k == 0 {
-                    "recorded linear velocity"
-                } else {
-                    "recorded angular velocity"
-                },
-                ("sans-serif", 15),
-            )
-            .margin(10)
-            .x_label_area_size(30)
-            .y_label_area_size(45)
-            .build_cartesian_2d(lo..hi, 0.0..ymax * 1.05)
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc(if k == 0 { "v (m/s)" } else { "ω (rad/s)" })
-            .y_desc("fraction of recorded")
-            .label_style(("sans-serif", 10))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
-        for (i, r) in its.iter().enumerate() {
-            let Some((pts, n)) = outline(&hist(r)) else {
-                continue;
-            };
-            let (cr, cg, cb) = PALETTE[i % PALETTE.len()];
-            chart
-                .draw_series(LineSeries::new(pts, RGBColor(cr, cg, cb).stroke_width(2)))
-                .map_err(|e| err(e.to_string()))?
-                .label(format!("iteration {} ({} recorded)", r.iteration, n))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 14, y)], RGBColor(cr, cg, cb))
-                });
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 10))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+    for (area, velocity) in areas.iter().zip([Velocity::Linear, Velocity::Angular]) {
+        histogram_panel(area, its, velocity, path)?;
     }
     root.present().map_err(|e| err(e.to_string()))
+}
+
+/// Which recorded velocity a histogram panel shows.
+#[derive(Clone, Copy, PartialEq)]
+enum Velocity {
+    Linear,
+    Angular,
+}
+
+impl Velocity {
+    fn histogram(self, r: &IterationReport) -> Histogram {
+        match self {
+            Velocity::Linear => r.v_hist.clone(),
+            Velocity::Angular => r.w_hist.clone(),
+        }
+    }
+
+    fn caption(self) -> &'static str {
+        match self {
+            Velocity::Linear => "recorded linear velocity",
+            Velocity::Angular => "recorded angular velocity",
+        }
+    }
+
+    fn axis(self) -> &'static str {
+        match self {
+            Velocity::Linear => "v (m/s)",
+            Velocity::Angular => "ω (rad/s)",
+        }
+    }
+}
+
+/// One panel of [`plot_histograms`]: the outline of `velocity`'s histogram
+/// of every iteration (nothing without iterations).
+fn histogram_panel(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    its: &[IterationReport],
+    velocity: Velocity,
+    path: &Path,
+) -> Result<(), PlotError> {
+    let err = perr(path);
+    let hist = |r: &IterationReport| velocity.histogram(r);
+    let Some(first) = its.first().map(hist) else {
+        return Ok(());
+    };
+    let (lo, hi) = (first.lo, first.hi);
+    let ymax = its
+        .iter()
+        .filter_map(|r| outline(&hist(r)))
+        .flat_map(|(pts, _)| pts.into_iter().map(|p| p.1))
+        .fold(0.05, f64::max);
+    let mut chart = ChartBuilder::on(area)
+        .caption(velocity.caption(), ("sans-serif", 15))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(45)
+        .build_cartesian_2d(lo..hi, 0.0..ymax * 1.05)
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc(velocity.axis())
+        .y_desc("fraction of recorded")
+        .label_style(("sans-serif", 10))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    for (i, r) in its.iter().enumerate() {
+        let Some((pts, n)) = outline(&hist(r)) else {
+            continue;
+        };
+        let (cr, cg, cb) = PALETTE[i % PALETTE.len()];
+        chart
+            .draw_series(LineSeries::new(pts, RGBColor(cr, cg, cb).stroke_width(2)))
+            .map_err(|e| err(e.to_string()))?
+            .label(format!("iteration {} ({} recorded)", r.iteration, n))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 14, y)], RGBColor(cr, cg, cb))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 10))
+        .draw()
+        .map_err(|e| err(e.to_string()))
 }
 
 /// The map (obstacles black, untextured surfaces orange) with each test path.

@@ -77,22 +77,29 @@ pub struct ScitosWorld {
     onset: Option<f64>,
 }
 
+/// The start pose near node `start`: its pose with `start_noise` (position,
+/// heading) drawn from `seed`.
+fn start_pose(env: &NavEnv, start: &str, seed: u64) -> Result<(f64, f64, f64), ScitosError> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let start = env.topo.node(start)?;
+    let (sp, sa) = env.cfg.start_noise;
+    let nrm = |s: f64, rng: &mut StdRng| {
+        Normal::new(0.0, s.max(1e-12))
+            .map(|d| d.sample(rng))
+            .unwrap_or(0.0)
+    };
+    let x = start.x + nrm(sp, &mut rng);
+    let y = start.y + nrm(sp, &mut rng);
+    let th = start.yaw + nrm(sa, &mut rng);
+    Ok((x, y, th))
+}
+
 impl ScitosWorld {
     /// A world driving `route` (node names, at least two) from near its first
     /// node; `seed` drives every noise source.
     pub fn new(env: &NavEnv, route: &[String], seed: u64) -> Result<Self, ScitosError> {
         check_route(env, route)?;
-        let mut rng = StdRng::seed_from_u64(seed);
-        let start = env.topo.node(&route[0])?;
-        let (sp, sa) = env.cfg.start_noise;
-        let nrm = |s: f64, rng: &mut StdRng| {
-            Normal::new(0.0, s.max(1e-12))
-                .map(|d| d.sample(rng))
-                .unwrap_or(0.0)
-        };
-        let x = start.x + nrm(sp, &mut rng);
-        let y = start.y + nrm(sp, &mut rng);
-        let th = start.yaw + nrm(sa, &mut rng);
+        let (x, y, th) = start_pose(env, &route[0], seed)?;
         let mut base = DiffDrive::new(env.base.drive, x, y, th)?;
         base.noise = env.cfg.odometry_noise;
         let cfg = env.cfg;
