@@ -7,6 +7,7 @@
 //! (the first substring found in the file name wins) or `--label-from-dir`
 //! (the name of the file's directory).
 
+use crate::cli::hmm_args::DiagnosisHmmArgs;
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use serde_json::json;
@@ -82,24 +83,10 @@ pub struct FitArgs {
     /// Average blocks of this many samples before fitting and scoring.
     #[arg(long, default_value_t = 1)]
     pub downsample: usize,
-    /// Weak-limit truncation L of every class model (10 as in the IMP papers).
-    #[arg(long, default_value_t = HdpVarHmmParams::diagnosis().truncation)]
-    pub truncation: usize,
-    /// VAR order r.
-    #[arg(long, default_value_t = HdpVarHmmParams::diagnosis().ar_order)]
-    pub ar_order: usize,
-    /// Gibbs iterations per chain.
-    #[arg(long, default_value_t = HdpVarHmmParams::diagnosis().iterations)]
-    pub iterations: usize,
-    /// Burn-in iterations.
-    #[arg(long, default_value_t = HdpVarHmmParams::diagnosis().burn_in)]
-    pub burn_in: usize,
-    /// Chains per class model.
-    #[arg(long, default_value_t = HdpVarHmmParams::diagnosis().chains)]
-    pub chains: usize,
-    /// Random seed (sampler, calibration folds, CV folds).
-    #[arg(long, default_value_t = HdpVarHmmParams::diagnosis().seed)]
-    pub seed: u64,
+    /// Model and sampler of every class model (L = 10 as in the IMP papers);
+    /// the seed also drives the calibration and CV folds.
+    #[command(flatten)]
+    pub hmm: DiagnosisHmmArgs,
     /// Do not standardise the columns.
     #[arg(long)]
     pub no_standardize: bool,
@@ -177,14 +164,7 @@ pub fn run(args: DiagnoseArgs) -> anyhow::Result<std::process::ExitCode> {
 }
 
 fn params_and_options(a: &FitArgs) -> anyhow::Result<(HdpVarHmmParams, DiagnoserOptions)> {
-    let params = HdpVarHmmParams::default()
-        .truncation(a.truncation)
-        .ar_order(a.ar_order)
-        .iterations(a.iterations)
-        .burn_in(a.burn_in)
-        .chains(a.chains)
-        .seed(a.seed)
-        .check()?;
+    let params = a.hmm.params().check()?;
     let options = DiagnoserOptions {
         standardize: !a.no_standardize,
         downsample: a.downsample,
@@ -406,7 +386,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<std::process::ExitCode> {
     let start = Instant::now();
     let mut reports = Vec::with_capacity(a.repeats);
     for r in 0..a.repeats as u64 {
-        let seed = a.fit.seed.wrapping_add(r);
+        let seed = a.fit.hmm.seed.wrapping_add(r);
         let p = params.clone().seed(seed);
         reports.push(evaluate(
             &windows,
@@ -422,7 +402,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<std::process::ExitCode> {
     println!(
         "{}-fold stratified CV (seed {}) on {} windows: {}  [{:.1} s for {} repeat(s)]",
         a.cv,
-        a.fit.seed,
+        a.fit.hmm.seed,
         windows.len(),
         class_counts(&windows),
         wall,
@@ -502,8 +482,8 @@ fn eval(a: EvalArgs) -> anyhow::Result<std::process::ExitCode> {
         println!(
             "\n{} repeats (seeds {}..={}): accuracy and macro F1 as mean ± sd [min, max]",
             a.repeats,
-            a.fit.seed,
-            a.fit.seed.wrapping_add(a.repeats as u64 - 1)
+            a.fit.hmm.seed,
+            a.fit.hmm.seed.wrapping_add(a.repeats as u64 - 1)
         );
         let pick: [(&str, Pick); 4] = [
             ("HMM diagnoser (unknown rule)", |r| &r.hmm),
@@ -534,7 +514,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<std::process::ExitCode> {
             "command": "diagnose eval",
             "files": a.fit.files,
             "columns": a.fit.columns,
-            "seed": a.fit.seed,
+            "seed": a.fit.hmm.seed,
             "params": params,
             "options": options,
             "wall_seconds": wall,

@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 mod bag;
 mod demo;
 mod diagnose;
+mod hmm_args;
 mod kitting;
 mod kitting_plot;
 mod kitting_run;

@@ -1,5 +1,6 @@
 //! `spair segment`: segment demonstrations with the sticky HDP-VAR-HMM.
 
+use crate::cli::hmm_args::SegmentationHmmArgs;
 use anyhow::{bail, Context};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -27,24 +28,9 @@ pub struct SegmentArgs {
     /// Time column.
     #[arg(long, default_value = "time")]
     pub time_column: String,
-    /// Weak-limit truncation L.
-    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().truncation)]
-    pub truncation: usize,
-    /// VAR order r.
-    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().ar_order)]
-    pub ar_order: usize,
-    /// Gibbs iterations per chain.
-    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().iterations)]
-    pub iterations: usize,
-    /// Burn-in iterations.
-    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().burn_in)]
-    pub burn_in: usize,
-    /// Independent chains (run in parallel).
-    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().chains)]
-    pub chains: usize,
-    /// Random seed.
-    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().seed)]
-    pub seed: u64,
+    /// Model and sampler options.
+    #[command(flatten)]
+    pub hmm: SegmentationHmmArgs,
     /// Standardise each column on the training data.
     #[arg(long)]
     pub standardize: bool,
@@ -117,13 +103,9 @@ pub fn run(args: SegmentArgs) -> anyhow::Result<std::process::ExitCode> {
             bail!("two inputs share the file stem `{stem}`: their label files would collide");
         }
     }
-    let params = HdpVarHmmParams::default()
-        .truncation(args.truncation)
-        .ar_order(args.ar_order)
-        .iterations(args.iterations)
-        .burn_in(args.burn_in)
-        .chains(args.chains)
-        .seed(args.seed)
+    let params = args
+        .hmm
+        .params()
         .kappa_init(args.kappa)
         .k_scale(args.k_scale)
         .affine(!args.no_affine)
@@ -205,7 +187,7 @@ pub fn run(args: SegmentArgs) -> anyhow::Result<std::process::ExitCode> {
         "command": "segment",
         "files": args.files,
         "columns": args.columns,
-        "seed": args.seed,
+        "seed": args.hmm.seed,
         "params": seg.model.hmm.params,
         "options": opts,
         "iterations": params.iterations,
