@@ -29,26 +29,20 @@ pub trait Nav2Base: MobileBase {
     fn control_period(&self) -> f64;
 }
 
-/// Parameters (nav2's defaults).
+/// nav2's recovery parameters, checked ([`Nav2Params::check`]): what
+/// [`Nav2Recovery`] runs with. The defaults are nav2's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Nav2Params {
-    /// Spin angle, rad (`spin_dist` 1.57).
-    pub spin_dist: f64,
-    /// Spin speed, rad/s (`max_rotational_vel` 1.0).
-    pub spin_speed: f64,
-    /// Wait, s (5).
-    pub wait: f64,
-    /// Back-up distance, m (0.30).
-    pub backup_dist: f64,
-    /// Back-up speed, m/s (0.05).
-    pub backup_speed: f64,
-    /// Longest spin or back-up, s (`time_allowance` 10).
-    pub time_allowance: f64,
-    /// Recoveries per edge before giving up (`number_of_retries` 6).
-    pub retries: usize,
+pub struct Nav2ValidParams {
+    spin_dist: f64,
+    spin_speed: f64,
+    wait: f64,
+    backup_dist: f64,
+    backup_speed: f64,
+    time_allowance: f64,
+    retries: usize,
 }
 
-impl Default for Nav2Params {
+impl Default for Nav2ValidParams {
     fn default() -> Self {
         Self {
             spin_dist: 1.57,
@@ -62,11 +56,120 @@ impl Default for Nav2Params {
     }
 }
 
+impl Nav2ValidParams {
+    /// Spin angle, rad (`spin_dist` 1.57).
+    pub fn spin_dist(&self) -> f64 {
+        self.spin_dist
+    }
+    /// Spin speed, rad/s (`max_rotational_vel` 1.0).
+    pub fn spin_speed(&self) -> f64 {
+        self.spin_speed
+    }
+    /// Wait, s (5).
+    pub fn wait(&self) -> f64 {
+        self.wait
+    }
+    /// Back-up distance, m (0.30).
+    pub fn backup_dist(&self) -> f64 {
+        self.backup_dist
+    }
+    /// Back-up speed, m/s (0.05).
+    pub fn backup_speed(&self) -> f64 {
+        self.backup_speed
+    }
+    /// Longest spin or back-up, s (`time_allowance` 10).
+    pub fn time_allowance(&self) -> f64 {
+        self.time_allowance
+    }
+    /// Recoveries per edge before giving up (`number_of_retries` 6).
+    pub fn retries(&self) -> usize {
+        self.retries
+    }
+}
+
+/// nav2's recovery parameters to be checked (builder, as linfa's `ParamGuard`):
+/// start from the defaults, set with the chained methods, then
+/// [`check`](Self::check).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Nav2Params(Nav2ValidParams);
+
+/// A nav2 recovery parameter out of range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid nav2 parameter `{field}` = {value}: must be finite and {rule}")]
+pub struct Nav2ParamError {
+    /// The parameter.
+    pub field: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// The range it must be in (`> 0`, `≥ 0`).
+    pub rule: &'static str,
+}
+
+impl Nav2Params {
+    /// Set: spin angle, rad (`spin_dist` 1.57).
+    pub fn spin_dist(mut self, v: f64) -> Self {
+        self.0.spin_dist = v;
+        self
+    }
+    /// Set: spin speed, rad/s (`max_rotational_vel` 1.0).
+    pub fn spin_speed(mut self, v: f64) -> Self {
+        self.0.spin_speed = v;
+        self
+    }
+    /// Set: wait, s (5).
+    pub fn wait(mut self, v: f64) -> Self {
+        self.0.wait = v;
+        self
+    }
+    /// Set: back-up distance, m (0.30).
+    pub fn backup_dist(mut self, v: f64) -> Self {
+        self.0.backup_dist = v;
+        self
+    }
+    /// Set: back-up speed, m/s (0.05).
+    pub fn backup_speed(mut self, v: f64) -> Self {
+        self.0.backup_speed = v;
+        self
+    }
+    /// Set: longest spin or back-up, s (`time_allowance` 10).
+    pub fn time_allowance(mut self, v: f64) -> Self {
+        self.0.time_allowance = v;
+        self
+    }
+    /// Set: recoveries per edge before giving up (`number_of_retries` 6).
+    pub fn retries(mut self, v: usize) -> Self {
+        self.0.retries = v;
+        self
+    }
+
+    /// Validate: angles, speeds, distances and the time allowance finite and
+    /// > 0, the wait finite and ≥ 0.
+    pub fn check(self) -> Result<Nav2ValidParams, Nav2ParamError> {
+        let p = self.0;
+        let positive = [
+            ("spin_dist", p.spin_dist),
+            ("spin_speed", p.spin_speed),
+            ("backup_dist", p.backup_dist),
+            ("backup_speed", p.backup_speed),
+            ("time_allowance", p.time_allowance),
+        ];
+        let bad = |field, value: f64, rule| Err(Nav2ParamError { field, value, rule });
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return bad(field, value, "> 0");
+            }
+        }
+        if !(p.wait.is_finite() && p.wait >= 0.0) {
+            return bad("wait", p.wait, "≥ 0");
+        }
+        Ok(p)
+    }
+}
+
 /// nav2's recovery behaviours in round robin.
 #[derive(Debug, Clone, Default)]
 pub struct Nav2Recovery {
-    /// Parameters.
-    pub params: Nav2Params,
+    params: Nav2ValidParams,
     /// Next behaviour of the round robin.
     next: usize,
     /// Edge index and recoveries run on it.
@@ -101,12 +204,17 @@ impl Nav2Recovery {
     /// Name in reports.
     pub const NAME: &'static str = "nav2";
 
-    /// A policy with `params`.
-    pub fn new(params: Nav2Params) -> Self {
+    /// A policy with `params` (checked: [`Nav2Params::check`]).
+    pub fn new(params: Nav2ValidParams) -> Self {
         Self {
             params,
             ..Self::default()
         }
+    }
+
+    /// Its parameters.
+    pub fn params(&self) -> &Nav2ValidParams {
+        &self.params
     }
 
     /// Begin behaviour `k` of the round robin: clearing the costmaps is done
@@ -148,7 +256,7 @@ impl Nav2Recovery {
     }
 
     /// Whether `motion` reached its goal (a spin counts the turn since the last call).
-    fn reached<W: Nav2Base>(p: &Nav2Params, motion: &mut Motion, world: &W) -> bool {
+    fn reached<W: Nav2Base>(p: &Nav2ValidParams, motion: &mut Motion, world: &W) -> bool {
         match &mut motion.goal {
             MotionGoal::Spin { last, turned } => {
                 let h = world.heading();

@@ -326,7 +326,7 @@ fn nav2_recovery_runs_its_behaviours_in_round_robin() {
     let anomaly =
         Anomaly::noticed_by_human(world.time(), world.skill(), world.leg_time(), Vec::new());
     let diagnosis = Diagnosis::new("w3-w4", 1.0, Nature::Persistent);
-    let mut policy = Nav2Recovery::new(Nav2Params::default());
+    let mut policy = Nav2Recovery::new(Nav2Params::default().check().unwrap());
     struct Never;
     impl Detector for Never {
         fn observe(&mut self, _obs: Observation<'_>) -> Option<Anomaly> {
@@ -346,4 +346,27 @@ fn nav2_recovery_runs_its_behaviours_in_round_robin() {
     assert_eq!(actions.len(), 6, "six retries per edge: {actions:?}");
     assert!(actions[0].contains("clear costmaps") && actions[1].contains("spin"));
     assert!(actions[2].contains("wait") && actions[3].contains("back up"));
+}
+
+#[test]
+fn nav2_parameters_are_checked_naming_the_bad_field() {
+    use spair::recovery::nav2::{Nav2Params, Nav2ValidParams};
+    let p = Nav2Params::default().check().unwrap();
+    assert_eq!(p, Nav2ValidParams::default());
+    assert_eq!((p.spin_dist(), p.wait(), p.retries()), (1.57, 5.0, 6));
+    let p = Nav2Params::default()
+        .spin_speed(0.5)
+        .retries(2)
+        .check()
+        .unwrap();
+    assert_eq!((p.spin_speed(), p.retries()), (0.5, 2));
+    let e = Nav2Params::default()
+        .backup_speed(-0.1)
+        .check()
+        .unwrap_err();
+    assert_eq!(e.field, "backup_speed");
+    assert!(e.to_string().contains("`backup_speed` = -0.1"), "{e}");
+    let e = Nav2Params::default().wait(f64::NAN).check().unwrap_err();
+    assert_eq!(e.field, "wait");
+    assert!(Nav2Params::default().wait(0.0).check().is_ok());
 }

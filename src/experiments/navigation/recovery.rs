@@ -6,7 +6,7 @@ use super::report::RecoveryPoint;
 use super::runs::RunRecord;
 use super::NavExperimentError;
 use crate::anomaly::{Anomaly, Detector, Observation, Supervisor, World};
-use crate::recovery::nav2::{Nav2Params, Nav2Recovery};
+use crate::recovery::nav2::Nav2Recovery;
 use crate::recovery::nav_gp::{
     place_of, NavDemonstration, NavGpParams, NavGpRecovery, PlaceDiagnoser,
 };
@@ -200,7 +200,7 @@ pub fn nav2_success(test_fail: &[&RunRecord]) -> f64 {
                 );
                 let mut sup: Supervisor<'_, ScitosWorld> =
                     Supervisor::new(Box::new(OperatorOnly), Box::new(PlaceDiagnoser))
-                        .with_policy(Box::new(Nav2Recovery::new(Nav2Params::default())))
+                        .with_policy(Box::new(Nav2Recovery::default()))
                         .max_attempts(1);
                 let outcome = sup.handle(noticed_anomaly(&world), &mut world, &mut op);
                 outcome.resolved && {
