@@ -446,6 +446,183 @@ fn fit_classes(
         .collect()
 }
 
+/// The columns every window shares (those of the first), or the first
+/// window that differs.
+fn common_columns(windows: &[LabelledWindow]) -> Result<Vec<String>, DiagnoserError> {
+    let first = windows
+        .first()
+        .ok_or_else(|| DiagnoserError::Data("no training window".into()))?;
+    let columns = first.series.columns.clone();
+    for w in windows {
+        if w.series.columns != columns {
+            return Err(DiagnoserError::Columns {
+                window: w.name.clone(),
+                expected: columns,
+                found: w.series.columns.clone(),
+            });
+        }
+    }
+    Ok(columns)
+}
+
+/// The class names (sorted) and each window's class index.
+fn class_labels(windows: &[LabelledWindow]) -> Result<(Vec<String>, Vec<usize>), DiagnoserError> {
+    let mut class_names: Vec<String> = windows.iter().map(|w| w.label.clone()).collect();
+    class_names.sort();
+    class_names.dedup();
+    if class_names.iter().any(|c| c.is_empty() || c == "unknown") {
+        return Err(DiagnoserError::Data(
+            "a label is empty or `unknown` (reserved for rejected windows)".into(),
+        ));
+    }
+    let labels: Vec<usize> = windows
+        .iter()
+        .map(|w| class_names.iter().position(|c| *c == w.label).unwrap_or(0))
+        .collect();
+    Ok((class_names, labels))
+}
+
+/// The windows with their first `tare_s` seconds' mean subtracted ([`tare`]).
+fn tare_all(windows: &[LabelledWindow], tare_s: f64) -> Vec<LabelledWindow> {
+    windows
+        .iter()
+        .map(|w| LabelledWindow {
+            series: tare(&w.series, tare_s),
+            ..w.clone()
+        })
+        .collect()
+}
+
+/// The standardiser of the windows (fitted, or the identity when
+/// `options.standardize` is off) and their median sample period, s.
+fn standardizer(
+    windows: &[LabelledWindow],
+    columns: &[String],
+    options: &DiagnoserOptions,
+) -> Result<(Standardizer, f64), DiagnoserError> {
+    let series: Vec<TimeSeries> = windows.iter().map(|w| w.series.clone()).collect();
+    let standardizer = if options.standardize {
+        Standardizer::fit(&series)?
+    } else {
+        Standardizer::identity(columns)
+    };
+    let mut periods: Vec<f64> = series.iter().map(|s| s.sample_period()).collect();
+    periods.sort_by(f64::total_cmp);
+    Ok((standardizer, periods[periods.len() / 2]))
+}
+
+/// The calibration fitted on the `scores` of windows of classes `labels`
+/// (exponent, smoothing) with its log loss and accuracy.
+fn calibration(scores: &[Vec<f64>], labels: &[usize], method: &str, k_cal: usize) -> Calibration {
+    let (lambda, eps) = fit_calibration(scores, labels);
+    let n = scores.len() as f64;
+    let log_loss = scores
+        .iter()
+        .zip(labels)
+        .map(|(s, &t)| -calibrated_probabilities(s, lambda)[t].max(1e-300).ln())
+        .sum::<f64>()
+        / n;
+    let accuracy = scores
+        .iter()
+        .zip(labels)
+        .filter(|(s, &t)| argmax(s) == t)
+        .count() as f64
+        / n;
+    Calibration {
+        method: method.into(),
+        folds: if k_cal >= 2 { k_cal } else { 0 },
+        exponent: lambda,
+        smoothing: eps,
+        log_loss,
+        accuracy,
+    }
+}
+
+/// The training set of [`HmmDiagnoser::train`], prepared.
+struct Training<'a> {
+    windows: &'a [LabelledWindow],
+    designs: &'a [Design],
+    labels: &'a [usize],
+    class_names: &'a [String],
+    params: &'a HdpVarHmmParams,
+}
+
+impl Training<'_> {
+    /// Per-sample scores of every window under every class: out of fold
+    /// (`k_cal` stratified folds, refitted) when `k_cal ≥ 2`, else in sample
+    /// under the `finals`; with the method's name.
+    fn calibration_scores(
+        &self,
+        finals: &[HdpVarHmm],
+        k_cal: usize,
+    ) -> Result<(Vec<Vec<f64>>, &'static str), DiagnoserError> {
+        let n_classes = self.class_names.len();
+        let mut scores = vec![vec![0.0; n_classes]; self.windows.len()];
+        if k_cal < 2 {
+            for (i, d) in self.designs.iter().enumerate() {
+                for c in 0..n_classes {
+                    scores[i][c] = per_sample(&finals[c], d, &self.windows[i].name)?;
+                }
+            }
+            return Ok((scores, "in-sample"));
+        }
+        let folds = stratified_folds(self.labels, self.class_names, k_cal, self.params.seed)?;
+        let per_fold: Vec<Vec<HdpVarHmm>> = (0..k_cal)
+            .into_par_iter()
+            .map(|f| {
+                fit_classes(
+                    self.designs,
+                    self.labels,
+                    n_classes,
+                    &|i| folds[i] != f,
+                    self.params,
+                    f + 1,
+                    self.class_names,
+                )
+            })
+            .collect::<Result<_, _>>()?;
+        for (i, d) in self.designs.iter().enumerate() {
+            for c in 0..n_classes {
+                scores[i][c] = per_sample(&per_fold[folds[i]][c], d, &self.windows[i].name)?;
+            }
+        }
+        Ok((scores, "out-of-fold"))
+    }
+}
+
+/// Class `c`'s model with the spread of its own windows' calibration scores
+/// and its unknown threshold (module docs).
+fn class_model(
+    label: &str,
+    hmm: HdpVarHmm,
+    c: usize,
+    labels: &[usize],
+    scores: &[Vec<f64>],
+    options: &DiagnoserOptions,
+) -> ClassModel {
+    let own: Vec<f64> = (0..scores.len())
+        .filter(|&i| labels[i] == c)
+        .map(|i| scores[i][c])
+        .collect();
+    let n = own.len() as f64;
+    let mean = own.iter().sum::<f64>() / n;
+    let sd = if own.len() > 1 {
+        (own.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    let min = own.iter().copied().fold(f64::INFINITY, f64::min);
+    ClassModel {
+        label: label.to_string(),
+        hmm,
+        windows: own.len(),
+        score_min: min,
+        score_mean: mean,
+        score_sd: sd,
+        unknown_threshold: min - options.unknown_margin * sd.max(options.unknown_sd_floor),
+    }
+}
+
 impl HmmDiagnoser {
     /// Train on labelled windows: one sticky HDP-VAR-HMM per label, then the
     /// calibration and unknown thresholds of the module docs.
@@ -456,53 +633,16 @@ impl HmmDiagnoser {
         options: &DiagnoserOptions,
     ) -> Result<Self, DiagnoserError> {
         options.check()?;
-        let tared: Vec<LabelledWindow> = windows
-            .iter()
-            .map(|w| LabelledWindow {
-                series: tare(&w.series, options.tare_s),
-                ..w.clone()
-            })
-            .collect();
+        let tared = tare_all(windows, options.tare_s);
         let windows = tared.as_slice();
         let params = params.clone().check().map_err(|e| DiagnoserError::Hmm {
             context: "HMM parameters".into(),
             source: HmmError::Param(e),
         })?;
-        let first = windows
-            .first()
-            .ok_or_else(|| DiagnoserError::Data("no training window".into()))?;
-        let columns = first.series.columns.clone();
-        for w in windows {
-            if w.series.columns != columns {
-                return Err(DiagnoserError::Columns {
-                    window: w.name.clone(),
-                    expected: columns,
-                    found: w.series.columns.clone(),
-                });
-            }
-        }
-        let mut class_names: Vec<String> = windows.iter().map(|w| w.label.clone()).collect();
-        class_names.sort();
-        class_names.dedup();
-        if class_names.iter().any(|c| c.is_empty() || c == "unknown") {
-            return Err(DiagnoserError::Data(
-                "a label is empty or `unknown` (reserved for rejected windows)".into(),
-            ));
-        }
-        let labels: Vec<usize> = windows
-            .iter()
-            .map(|w| class_names.iter().position(|c| *c == w.label).unwrap_or(0))
-            .collect();
+        let columns = common_columns(windows)?;
+        let (class_names, labels) = class_labels(windows)?;
         let n_classes = class_names.len();
-        let series: Vec<TimeSeries> = windows.iter().map(|w| w.series.clone()).collect();
-        let standardizer = if options.standardize {
-            Standardizer::fit(&series)?
-        } else {
-            Standardizer::identity(&columns)
-        };
-        let mut periods: Vec<f64> = series.iter().map(|s| s.sample_period()).collect();
-        periods.sort_by(f64::total_cmp);
-        let sample_period_s = periods[periods.len() / 2];
+        let (standardizer, sample_period_s) = standardizer(windows, &columns, options)?;
         let designs: Vec<Design> = windows
             .iter()
             .map(|w| {
@@ -532,79 +672,19 @@ impl HmmDiagnoser {
             .min()
             .unwrap_or(0);
         let k_cal = options.calibration_folds.min(min_count);
-        let mut scores = vec![vec![0.0; n_classes]; windows.len()];
-        let method;
-        if k_cal >= 2 {
-            method = "out-of-fold";
-            let folds = stratified_folds(&labels, &class_names, k_cal, params.seed)?;
-            let per_fold: Vec<Vec<HdpVarHmm>> = (0..k_cal)
-                .into_par_iter()
-                .map(|f| {
-                    fit_classes(
-                        &designs,
-                        &labels,
-                        n_classes,
-                        &|i| folds[i] != f,
-                        &params,
-                        f + 1,
-                        &class_names,
-                    )
-                })
-                .collect::<Result<_, _>>()?;
-            for (i, d) in designs.iter().enumerate() {
-                for c in 0..n_classes {
-                    scores[i][c] = per_sample(&per_fold[folds[i]][c], d, &windows[i].name)?;
-                }
-            }
-        } else {
-            method = "in-sample";
-            for (i, d) in designs.iter().enumerate() {
-                for c in 0..n_classes {
-                    scores[i][c] = per_sample(&finals[c], d, &windows[i].name)?;
-                }
-            }
-        }
-        let (lambda, eps) = fit_calibration(&scores, &labels);
-        let log_loss = scores
-            .iter()
-            .zip(&labels)
-            .map(|(s, &t)| -calibrated_probabilities(s, lambda)[t].max(1e-300).ln())
-            .sum::<f64>()
-            / windows.len() as f64;
-        let cal_acc = scores
-            .iter()
-            .zip(&labels)
-            .filter(|(s, &t)| argmax(s) == t)
-            .count() as f64
-            / windows.len() as f64;
-
+        let training = Training {
+            windows,
+            designs: &designs,
+            labels: &labels,
+            class_names: &class_names,
+            params: &params,
+        };
+        let (scores, method) = training.calibration_scores(&finals, k_cal)?;
+        let calibration = calibration(&scores, &labels, method, k_cal);
         let classes = finals
             .into_iter()
             .enumerate()
-            .map(|(c, hmm)| {
-                let own: Vec<f64> = (0..windows.len())
-                    .filter(|&i| labels[i] == c)
-                    .map(|i| scores[i][c])
-                    .collect();
-                let n = own.len() as f64;
-                let mean = own.iter().sum::<f64>() / n;
-                let sd = if own.len() > 1 {
-                    (own.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-                } else {
-                    0.0
-                };
-                let min = own.iter().copied().fold(f64::INFINITY, f64::min);
-                ClassModel {
-                    label: class_names[c].clone(),
-                    hmm,
-                    windows: own.len(),
-                    score_min: min,
-                    score_mean: mean,
-                    score_sd: sd,
-                    unknown_threshold: min
-                        - options.unknown_margin * sd.max(options.unknown_sd_floor),
-                }
-            })
+            .map(|(c, hmm)| class_model(&class_names[c], hmm, c, &labels, &scores, options))
             .collect();
         Ok(Self {
             columns,
@@ -613,14 +693,7 @@ impl HmmDiagnoser {
             standardizer,
             downsample: options.downsample,
             classes,
-            calibration: Calibration {
-                method: method.into(),
-                folds: if k_cal >= 2 { k_cal } else { 0 },
-                exponent: lambda,
-                smoothing: eps,
-                log_loss,
-                accuracy: cal_acc,
-            },
+            calibration,
             options: options.clone(),
             params,
             training: windows
