@@ -14,33 +14,38 @@ use spair::plot::{
 use spair::sim::baxter::AnomalyRates;
 use std::path::{Path, PathBuf};
 
+/// The library's defaults, which the flags below show and fall back to.
+fn defaults() -> KittingRunParams {
+    KittingRunParams::new(PathBuf::from("robots/baxter.urdf"), 0)
+}
+
 /// Arguments of `spair kitting run`.
 #[derive(Debug, Args)]
 pub struct KittingRunArgs {
     /// Evaluation trials with injected anomalies (six objects each).
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = defaults().trials)]
     pub trials: usize,
     /// Evaluation trials without anomalies (false alarms).
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = defaults().nominal_trials)]
     pub nominal_trials: usize,
     /// Anomaly rates per object in the evaluation trials, `TYPE:RATE,...`
     /// (default: each accidental type 0.12, wall_collision 0.05).
     #[arg(long)]
     pub anomalies: Option<String>,
     /// Scripted demonstrations.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = defaults().demos)]
     pub demos: usize,
     /// Anomaly-free DMP runs the monitor is trained on.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = defaults().nominal_runs)]
     pub nominal_runs: usize,
     /// Anomaly runs per type the diagnoser is trained on.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = defaults().anomaly_runs)]
     pub anomaly_runs: usize,
     /// Diagnose from the alarm window's signals only (without the skill of the alarm).
     #[arg(long)]
     pub diagnose_signals_only: bool,
     /// Monitor threshold width c in μ − cσ.
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = defaults().monitor.c)]
     pub c: f64,
     /// Seed.
     #[arg(long, default_value_t = 0)]

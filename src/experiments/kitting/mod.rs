@@ -144,7 +144,9 @@ impl KittingRunParams {
                 ..RunParams::new(urdf, seed)
             },
             demos: 3,
-            nominal_runs: 4,
+            // The IMP book trained on 30 nominal runs; 12 (72 executions per
+            // skill) was chosen over 4 on seeds 0–1 (docs/results-kitting.md).
+            nominal_runs: 12,
             anomaly_runs: 2,
             trials: 6,
             nominal_trials: 2,
