@@ -28,14 +28,14 @@ fn per_sample(c: &mut Criterion) {
         .collect();
     let stream = switching_var(99, 10_000, 6, 3, 40, 120);
     for &l in &[5usize, 10, 20] {
-        let params = MonitorParams {
-            hmm: MonitorParams::default()
-                .hmm
+        let params = MonitorParams::default().hmm(
+            spair::hmm::HdpVarHmmParams::monitoring()
                 .truncation(l)
                 .iterations(10)
-                .burn_in(2),
-            ..Default::default()
-        };
+                .burn_in(2)
+                .check()
+                .expect("valid parameters"),
+        );
         let model = train(&runs, &params).expect("train");
         let mut runner = MonitorRunner::new(&model).expect("runner");
         let mut t = 0usize;

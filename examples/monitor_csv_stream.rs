@@ -106,11 +106,7 @@ fn train_monitor() -> Result<MonitorModel, Box<dyn Error>> {
         .iter()
         .map(|p| read_run(&crate_path(p)))
         .collect::<Result<Vec<_>, _>>()?;
-    let params = MonitorParams {
-        persistence: PERSISTENCE,
-        c: C,
-        ..MonitorParams::default()
-    };
+    let params = MonitorParams::default().persistence(PERSISTENCE).c(C);
     let model = train(&runs, &params)?;
     for s in &model.skills {
         eprintln!(

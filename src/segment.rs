@@ -14,7 +14,7 @@
 use crate::hmm::metrics::{
     boundary_score, boundary_times, many_to_one_accuracy, matched_accuracy, nmi, BoundaryScore,
 };
-use crate::hmm::{fit, Design, FitResult, HdpVarHmmParams, HmmError, SegmentationModel};
+use crate::hmm::{fit_valid, Design, FitResult, HdpVarHmmParams, HmmError, SegmentationModel};
 use crate::signal::{Recording, Standardizer, TimeSeries};
 use serde::{Deserialize, Serialize};
 
@@ -85,6 +85,7 @@ pub fn segment<F: Fn() + Sync>(
     opts: &SegmentOptions,
     on_iteration: F,
 ) -> Result<Segmentation, HmmError> {
+    let params = &params.checked().map_err(HmmError::Param)?;
     let series: Vec<TimeSeries> = recordings.iter().map(|r| r.series.clone()).collect();
     let standardizer = if opts.standardize {
         Standardizer::fit(&series)?
@@ -103,19 +104,19 @@ pub fn segment<F: Fn() + Sync>(
             .apply(s)
             .map_err(|e| HmmError::Data(format!("{}: {e}", r.path.display())))?;
         let ds = block_average(&st, k);
-        let design = Design::new(&ds, params.ar_order, params.affine)
+        let design = Design::new(&ds, params.ar_order(), params.affine())
             .map_err(|e| HmmError::Data(format!("{}: {e}", r.path.display())))?;
         designs.push(design);
     }
     let period = recordings[0].series.sample_period() * k as f64;
-    let mut params = params.clone();
+    let mut builder = HdpVarHmmParams::from(params.clone());
     if opts.min_duration_s > 0.0 && period > 0.0 {
-        params.min_dwell = ((opts.min_duration_s / period).round() as usize).max(1);
+        builder = builder.min_dwell(((opts.min_duration_s / period).round() as usize).max(1));
     }
-    let params = &params;
-    let result = fit(&designs, params, on_iteration)?;
+    let params = &builder.check().map_err(HmmError::Param)?;
+    let result = fit_valid(&designs, params, on_iteration)?;
     // Relabel in order of first appearance.
-    let mut order: Vec<Option<usize>> = vec![None; params.truncation];
+    let mut order: Vec<Option<usize>> = vec![None; params.truncation()];
     let mut next = 0;
     let mut labelled = Vec::new();
     for (r, z) in recordings.iter().zip(&result.states) {
@@ -124,7 +125,7 @@ pub fn segment<F: Fn() + Sync>(
         for row in 0..n_rows {
             let block = row / k;
             // Blocks before the AR order take the state of the first modelled block.
-            let idx = block.saturating_sub(params.ar_order).min(z.len() - 1);
+            let idx = block.saturating_sub(params.ar_order()).min(z.len() - 1);
             let raw = z[idx];
             let lab = *order[raw].get_or_insert_with(|| {
                 next += 1;

@@ -164,7 +164,8 @@ pub fn run(args: DiagnoseArgs) -> anyhow::Result<std::process::ExitCode> {
 }
 
 fn params_and_options(a: &FitArgs) -> anyhow::Result<(HdpVarHmmParams, DiagnoserOptions)> {
-    let params = a.hmm.params().check()?;
+    let params = a.hmm.params();
+    params.checked()?;
     let options = DiagnoserOptions {
         standardize: !a.no_standardize,
         downsample: a.downsample,

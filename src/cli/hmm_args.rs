@@ -6,30 +6,30 @@
 //! between presets.
 
 use clap::Args;
-use spair::hmm::HdpVarHmmParams;
+use spair::hmm::{HdpVarHmmParams, HdpVarHmmValidParams};
 
 macro_rules! hmm_args {
-    ($(#[$doc:meta])* $name:ident, $preset:path) => {
+    ($(#[$doc:meta])* $name:ident, $preset:path, $valid:path) => {
         $(#[$doc])*
         #[derive(Debug, Clone, Args)]
         pub struct $name {
             /// Weak-limit truncation L.
-            #[arg(long, default_value_t = $preset().truncation)]
+            #[arg(long, default_value_t = $valid().truncation())]
             pub truncation: usize,
             /// VAR order r.
-            #[arg(long, default_value_t = $preset().ar_order)]
+            #[arg(long, default_value_t = $valid().ar_order())]
             pub ar_order: usize,
             /// Gibbs iterations per chain.
-            #[arg(long, default_value_t = $preset().iterations)]
+            #[arg(long, default_value_t = $valid().iterations())]
             pub iterations: usize,
             /// Burn-in iterations.
-            #[arg(long, default_value_t = $preset().burn_in)]
+            #[arg(long, default_value_t = $valid().burn_in())]
             pub burn_in: usize,
             /// Independent chains per model (run in parallel).
-            #[arg(long, default_value_t = $preset().chains)]
+            #[arg(long, default_value_t = $valid().chains())]
             pub chains: usize,
             /// Random seed (the sampler's, and every other draw of the command).
-            #[arg(long, default_value_t = $preset().seed)]
+            #[arg(long, default_value_t = $valid().seed())]
             pub seed: u64,
         }
 
@@ -51,11 +51,13 @@ macro_rules! hmm_args {
 hmm_args!(
     /// Model and sampler options, defaults [`HdpVarHmmParams::segmentation`].
     SegmentationHmmArgs,
-    HdpVarHmmParams::segmentation
+    HdpVarHmmParams::segmentation,
+    HdpVarHmmValidParams::segmentation
 );
 
 hmm_args!(
     /// Model and sampler options, defaults [`HdpVarHmmParams::diagnosis`].
     DiagnosisHmmArgs,
-    HdpVarHmmParams::diagnosis
+    HdpVarHmmParams::diagnosis,
+    HdpVarHmmValidParams::diagnosis
 );

@@ -7,6 +7,7 @@ use spair::experiments::kitting::evaluate::TrialRecord;
 use spair::experiments::kitting::report::{write_trial_csvs, KittingReport};
 use spair::experiments::kitting::summary::{Summary, TypeSummary};
 use spair::experiments::kitting::{run_pipeline, KittingRunParams, PipelineOutput};
+use spair::introspect::MonitorValidParams;
 use spair::model_file::write_atomic;
 use spair::plot::{
     plot_alarms, plot_trajectories, AlarmPanel, Marker, SeriesKind, TrajectorySeries,
@@ -45,7 +46,7 @@ pub struct KittingRunArgs {
     #[arg(long)]
     pub diagnose_signals_only: bool,
     /// Monitor threshold width c in μ − cσ.
-    #[arg(long, default_value_t = defaults().monitor.c)]
+    #[arg(long, default_value_t = MonitorValidParams::default().c())]
     pub c: f64,
     /// Seed.
     #[arg(long, default_value_t = 0)]
@@ -70,7 +71,7 @@ pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
     p.nominal_runs = a.nominal_runs;
     p.anomaly_runs = a.anomaly_runs;
     p.diagnose_with_skill = !a.diagnose_signals_only;
-    p.monitor.c = a.c;
+    p.monitor = p.monitor.clone().c(a.c);
     if let Some(s) = &a.anomalies {
         p.anomalies = AnomalyRates::parse(s)?;
     }

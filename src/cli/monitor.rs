@@ -3,9 +3,12 @@
 use super::monitor_eval::{eval, plot, print_cv, selection_header, selection_line};
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
+use spair::hmm::HdpVarHmmParams;
 use spair::introspect::select;
 use spair::introspect::stream::{monitor_stream, serve, ServeOptions, Sinks, StreamOptions};
-use spair::introspect::{train, Band, Detection, MonitorModel, MonitorParams, Run, ThresholdKind};
+use spair::introspect::{
+    train, Band, Detection, MonitorModel, MonitorParams, MonitorValidParams, Run, ThresholdKind,
+};
 use spair::model_file;
 use spair::signal::load::{bag_to_csv, is_bag};
 use spair::signal::CsvSpec;
@@ -84,10 +87,10 @@ pub enum MonitorCommand {
         #[command(flatten)]
         data: DataArgs,
         /// Threshold width c.
-        #[arg(long, default_value_t = MonitorParams::default().c)]
+        #[arg(long, default_value_t = MonitorValidParams::default().c())]
         c: f64,
         /// Folds for threshold calibration.
-        #[arg(long, default_value_t = MonitorParams::default().folds)]
+        #[arg(long, default_value_t = MonitorValidParams::default().folds())]
         folds: usize,
         /// Run-level cross-validation: report false alarms on held-out nominal runs
         /// (and detections on `--anomalous` runs) with k monitors trained without them.
@@ -107,7 +110,7 @@ pub enum MonitorCommand {
         #[arg(long, default_value_t = 0.0)]
         persistence: f64,
         /// Window (modelled steps) of the latent-state score.
-        #[arg(long, default_value_t = MonitorParams::default().latent_window)]
+        #[arg(long, default_value_t = MonitorValidParams::default().latent_window())]
         latent_window: usize,
         /// With --cv: also score, with the same fold models, every rule of
         /// {cumulative, latent} × {gaussian, student} × {0, --compare-persistence}.
@@ -131,19 +134,19 @@ pub enum MonitorCommand {
         #[arg(long)]
         grid_columns: Option<String>,
         /// Truncation L per skill.
-        #[arg(long, default_value_t = MonitorParams::default().hmm.truncation)]
+        #[arg(long, default_value_t = MonitorValidParams::default().hmm().truncation())]
         truncation: usize,
         /// VAR order.
-        #[arg(long, default_value_t = MonitorParams::default().hmm.ar_order)]
+        #[arg(long, default_value_t = MonitorValidParams::default().hmm().ar_order())]
         ar_order: usize,
         /// Block-average this many samples.
         #[arg(long, default_value_t = 1)]
         downsample: usize,
         /// Gibbs iterations per fit.
-        #[arg(long, default_value_t = MonitorParams::default().hmm.iterations)]
+        #[arg(long, default_value_t = MonitorValidParams::default().hmm().iterations())]
         iterations: usize,
         /// Seed.
-        #[arg(long, default_value_t = MonitorParams::default().hmm.seed)]
+        #[arg(long, default_value_t = MonitorValidParams::default().hmm().seed())]
         seed: u64,
         /// Output model file.
         #[arg(long)]
@@ -310,25 +313,23 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             if data.columns.is_empty() {
                 bail!("--columns is required for training");
             }
-            let hmm = MonitorParams::default()
-                .hmm
+            let hmm = HdpVarHmmParams::monitoring()
                 .truncation(truncation)
                 .ar_order(ar_order)
                 .iterations(iterations)
                 .burn_in(iterations / 3)
-                .seed(seed);
-            let mut params = MonitorParams {
-                hmm,
-                c,
-                folds,
-                downsample,
-                threshold,
-                band,
-                persistence,
-                latent_window,
-                ..Default::default()
-            };
-            params.check()?;
+                .seed(seed)
+                .check()?;
+            let mut params = MonitorParams::default()
+                .hmm(hmm)
+                .c(c)
+                .folds(folds)
+                .downsample(downsample)
+                .threshold(threshold)
+                .band(band)
+                .persistence(persistence)
+                .latent_window(latent_window);
+            params.checked()?;
             if compare && cv.is_none() {
                 bail!("--compare scores rules in the cross-validation: add --cv k");
             }
@@ -367,7 +368,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                 println!(
                     "model selection: {} settings, {k}-fold run-level CV, {} (c = {c})",
                     g.len(),
-                    params.detection()
+                    params.checked()?.detection()
                 );
                 println!("{}", selection_header());
                 let report = select::select(&runs, &anom, &params, &g, k, |row| {
@@ -375,8 +376,11 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                 })?;
                 let best = &report.rows[report.best];
                 println!("best: {}", selection_line(best, true));
-                params.hmm.truncation = best.setting.truncation;
-                params.hmm.ar_order = best.setting.ar_order;
+                let hmm = HdpVarHmmParams::from(params.checked()?.hmm())
+                    .truncation(best.setting.truncation)
+                    .ar_order(best.setting.ar_order)
+                    .check()?;
+                params = params.hmm(hmm);
                 columns = best.setting.columns.clone();
                 selection = Some(report);
             }
@@ -389,7 +393,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             let (runs, anom) = (sub(&runs)?, sub(&anom)?);
             let mut cv_results = None;
             if let Some(k) = cv.filter(|_| !do_select) {
-                let mut rules = vec![params.detection()];
+                let mut rules = vec![params.checked()?.detection()];
                 if compare {
                     for t in [ThresholdKind::Cumulative, ThresholdKind::Latent] {
                         for b in [Band::Gaussian, Band::Student] {
@@ -419,10 +423,10 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
                 "trained {} skill monitor(s) on {} runs (L = {}, r = {}, columns {}, {}); unmonitored: {:?}; wrote {}",
                 model.skills.len(),
                 runs.len(),
-                params.hmm.truncation,
-                params.hmm.ar_order,
+                model.params.hmm().truncation(),
+                model.params.hmm().ar_order(),
                 columns.join(","),
-                params.detection(),
+                model.params.detection(),
                 model.unmonitored,
                 out.display()
             );

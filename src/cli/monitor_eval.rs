@@ -128,7 +128,7 @@ pub(super) fn plot(
             for r in runs {
                 for (skill, a, b) in r.executions() {
                     if skill != sm.skill
-                        || b - a < (m.params.hmm.ar_order + 2) * m.params.downsample
+                        || b - a < (m.params.hmm().ar_order() + 2) * m.params.downsample()
                     {
                         continue;
                     }
@@ -162,10 +162,10 @@ pub(super) fn plot(
             .unwrap_or(0.01);
         panels.push(spair::plot::MonitorPanel {
             skill: sm.skill.clone(),
-            dt: period * m.params.downsample as f64,
+            dt: period * m.params.downsample() as f64,
             mean: (0..steps).map(|t| sm.curve.at(t).0).collect(),
             threshold: (0..steps)
-                .map(|t| sm.curve.threshold_band(t, m.params.c, m.params.band))
+                .map(|t| sm.curve.threshold_band(t, m.params.c(), m.params.band()))
                 .collect(),
             nominal: nc,
             anomalous: ac,

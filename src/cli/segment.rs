@@ -5,7 +5,7 @@ use anyhow::{bail, Context};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
-use spair::hmm::HdpVarHmmParams;
+use spair::hmm::HdpVarHmmValidParams;
 use spair::model_file;
 use spair::plot::{plot_segmentation, SegmentationPanel};
 use spair::segment::{score_against_truth, segment, KeyBoundary, SegmentOptions, TruthScores};
@@ -41,11 +41,11 @@ pub struct SegmentArgs {
     #[arg(long, default_value_t = 0.0)]
     pub min_duration: f64,
     /// Initial κ (self-transition mass).
-    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().kappa_init)]
+    #[arg(long, default_value_t = HdpVarHmmValidParams::segmentation().kappa_init())]
     pub kappa: f64,
     /// Column precision of the matrix-normal prior on A: K = k_scale · I
     /// (larger = dynamics shrunk harder toward M = 0).
-    #[arg(long, default_value_t = HdpVarHmmParams::segmentation().k_scale)]
+    #[arg(long, default_value_t = HdpVarHmmValidParams::segmentation().k_scale())]
     pub k_scale: f64,
     /// No affine term in the VAR dynamics.
     #[arg(long)]
@@ -124,7 +124,7 @@ pub fn run(args: SegmentArgs) -> anyhow::Result<std::process::ExitCode> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
 
-    let total = (params.iterations * params.chains) as u64;
+    let total = (params.iterations() * params.chains()) as u64;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -135,9 +135,13 @@ pub fn run(args: SegmentArgs) -> anyhow::Result<std::process::ExitCode> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let start = Instant::now();
-    let seg = segment(&recordings, &args.time_column, &params, &opts, || {
-        bar.inc(1)
-    })?;
+    let seg = segment(
+        &recordings,
+        &args.time_column,
+        &params.clone().into(),
+        &opts,
+        || bar.inc(1),
+    )?;
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
 
@@ -190,8 +194,8 @@ pub fn run(args: SegmentArgs) -> anyhow::Result<std::process::ExitCode> {
         "seed": args.hmm.seed,
         "params": seg.model.hmm.params,
         "options": opts,
-        "iterations": params.iterations,
-        "chains": params.chains,
+        "iterations": params.iterations(),
+        "chains": params.chains(),
         "wall_seconds": wall,
         "states_used": seg.states_used,
         "best_chain": seg.fit.best_chain,

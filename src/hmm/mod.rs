@@ -31,8 +31,8 @@ pub mod synthetic;
 
 pub use design::Design;
 pub use model::{HdpVarHmm, SegmentationModel};
-pub use params::{HdpVarHmmParams, ParamError};
-pub use sampler::{fit, FitResult};
+pub use params::{HdpVarHmmParams, HdpVarHmmValidParams, ParamError};
+pub use sampler::{fit, fit_valid, FitResult};
 
 /// Errors of the HMM module.
 #[derive(Debug, thiserror::Error)]

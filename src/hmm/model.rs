@@ -6,7 +6,7 @@ use super::dwell::{backward_dwell, viterbi_dwell};
 use super::hdp::HdpState;
 use super::messages::{backward, emission_logliks, viterbi, Emission, Transitions};
 use super::mniw::{cholesky_jittered, MniwPrior};
-use super::params::HdpVarHmmParams;
+use super::params::HdpVarHmmValidParams;
 use super::HmmError;
 use crate::model_file::ModelFormat;
 use crate::signal::Standardizer;
@@ -35,7 +35,7 @@ pub struct HdpVarHmm {
     /// The MNIW prior the model was fitted with.
     pub prior: MniwPrior,
     /// The hyper-parameters it was fitted with.
-    pub params: HdpVarHmmParams,
+    pub params: HdpVarHmmValidParams,
 }
 
 impl HdpVarHmm {
@@ -105,7 +105,7 @@ impl HdpVarHmm {
         let em = self.emissions()?;
         let (mut ll, mut msg) = (Vec::new(), Vec::new());
         emission_logliks(design, &em, &mut ll);
-        let d = self.params.min_dwell;
+        let d = self.params.min_dwell();
         Ok(if d > 1 {
             backward_dwell(&self.transitions(), &ll, design.n, d, &mut msg)
         } else {
@@ -118,7 +118,7 @@ impl HdpVarHmm {
         let em = self.emissions()?;
         let mut ll = Vec::new();
         emission_logliks(design, &em, &mut ll);
-        let d = self.params.min_dwell;
+        let d = self.params.min_dwell();
         Ok(if d > 1 {
             viterbi_dwell(&self.transitions(), &ll, design.n, d).0
         } else {

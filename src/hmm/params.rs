@@ -1,5 +1,8 @@
 //! Checked hyper-parameters of the sticky HDP-VAR-HMM and its Gibbs sampler,
-//! builder style (as linfa's `ParamGuard`): set what you need, then [`HdpVarHmmParams::check`].
+//! as linfa's `ParamGuard`: [`HdpVarHmmParams`] is the builder (presets and
+//! setters), [`HdpVarHmmParams::check`] returns the validated
+//! [`HdpVarHmmValidParams`] (private fields, read through getters), and only
+//! validated parameters reach the sampler.
 //!
 //! Defaults follow the IMP work (Wu, Rojas et al.) and Fox et al. 2011, except the
 //! truncation: for segmentation we default to L = 10, the value the IMP papers use
@@ -20,46 +23,125 @@ pub struct ParamError {
     pub reason: String,
 }
 
-/// Hyper-parameters of the model and the sampler.
+/// The values (the fields of both the builder and the validated type).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct HdpVarHmmParams {
+struct Values {
     /// Weak-limit truncation L (number of states available).
-    pub truncation: usize,
+    truncation: usize,
     /// VAR order r.
-    pub ar_order: usize,
+    ar_order: usize,
     /// Append a constant regressor (affine term b in `y_t = A ȳ_t + b + e_t`).
-    pub affine: bool,
+    affine: bool,
     /// Minimum number of (modelled) samples per visit to a state, D ≥ 1
     /// (see [`super::dwell`]); 1 = the plain sticky HDP-VAR-HMM.
-    pub min_dwell: usize,
+    min_dwell: usize,
     /// Gibbs iterations per chain.
-    pub iterations: usize,
+    iterations: usize,
     /// Iterations discarded before the best sample is looked for.
-    pub burn_in: usize,
+    burn_in: usize,
     /// Independent chains (run in parallel); the best by log joint is kept.
-    pub chains: usize,
+    chains: usize,
     /// Master seed; chain c uses a seed derived from (seed, c).
-    pub seed: u64,
+    seed: u64,
     /// IW degrees of freedom offset: ν = d + `nu_offset` (IMP default 2).
-    pub nu_offset: f64,
+    nu_offset: f64,
     /// s_F: E[Σ] = s_F · empirical covariance of the targets.
-    pub s_f: f64,
+    s_f: f64,
     /// K = `k_scale` · I (column precision of the MN prior on A).
-    pub k_scale: f64,
+    k_scale: f64,
     /// Gamma(a, b) prior (shape, rate) on α + κ.
-    pub alpha_kappa_prior: GammaPrior,
+    alpha_kappa_prior: GammaPrior,
     /// Gamma(a, b) prior (shape, rate) on γ.
-    pub gamma_prior: GammaPrior,
+    gamma_prior: GammaPrior,
     /// Beta(c, d) prior on ρ = κ / (α + κ).
-    pub rho_prior: BetaPrior,
+    rho_prior: BetaPrior,
     /// Initial κ.
-    pub kappa_init: f64,
+    kappa_init: f64,
     /// Initial α.
-    pub alpha_init: f64,
+    alpha_init: f64,
     /// Initial γ.
-    pub gamma_init: f64,
+    gamma_init: f64,
     /// Resample α, κ, γ (otherwise they stay at their initial values).
-    pub resample_concentrations: bool,
+    resample_concentrations: bool,
+}
+
+/// Validated hyper-parameters of the model and the sampler (from
+/// [`HdpVarHmmParams::check`]; deserialising one checks it too).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "HdpVarHmmParams", into = "HdpVarHmmParams")]
+pub struct HdpVarHmmValidParams(Values);
+
+impl From<HdpVarHmmValidParams> for HdpVarHmmParams {
+    /// Back to a builder, to change a value and check again.
+    fn from(p: HdpVarHmmValidParams) -> Self {
+        Self(p.0)
+    }
+}
+
+impl TryFrom<HdpVarHmmParams> for HdpVarHmmValidParams {
+    type Error = ParamError;
+    fn try_from(p: HdpVarHmmParams) -> Result<Self, ParamError> {
+        p.check()
+    }
+}
+
+/// Hyper-parameters of the model and the sampler, unchecked: presets and
+/// setters, then [`HdpVarHmmParams::check`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct HdpVarHmmParams(Values);
+
+macro_rules! getter {
+    ($name:ident, $ty:ty) => {
+        #[doc = concat!("The value of `", stringify!($name), "` (see the field's documentation).")]
+        pub fn $name(&self) -> $ty {
+            self.0.$name.clone()
+        }
+    };
+}
+
+impl HdpVarHmmValidParams {
+    /// The segmentation preset ([`HdpVarHmmParams::segmentation`]), valid by
+    /// construction: the presets are constants that pass the check (tested).
+    pub fn segmentation() -> Self {
+        Self(HdpVarHmmParams::segmentation().0)
+    }
+
+    /// The diagnosis preset ([`HdpVarHmmParams::diagnosis`]), valid by construction.
+    pub fn diagnosis() -> Self {
+        Self(HdpVarHmmParams::diagnosis().0)
+    }
+
+    /// The monitoring preset ([`HdpVarHmmParams::monitoring`]), valid by construction.
+    pub fn monitoring() -> Self {
+        Self(HdpVarHmmParams::monitoring().0)
+    }
+
+    /// The same parameters with another master seed (any seed is valid).
+    pub fn with_seed(&self, seed: u64) -> Self {
+        let mut v = self.0.clone();
+        v.seed = seed;
+        Self(v)
+    }
+
+    getter!(truncation, usize);
+    getter!(ar_order, usize);
+    getter!(affine, bool);
+    getter!(min_dwell, usize);
+    getter!(iterations, usize);
+    getter!(burn_in, usize);
+    getter!(chains, usize);
+    getter!(seed, u64);
+    getter!(nu_offset, f64);
+    getter!(s_f, f64);
+    getter!(k_scale, f64);
+    getter!(alpha_kappa_prior, GammaPrior);
+    getter!(gamma_prior, GammaPrior);
+    getter!(rho_prior, BetaPrior);
+    getter!(kappa_init, f64);
+    getter!(alpha_init, f64);
+    getter!(gamma_init, f64);
+    getter!(resample_concentrations, bool);
 }
 
 impl HdpVarHmmParams {
@@ -72,29 +154,23 @@ impl HdpVarHmmParams {
     /// For one class model of a diagnoser (`spair diagnose`): L = 10 as in the
     /// IMP papers, 100 iterations, 30 burn-in, 2 chains.
     pub fn diagnosis() -> Self {
-        Self {
-            iterations: 100,
-            burn_in: 30,
-            ..Self::default()
-        }
+        Self::default().iterations(100).burn_in(30)
     }
 
     /// For one skill's monitoring model (`spair monitor`, IMP: L = 5): 100
     /// iterations, 30 burn-in, 1 chain.
     pub fn monitoring() -> Self {
-        Self {
-            truncation: 5,
-            iterations: 100,
-            burn_in: 30,
-            chains: 1,
-            ..Self::default()
-        }
+        Self::default()
+            .truncation(5)
+            .iterations(100)
+            .burn_in(30)
+            .chains(1)
     }
 }
 
 impl Default for HdpVarHmmParams {
     fn default() -> Self {
-        Self {
+        Self(Values {
             truncation: 10,
             ar_order: 1,
             affine: true,
@@ -119,7 +195,7 @@ impl Default for HdpVarHmmParams {
             alpha_init: 1.0,
             gamma_init: 1.0,
             resample_concentrations: true,
-        }
+        })
     }
 }
 
@@ -127,7 +203,7 @@ macro_rules! setter {
     ($name:ident, $ty:ty, $doc:literal) => {
         #[doc = $doc]
         pub fn $name(mut self, v: $ty) -> Self {
-            self.$name = v;
+            self.0.$name = v;
             self
         }
     };
@@ -149,8 +225,28 @@ impl HdpVarHmmParams {
     setter!(gamma_init, f64, "Set the initial γ.");
     setter!(resample_concentrations, bool, "Resample α, κ, γ.");
 
-    /// Validate every value; the sampler only accepts checked parameters.
-    pub fn check(self) -> Result<Self, ParamError> {
+    setter!(nu_offset, f64, "Set the IW degrees-of-freedom offset.");
+    setter!(
+        alpha_kappa_prior,
+        GammaPrior,
+        "Set the Gamma prior on α + κ."
+    );
+    setter!(gamma_prior, GammaPrior, "Set the Gamma prior on γ.");
+    setter!(rho_prior, BetaPrior, "Set the Beta prior on ρ.");
+
+    /// Validate every value: the parameters the sampler accepts.
+    pub fn check(self) -> Result<HdpVarHmmValidParams, ParamError> {
+        self.validate()?;
+        Ok(HdpVarHmmValidParams(self.0))
+    }
+
+    /// [`HdpVarHmmParams::check`] of a copy, keeping the builder.
+    pub fn checked(&self) -> Result<HdpVarHmmValidParams, ParamError> {
+        self.clone().check()
+    }
+
+    fn validate(&self) -> Result<(), ParamError> {
+        let p = &self.0;
         let err = |name, reason: &str| {
             Err(ParamError {
                 name,
@@ -158,39 +254,39 @@ impl HdpVarHmmParams {
             })
         };
         let pos = |v: f64| v.is_finite() && v > 0.0;
-        if self.truncation < 1 {
+        if p.truncation < 1 {
             return err("truncation", "must be ≥ 1");
         }
-        if self.ar_order < 1 {
+        if p.ar_order < 1 {
             return err("ar_order", "must be ≥ 1");
         }
-        if self.min_dwell < 1 {
+        if p.min_dwell < 1 {
             return err("min_dwell", "must be ≥ 1");
         }
-        if self.iterations < 1 {
+        if p.iterations < 1 {
             return err("iterations", "must be ≥ 1");
         }
-        if self.burn_in >= self.iterations {
+        if p.burn_in >= p.iterations {
             return err("burn_in", "must be smaller than iterations");
         }
-        if self.chains < 1 {
+        if p.chains < 1 {
             return err("chains", "must be ≥ 1");
         }
-        if !(self.nu_offset.is_finite() && self.nu_offset > 1.0) {
+        if !(p.nu_offset.is_finite() && p.nu_offset > 1.0) {
             return err("nu_offset", "must be > 1 so that E[Σ] exists (ν > d + 1)");
         }
         for (name, v) in [
-            ("s_f", self.s_f),
-            ("k_scale", self.k_scale),
-            ("kappa_init", self.kappa_init),
-            ("alpha_init", self.alpha_init),
-            ("gamma_init", self.gamma_init),
-            ("alpha_kappa_prior.shape", self.alpha_kappa_prior.shape),
-            ("alpha_kappa_prior.rate", self.alpha_kappa_prior.rate),
-            ("gamma_prior.shape", self.gamma_prior.shape),
-            ("gamma_prior.rate", self.gamma_prior.rate),
-            ("rho_prior.a", self.rho_prior.a),
-            ("rho_prior.b", self.rho_prior.b),
+            ("s_f", p.s_f),
+            ("k_scale", p.k_scale),
+            ("kappa_init", p.kappa_init),
+            ("alpha_init", p.alpha_init),
+            ("gamma_init", p.gamma_init),
+            ("alpha_kappa_prior.shape", p.alpha_kappa_prior.shape),
+            ("alpha_kappa_prior.rate", p.alpha_kappa_prior.rate),
+            ("gamma_prior.shape", p.gamma_prior.shape),
+            ("gamma_prior.rate", p.gamma_prior.rate),
+            ("rho_prior.a", p.rho_prior.a),
+            ("rho_prior.b", p.rho_prior.b),
         ] {
             if !pos(v) {
                 return Err(ParamError {
@@ -199,6 +295,26 @@ impl HdpVarHmmParams {
                 });
             }
         }
-        Ok(self)
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_pass_the_check_and_bad_values_are_named() {
+        for p in [
+            HdpVarHmmParams::segmentation(),
+            HdpVarHmmParams::diagnosis(),
+            HdpVarHmmParams::monitoring(),
+        ] {
+            assert!(p.check().is_ok());
+        }
+        let e = HdpVarHmmParams::default().burn_in(500).check();
+        assert_eq!(e.map(|_| ()).map_err(|e| e.name), Err("burn_in"));
+        let e = HdpVarHmmParams::default().k_scale(f64::NAN).check();
+        assert_eq!(e.map(|_| ()).map_err(|e| e.name), Err("k_scale"));
     }
 }

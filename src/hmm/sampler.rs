@@ -35,7 +35,7 @@ use super::messages::{
 };
 use super::mniw::{cholesky_jittered, MniwPrior, SuffStats};
 use super::model::HdpVarHmm;
-use super::params::HdpVarHmmParams;
+use super::params::{HdpVarHmmParams, HdpVarHmmValidParams};
 use super::HmmError;
 use super::NumericsError;
 use nalgebra::DMatrix;
@@ -86,7 +86,10 @@ pub struct FitResult {
 
 /// Build the MNIW prior from the data, as in the IMP work: ν = d + `nu_offset`,
 /// `S_0 = (ν − d − 1) s_F Cov(y)` so that E[Σ] = s_F Cov(y), M = 0, K = k_scale·I.
-pub fn data_prior(designs: &[Design], params: &HdpVarHmmParams) -> Result<MniwPrior, HmmError> {
+pub fn data_prior(
+    designs: &[Design],
+    params: &HdpVarHmmValidParams,
+) -> Result<MniwPrior, HmmError> {
     let first = designs
         .first()
         .ok_or_else(|| HmmError::Data("no sequence".into()))?;
@@ -124,13 +127,13 @@ pub fn data_prior(designs: &[Design], params: &HdpVarHmmParams) -> Result<MniwPr
             "signal column {i} is constant over all training data; drop it"
         )));
     }
-    let nu = d as f64 + params.nu_offset;
-    let s0 = cov * ((nu - d as f64 - 1.0) * params.s_f);
+    let nu = d as f64 + params.nu_offset();
+    let s0 = cov * ((nu - d as f64 - 1.0) * params.s_f());
     Ok(MniwPrior {
         nu,
         s0,
         m: DMatrix::zeros(d, p),
-        k: DMatrix::identity(p, p) * params.k_scale,
+        k: DMatrix::identity(p, p) * params.k_scale(),
     })
 }
 
@@ -155,7 +158,22 @@ pub fn fit<F>(
 where
     F: Fn() + Sync,
 {
-    let params = params.clone().check().map_err(HmmError::Param)?;
+    fit_valid(
+        designs,
+        &params.checked().map_err(HmmError::Param)?,
+        on_iteration,
+    )
+}
+
+/// [`fit`] with parameters already checked.
+pub fn fit_valid<F>(
+    designs: &[Design],
+    params: &HdpVarHmmValidParams,
+    on_iteration: F,
+) -> Result<FitResult, HmmError>
+where
+    F: Fn() + Sync,
+{
     let first = designs
         .first()
         .ok_or_else(|| HmmError::Data("no sequence".into()))?;
@@ -165,10 +183,10 @@ where
             s.d, s.p, first.d, first.p
         )));
     }
-    let prior = data_prior(designs, &params)?;
-    let results: Vec<Result<ChainResult, HmmError>> = (0..params.chains)
+    let prior = data_prior(designs, params)?;
+    let results: Vec<Result<ChainResult, HmmError>> = (0..params.chains())
         .into_par_iter()
-        .map(|c| run_chain(designs, &params, &prior, c, &on_iteration))
+        .map(|c| run_chain(designs, params, &prior, c, &on_iteration))
         .collect();
     let mut traces = Vec::new();
     let mut best: Option<ChainResult> = None;
@@ -185,12 +203,12 @@ where
     let best = best.ok_or_else(|| HmmError::Numerics("no chain produced a sample".into()))?;
     let model = HdpVarHmm {
         d: first.d,
-        ar_order: params.ar_order,
-        affine: params.affine,
+        ar_order: params.ar_order(),
+        affine: params.affine(),
         a: best.a,
         sigma: best.sigma,
         log_pi: best.log_pi,
-        log_pi0: vec![-(params.truncation as f64).ln(); params.truncation],
+        log_pi0: vec![-(params.truncation() as f64).ln(); params.truncation()],
         hdp: best.hdp,
         prior,
         params: params.clone(),
@@ -367,7 +385,7 @@ pub struct ChainState {
 /// One Markov chain of the blocked Gibbs sampler.
 pub struct Chain<'a> {
     designs: &'a [Design],
-    params: &'a HdpVarHmmParams,
+    params: &'a HdpVarHmmValidParams,
     prior: &'a MniwPrior,
     chain: usize,
     rng: StdRng,
@@ -435,17 +453,17 @@ impl<'a> Chain<'a> {
     /// Initialise chain `chain`: random block labels, then θ and π given them.
     pub fn new(
         designs: &'a [Design],
-        params: &'a HdpVarHmmParams,
+        params: &'a HdpVarHmmValidParams,
         prior: &'a MniwPrior,
         chain: usize,
     ) -> Result<Self, HmmError> {
-        let l = params.truncation;
-        let mut rng = StdRng::seed_from_u64(chain_seed(params.seed, chain));
+        let l = params.truncation();
+        let mut rng = StdRng::seed_from_u64(chain_seed(params.seed(), chain));
         let hdp = HdpState {
             log_beta: vec![-(l as f64).ln(); l],
-            alpha: params.alpha_init,
-            kappa: params.kappa_init,
-            gamma: params.gamma_init,
+            alpha: params.alpha_init(),
+            kappa: params.kappa_init(),
+            gamma: params.gamma_init(),
         };
         let z = init_states(&mut rng, designs, l);
         let theta = sample_theta(&mut rng, prior, designs, &z, l)?;
@@ -473,12 +491,12 @@ impl<'a> Chain<'a> {
     /// sequence lengths and the prior's dimensions).
     pub fn from_state(
         designs: &'a [Design],
-        params: &'a HdpVarHmmParams,
+        params: &'a HdpVarHmmValidParams,
         prior: &'a MniwPrior,
         chain: usize,
         state: ChainState,
     ) -> Result<Self, HmmError> {
-        let l = params.truncation;
+        let l = params.truncation();
         let lengths_match = state.z.len() == designs.len()
             && state.z.iter().zip(designs).all(|(z, s)| z.len() == s.n);
         if !lengths_match || state.a.len() != l || state.log_pi.len() != l * l {
@@ -537,8 +555,8 @@ impl<'a> Chain<'a> {
         &mut self,
         mut inspect: G,
     ) -> Result<SweepStats, HmmError> {
-        let l = self.params.truncation;
-        let dwell = self.params.min_dwell;
+        let l = self.params.truncation();
+        let dwell = self.params.min_dwell();
         self.tr.set_log(&self.log_pi);
         self.bank.set(&self.theta.emissions);
         // One random stream per sequence, derived from the chain's stream, so the
@@ -583,16 +601,16 @@ impl<'a> Chain<'a> {
             .hdp
             .sample_tables(&mut self.rng, &n)
             .map_err(|e| self.num(e))?;
-        if self.params.resample_concentrations {
+        if self.params.resample_concentrations() {
             let p = self.params;
             self.hdp
                 .sample_concentrations(
                     &mut self.rng,
                     &n,
                     &tables,
-                    p.alpha_kappa_prior,
-                    p.gamma_prior,
-                    p.rho_prior,
+                    p.alpha_kappa_prior(),
+                    p.gamma_prior(),
+                    p.rho_prior(),
                 )
                 .map_err(|e| HmmError::Numerics(format!("chain {}: {e}", self.chain)))?;
         }
@@ -610,7 +628,7 @@ impl<'a> Chain<'a> {
 
 fn run_chain<F: Fn() + Sync>(
     designs: &[Design],
-    params: &HdpVarHmmParams,
+    params: &HdpVarHmmValidParams,
     prior: &MniwPrior,
     chain: usize,
     on_iteration: &F,
@@ -618,13 +636,13 @@ fn run_chain<F: Fn() + Sync>(
     let mut state = Chain::new(designs, params, prior, chain)?;
     let mut trace = ChainTrace {
         chain,
-        seed: chain_seed(params.seed, chain),
+        seed: chain_seed(params.seed(), chain),
         ..Default::default()
     };
     let mut best: Option<ChainResult> = None;
-    for it in 0..params.iterations {
+    for it in 0..params.iterations() {
         let stats = state.sweep_with(|st, c| {
-            if it >= params.burn_in
+            if it >= params.burn_in()
                 && best
                     .as_ref()
                     .is_none_or(|b| st.log_joint > b.best_log_joint)

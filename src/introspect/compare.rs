@@ -8,7 +8,7 @@ use super::diagnoser::{
     tare, DiagnoserError, DiagnoserOptions, Diagnosis, HmmDiagnoser, LabelledWindow,
 };
 use crate::hmm::sampler::chain_seed;
-use crate::hmm::HdpVarHmmParams;
+use crate::hmm::{HdpVarHmmParams, HmmError};
 use serde::{Deserialize, Serialize};
 
 /// One window's outcome in a cross-validation.
@@ -83,7 +83,11 @@ pub fn evaluate(
             .filter(|(_, &g)| g != f)
             .map(|(w, _)| w.clone())
             .collect();
-        let p = params.clone().seed(chain_seed(params.seed, 1000 + f));
+        let valid = params.checked().map_err(|e| DiagnoserError::Hmm {
+            context: "HMM parameters".into(),
+            source: HmmError::Param(e),
+        })?;
+        let p = params.clone().seed(chain_seed(valid.seed(), 1000 + f));
         let model = HmmDiagnoser::train(&train, time_column, &p, options)?;
         for i in (0..windows.len()).filter(|&i| folds[i] == f) {
             diagnoses[i] = Some(model.diagnose(&windows[i].name, &windows[i].series)?);

@@ -57,7 +57,7 @@
 
 use super::cv::{stratified_folds, CvError};
 use crate::hmm::sampler::chain_seed;
-use crate::hmm::{fit, Design, HdpVarHmm, HdpVarHmmParams, HmmError};
+use crate::hmm::{fit_valid, Design, HdpVarHmm, HdpVarHmmParams, HdpVarHmmValidParams, HmmError};
 use crate::model_file::ModelFormat;
 use crate::segment::block_average;
 use crate::signal::{Standardizer, TimeSeries};
@@ -239,7 +239,7 @@ pub struct HmmDiagnoser {
     /// Options it was trained with.
     pub options: DiagnoserOptions,
     /// HMM hyper-parameters (the seed is the master seed; class c uses a derived one).
-    pub params: HdpVarHmmParams,
+    pub params: HdpVarHmmValidParams,
     /// Training windows and their labels.
     pub training: Vec<(String, String)>,
 }
@@ -385,13 +385,13 @@ fn prepare(
     series: &TimeSeries,
     standardizer: &Standardizer,
     downsample: usize,
-    params: &HdpVarHmmParams,
+    params: &HdpVarHmmValidParams,
 ) -> Result<Design, DiagnoserError> {
     let st = standardizer
         .apply(series)
         .map_err(|e| DiagnoserError::Data(format!("{name}: {e}")))?;
     let ds = block_average(&st, downsample);
-    Design::new(&ds, params.ar_order, params.affine).map_err(|e| {
+    Design::new(&ds, params.ar_order(), params.affine()).map_err(|e| {
         DiagnoserError::Data(format!(
             "{name}: {e} (after averaging blocks of {downsample} samples); the window is too short"
         ))
@@ -422,7 +422,7 @@ fn fit_classes(
     labels: &[usize],
     n_classes: usize,
     use_item: &(dyn Fn(usize) -> bool + Sync),
-    params: &HdpVarHmmParams,
+    params: &HdpVarHmmValidParams,
     fold_tag: usize,
     class_names: &[String],
 ) -> Result<Vec<HdpVarHmm>, DiagnoserError> {
@@ -433,10 +433,8 @@ fn fit_classes(
                 .filter(|&i| labels[i] == c && use_item(i))
                 .map(|i| designs[i].clone())
                 .collect();
-            let p = params
-                .clone()
-                .seed(chain_seed(chain_seed(params.seed, fold_tag), c));
-            fit(&ds, &p, || {})
+            let p = params.with_seed(chain_seed(chain_seed(params.seed(), fold_tag), c));
+            fit_valid(&ds, &p, || {})
                 .map(|r| r.model)
                 .map_err(|source| DiagnoserError::Hmm {
                     context: format!("fitting the model of `{}`", class_names[c]),
@@ -544,7 +542,7 @@ struct Training<'a> {
     designs: &'a [Design],
     labels: &'a [usize],
     class_names: &'a [String],
-    params: &'a HdpVarHmmParams,
+    params: &'a HdpVarHmmValidParams,
 }
 
 impl Training<'_> {
@@ -566,7 +564,7 @@ impl Training<'_> {
             }
             return Ok((scores, "in-sample"));
         }
-        let folds = stratified_folds(self.labels, self.class_names, k_cal, self.params.seed)?;
+        let folds = stratified_folds(self.labels, self.class_names, k_cal, self.params.seed())?;
         let per_fold: Vec<Vec<HdpVarHmm>> = (0..k_cal)
             .into_par_iter()
             .map(|f| {

@@ -43,7 +43,7 @@ impl ForwardFilter {
     /// Prepare a filter for `model`.
     pub fn new(model: &HdpVarHmm) -> Result<Self, HmmError> {
         let l = model.num_states();
-        let dwell = model.params.min_dwell.max(1);
+        let dwell = model.params.min_dwell().max(1);
         let p = model.p();
         Ok(Self {
             emissions: model.emissions()?,

@@ -31,7 +31,8 @@ pub mod threshold;
 
 pub use filter::ForwardFilter;
 pub use monitor::{
-    train, Detection, MonitorModel, MonitorParams, MonitorRunner, Run, SkillMonitor, ThresholdKind,
+    train, Detection, MonitorModel, MonitorParams, MonitorRunner, MonitorValidParams, Run,
+    SkillMonitor, ThresholdKind,
 };
 pub use outcome::{train_outcome, OutcomeChecker, OutcomeModel, OutcomeParams};
 pub use threshold::{Band, Spread};

@@ -26,7 +26,7 @@ pub use super::runner::{MonitorRunner, MonitorStatus};
 use super::threshold::{Band, Spread, ThresholdCurve};
 use super::IntrospectError;
 use crate::anomaly::{Anomaly, Detector, Observation};
-use crate::hmm::{fit, Design, HdpVarHmm, HdpVarHmmParams};
+use crate::hmm::{fit_valid, Design, HdpVarHmm, HdpVarHmmParams, HdpVarHmmValidParams};
 use crate::model_file::ModelFormat;
 use crate::model_file::ModelProblem;
 use crate::segment::block_average;
@@ -36,41 +36,114 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
-/// Hyper-parameters of monitor training.
+/// The values of the monitor's hyper-parameters (the fields of both the builder
+/// and the validated type).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct MonitorParams {
-    /// The model and sampler of each skill's HDP-VAR-HMM (default
-    /// [`HdpVarHmmParams::monitoring`], IMP: L = 5). Its seed is the monitor's
-    /// master seed: the fold split and every fit's sampler seed derive from it.
-    pub hmm: HdpVarHmmParams,
+struct MonitorValues {
+    /// The model and sampler of each skill's HDP-VAR-HMM, checked (default
+    /// [`HdpVarHmmValidParams::monitoring`], IMP: L = 5; change it through
+    /// [`HdpVarHmmParams`] and `check`). Its seed is the monitor's master
+    /// seed: the fold split and every fit's sampler seed derive from it.
+    hmm: HdpVarHmmValidParams,
     /// Threshold width c in μ − c·σ.
-    pub c: f64,
+    c: f64,
     /// Folds for threshold calibration.
-    pub folds: usize,
+    folds: usize,
     /// Block-average this many samples (1 = monitor at the input rate).
-    pub downsample: usize,
+    downsample: usize,
     /// Samples of recent history an alarm carries (at the input rate).
-    pub window: usize,
+    window: usize,
     /// Which threshold the runner tests against (both are always trained).
     #[serde(default)]
-    pub threshold: ThresholdKind,
+    threshold: ThresholdKind,
     /// Band width rule for c ([`Band`]). Default [`Band::Student`]; model files
     /// written before the field existed read as [`Band::Gaussian`], the rule they
     /// were used with.
     #[serde(default)]
-    pub band: Band,
+    band: Band,
     /// Window W (modelled steps) of the latent-state score ([`super::latent`]).
     #[serde(default = "default_latent_window")]
-    pub latent_window: usize,
+    latent_window: usize,
     /// Seconds the score must stay below the threshold before an alarm (0: the
     /// first crossing alarms, as in the IMP papers).
     #[serde(default)]
-    pub persistence: f64,
+    persistence: f64,
     /// Estimator of μ(t), σ(t) of the cumulative threshold ([`Spread`]); model
     /// files written before the field existed read as the moments they used.
     #[serde(default)]
-    pub spread: Spread,
+    spread: Spread,
 }
+
+/// Hyper-parameters of monitor training, unchecked (linfa's `ParamGuard`):
+/// defaults and setters, then [`MonitorParams::check`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct MonitorParams(MonitorValues);
+
+/// Validated hyper-parameters of monitor training (from
+/// [`MonitorParams::check`]; deserialising one checks it too).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "MonitorParams", into = "MonitorParams")]
+pub struct MonitorValidParams(MonitorValues);
+
+impl From<MonitorValidParams> for MonitorParams {
+    /// Back to a builder, to change a value and check again.
+    fn from(p: MonitorValidParams) -> Self {
+        Self(p.0)
+    }
+}
+
+impl TryFrom<MonitorParams> for MonitorValidParams {
+    type Error = IntrospectError;
+    fn try_from(p: MonitorParams) -> Result<Self, IntrospectError> {
+        p.check()
+    }
+}
+
+macro_rules! monitor_param {
+    ($name:ident, $ty:ty, $doc:literal) => {
+        impl MonitorParams {
+            #[doc = concat!("Set: ", $doc)]
+            pub fn $name(mut self, v: $ty) -> Self {
+                self.0.$name = v;
+                self
+            }
+        }
+        impl MonitorValidParams {
+            #[doc = $doc]
+            pub fn $name(&self) -> $ty {
+                self.0.$name.clone()
+            }
+        }
+    };
+}
+
+monitor_param!(
+    hmm,
+    HdpVarHmmValidParams,
+    "the HDP-VAR-HMM of each skill (its seed is the master seed)."
+);
+monitor_param!(c, f64, "threshold width c in μ − c·σ.");
+monitor_param!(folds, usize, "folds for threshold calibration.");
+monitor_param!(downsample, usize, "block-average this many samples.");
+monitor_param!(window, usize, "samples of recent history an alarm carries.");
+monitor_param!(
+    threshold,
+    ThresholdKind,
+    "the threshold the runner tests against."
+);
+monitor_param!(band, Band, "band width rule for c.");
+monitor_param!(latent_window, usize, "window W of the latent-state score.");
+monitor_param!(
+    persistence,
+    f64,
+    "seconds below the threshold before an alarm."
+);
+monitor_param!(
+    spread,
+    Spread,
+    "estimator of μ(t), σ(t) of the cumulative threshold."
+);
 
 fn default_latent_window() -> usize {
     10
@@ -155,8 +228,8 @@ impl std::fmt::Display for Detection {
 impl Default for MonitorParams {
     /// The sampler settings of [`HdpVarHmmParams::monitoring`]; c = 3, 3 folds.
     fn default() -> Self {
-        Self {
-            hmm: HdpVarHmmParams::monitoring(),
+        Self(MonitorValues {
+            hmm: HdpVarHmmValidParams::monitoring(),
             c: 3.0,
             folds: 3,
             downsample: 1,
@@ -166,49 +239,66 @@ impl Default for MonitorParams {
             latent_window: default_latent_window(),
             persistence: 0.0,
             spread: Spread::Moments,
-        }
+        })
+    }
+}
+
+impl Default for MonitorValidParams {
+    /// [`MonitorParams::default`], valid by construction (tested).
+    fn default() -> Self {
+        Self(MonitorParams::default().0)
     }
 }
 
 impl MonitorParams {
-    /// Validate.
-    pub fn check(&self) -> Result<(), IntrospectError> {
+    /// Validate every value: the parameters training accepts.
+    pub fn check(self) -> Result<MonitorValidParams, IntrospectError> {
+        let v = &self.0;
         let bad = |m: &str| Err(IntrospectError::Params(m.to_string()));
-        if !(self.c.is_finite() && self.c >= 0.0) {
+        if !(v.c.is_finite() && v.c >= 0.0) {
             return bad("c must be finite and ≥ 0");
         }
-        if self.folds < 2 {
+        if v.folds < 2 {
             return bad("folds must be ≥ 2");
         }
-        if self.downsample < 1 || self.window < 1 || self.latent_window < 1 {
+        if v.downsample < 1 || v.window < 1 || v.latent_window < 1 {
             return bad("downsample, window and latent_window must be ≥ 1");
         }
-        self.detection().check()?;
-        self.hmm_params(0)
-            .check()
-            .map_err(|e| IntrospectError::Params(e.to_string()))?;
-        Ok(())
+        let valid = MonitorValidParams(self.0);
+        valid.detection().check()?;
+        Ok(valid)
     }
 
+    /// [`MonitorParams::check`] of a copy, keeping the builder.
+    pub fn checked(&self) -> Result<MonitorValidParams, IntrospectError> {
+        self.clone().check()
+    }
+}
+
+impl MonitorValidParams {
     /// The detection rule these parameters ask for.
     pub fn detection(&self) -> Detection {
         Detection {
-            threshold: self.threshold,
-            c: self.c,
-            band: self.band,
-            persistence: self.persistence,
+            threshold: self.0.threshold,
+            c: self.0.c,
+            band: self.0.band,
+            persistence: self.0.persistence,
         }
     }
 
     /// The sampler parameters of fit number `salt` (its seed derived from the master seed).
-    fn hmm_params(&self, salt: u64) -> HdpVarHmmParams {
-        let seed = self.hmm.seed.wrapping_add(salt.wrapping_mul(0x9E37_79B9));
-        self.hmm.clone().seed(seed)
+    fn hmm_params(&self, salt: u64) -> HdpVarHmmValidParams {
+        let seed = self
+            .0
+            .hmm
+            .seed()
+            .wrapping_add(salt.wrapping_mul(0x9E37_79B9));
+        self.0.hmm.with_seed(seed)
     }
 
-    /// The master seed ([`HdpVarHmmParams::seed`] of [`hmm`](Self::hmm)).
+    /// The master seed ([`HdpVarHmmValidParams::seed`] of [`hmm`](Self::hmm)).
     pub fn seed(&self) -> u64 {
-        self.hmm.seed
+        self.0.hmm.seed()
     }
 }
 
@@ -317,7 +407,7 @@ pub struct MonitorModel {
     /// Standardisation fitted on all training rows.
     pub standardizer: Standardizer,
     /// Training parameters (c, downsample, window, …).
-    pub params: MonitorParams,
+    pub params: MonitorValidParams,
     /// Per-skill monitors.
     pub skills: Vec<SkillMonitor>,
     /// Skills seen in training but not monitored, with the reason.
@@ -382,7 +472,6 @@ impl ModelFormat for MonitorModel {
 
     /// Refuse a file whose parts disagree (it would fail or panic when run).
     fn validate(&self) -> Result<(), ModelProblem> {
-        self.params.check().map_err(|e| e.to_string())?;
         let d = self.columns.len();
         let st = &self.standardizer;
         if d == 0 || st.columns != self.columns || st.mean.len() != d || st.std.len() != d {
@@ -394,7 +483,7 @@ impl ModelFormat for MonitorModel {
         }
         for s in &self.skills {
             let bad = |m: String| Err(ModelProblem(format!("skill `{}`: {m}", s.skill)));
-            if s.hmm.d != d || s.hmm.ar_order != self.params.hmm.ar_order {
+            if s.hmm.d != d || s.hmm.ar_order != self.params.hmm().ar_order() {
                 return bad(format!("model of dimension {} for {d} columns", s.hmm.d));
             }
             s.hmm
@@ -433,10 +522,10 @@ pub enum DesignError {
 pub fn design_of(
     std: &Standardizer,
     s: &TimeSeries,
-    p: &MonitorParams,
+    p: &MonitorValidParams,
 ) -> Result<Design, DesignError> {
-    let ds = block_average(&std.apply(s)?, p.downsample);
-    Ok(Design::new(&ds, p.hmm.ar_order, p.hmm.affine)?)
+    let ds = block_average(&std.apply(s)?, p.downsample());
+    Ok(Design::new(&ds, p.hmm().ar_order(), p.hmm().affine())?)
 }
 
 /// Cumulative log-likelihood curve `L_0, L_1, …` of a design under `model`.
@@ -486,7 +575,7 @@ fn executions_by_skill(runs: &[Run], d: usize) -> Vec<(String, Vec<TimeSeries>)>
 #[allow(clippy::type_complexity)]
 fn held_out_curves(
     designs: &[Design],
-    params: &MonitorParams,
+    params: &MonitorValidParams,
     si: usize,
     d: usize,
 ) -> Result<(Vec<Vec<f64>>, Vec<(Moments, Moments)>), IntrospectError> {
@@ -494,20 +583,20 @@ fn held_out_curves(
     order.shuffle(&mut StdRng::seed_from_u64(params.seed() ^ si as u64));
     let mut curves = Vec::new();
     let mut optimism = Vec::new();
-    let w = params.latent_window;
-    for fold in 0..params.folds {
+    let w = params.latent_window();
+    for fold in 0..params.folds() {
         let held: Vec<usize> = order
             .iter()
             .copied()
             .skip(fold)
-            .step_by(params.folds)
+            .step_by(params.folds())
             .collect();
         let train_set: Vec<Design> = (0..designs.len())
             .filter(|i| !held.contains(i))
             .map(|i| designs[i].clone())
             .collect();
         let salt = (si * 100 + fold + 1) as u64;
-        let fitted = fit(&train_set, &params.hmm_params(salt), || {})?;
+        let fitted = fit_valid(&train_set, &params.hmm_params(salt), || {})?;
         let mut held_traces = Vec::new();
         for &i in &held {
             curves.push(loglik_curve(&fitted.model, &designs[i], d)?);
@@ -527,15 +616,15 @@ fn held_out_curves(
 fn train_skill(
     skill: String,
     designs: Vec<Design>,
-    params: &MonitorParams,
+    params: &MonitorValidParams,
     si: usize,
     d: usize,
 ) -> Result<SkillMonitor, IntrospectError> {
     let (curves, optimism) = held_out_curves(&designs, params, si, d)?;
-    let w = params.latent_window;
-    let curve = ThresholdCurve::fit_with(&curves, params.spread)
+    let w = params.latent_window();
+    let curve = ThresholdCurve::fit_with(&curves, params.spread())
         .map_err(|e| IntrospectError::Data(format!("skill `{skill}`: {e}")))?;
-    let fitted = fit(&designs, &params.hmm_params((si * 100) as u64), || {})?;
+    let fitted = fit_valid(&designs, &params.hmm_params((si * 100) as u64), || {})?;
     let traces = designs
         .iter()
         .map(|x| latent_trace(&fitted.model, x, d, w))
@@ -553,15 +642,15 @@ fn train_skill(
 
 /// Train a monitor on nominal runs.
 pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, IntrospectError> {
-    params.check()?;
+    let params = &params.checked()?;
     let first = runs
         .first()
         .ok_or_else(|| IntrospectError::Data("no training run".into()))?;
     let series: Vec<TimeSeries> = runs.iter().map(|r| r.series.clone()).collect();
     let standardizer = Standardizer::fit(&series)?;
     let d = first.series.dim();
-    let min_len = (params.hmm.ar_order + 2) * params.downsample;
-    let needed = params.folds.max(super::threshold::MIN_RUNS);
+    let min_len = (params.hmm().ar_order() + 2) * params.downsample();
+    let needed = params.folds().max(super::threshold::MIN_RUNS);
     let mut out = Vec::new();
     let mut unmonitored = Vec::new();
     for (si, (skill, execs)) in executions_by_skill(runs, d).into_iter().enumerate() {

@@ -119,7 +119,7 @@ impl<'m> MonitorRunner<'m> {
             block: vec![0.0; d],
             block_n: 0,
             row: vec![0.0; d],
-            ring: vec![0.0; d * model.params.window],
+            ring: vec![0.0; d * model.params.window()],
             ring_head: 0,
             ring_len: 0,
             inc: vec![0.0; w],
@@ -154,7 +154,7 @@ impl<'m> MonitorRunner<'m> {
 
     fn window(&self) -> Vec<Vec<f64>> {
         let d = self.model.columns.len();
-        let w = self.model.params.window;
+        let w = self.model.params.window();
         (0..self.ring_len)
             .map(|i| {
                 let idx = (self.ring_head + w - self.ring_len + i) % w;
@@ -197,7 +197,7 @@ impl Detector for MonitorRunner<'_> {
             self.switch_skill(obs.skill, obs.time);
         }
         // Recent raw history for the diagnoser.
-        let w = self.model.params.window;
+        let w = self.model.params.window();
         self.ring[self.ring_head * d..(self.ring_head + 1) * d].copy_from_slice(obs.values);
         self.ring_head = (self.ring_head + 1) % w;
         self.ring_len = (self.ring_len + 1).min(w);
@@ -208,7 +208,7 @@ impl Detector for MonitorRunner<'_> {
             *b = if self.block_n == 0 { *v } else { *b + v };
         }
         self.block_n += 1;
-        if self.block_n < self.model.params.downsample {
+        if self.block_n < self.model.params.downsample() {
             return None;
         }
         let k = self.block_n as f64;

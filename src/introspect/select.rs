@@ -18,6 +18,7 @@
 
 use super::monitor::{train, Detection, MonitorParams, Run};
 use super::IntrospectError;
+use crate::hmm::HdpVarHmmParams;
 use serde::{Deserialize, Serialize};
 
 /// A nominal run that raised an alarm in cross-validation.
@@ -214,20 +215,18 @@ pub fn select(
         if s.columns.is_empty() {
             return Err(IntrospectError::Params("a grid column set is empty".into()));
         }
-        let params = MonitorParams {
-            hmm: base
-                .hmm
-                .clone()
-                .truncation(s.truncation)
-                .ar_order(s.ar_order),
-            ..base.clone()
-        };
-        params.check()?;
+        let hmm = HdpVarHmmParams::from(base.checked()?.hmm())
+            .truncation(s.truncation)
+            .ar_order(s.ar_order)
+            .check()
+            .map_err(|e| IntrospectError::Params(e.to_string()))?;
+        let params = base.clone().hmm(hmm);
+        let detection = params.checked()?.detection();
         let sub = |rs: &[Run]| -> Result<Vec<Run>, IntrospectError> {
             rs.iter().map(|r| r.with_columns(&s.columns)).collect()
         };
         let (nr, ar) = (sub(runs)?, sub(anomalous)?);
-        let mut res = cross_validate(&nr, &ar, &params, k, &[params.detection()])?;
+        let mut res = cross_validate(&nr, &ar, &params, k, &[detection])?;
         let row = SelectionRow {
             setting: s.clone(),
             result: res.remove(0),

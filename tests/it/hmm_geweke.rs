@@ -16,15 +16,16 @@
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use spair::hmm::hdp::HdpState;
+use spair::hmm::hdp::{BetaPrior, GammaPrior};
 use spair::hmm::mniw::MniwPrior;
 use spair::hmm::random::{beta, gamma_shape_rate, log_dirichlet, sample_log_weights, std_normal};
 use spair::hmm::sampler::{Chain, ChainState};
-use spair::hmm::{Design, HdpVarHmmParams};
+use spair::hmm::{Design, HdpVarHmmParams, HdpVarHmmValidParams};
 use statrs::distribution::{ContinuousCDF, Normal};
 
 /// The small model under test.
 struct Setup {
-    params: HdpVarHmmParams,
+    params: HdpVarHmmValidParams,
     prior: MniwPrior,
     d: usize,
     lengths: Vec<usize>,
@@ -32,16 +33,19 @@ struct Setup {
 
 fn setup(d: usize, dwell: usize) -> Setup {
     let p = d + 1;
-    let mut params = HdpVarHmmParams::default()
+    let params = HdpVarHmmParams::default()
         .truncation(4)
         .min_dwell(dwell)
-        .seed(11);
-    params.alpha_kappa_prior.shape = 4.0;
-    params.alpha_kappa_prior.rate = 1.0;
-    params.gamma_prior.shape = 3.0;
-    params.gamma_prior.rate = 1.0;
-    params.rho_prior.a = 4.0;
-    params.rho_prior.b = 2.0;
+        .seed(11)
+        .alpha_kappa_prior(GammaPrior {
+            shape: 4.0,
+            rate: 1.0,
+        })
+        .gamma_prior(GammaPrior {
+            shape: 3.0,
+            rate: 1.0,
+        })
+        .rho_prior(BetaPrior { a: 4.0, b: 2.0 });
     let nu = d as f64 + 4.0;
     let prior = MniwPrior {
         nu,
@@ -59,11 +63,12 @@ fn setup(d: usize, dwell: usize) -> Setup {
 
 /// A draw of (β, α, κ, γ, π, θ) from the prior.
 fn prior_draw(rng: &mut StdRng, s: &Setup) -> ChainState {
-    let l = s.params.truncation;
+    let l = s.params.truncation();
     let p = &s.params;
-    let ak = gamma_shape_rate(rng, p.alpha_kappa_prior.shape, p.alpha_kappa_prior.rate).unwrap();
-    let rho = beta(rng, p.rho_prior.a, p.rho_prior.b).unwrap();
-    let gamma = gamma_shape_rate(rng, p.gamma_prior.shape, p.gamma_prior.rate).unwrap();
+    let ak =
+        gamma_shape_rate(rng, p.alpha_kappa_prior().shape, p.alpha_kappa_prior().rate).unwrap();
+    let rho = beta(rng, p.rho_prior().a, p.rho_prior().b).unwrap();
+    let gamma = gamma_shape_rate(rng, p.gamma_prior().shape, p.gamma_prior().rate).unwrap();
     let mut log_beta = vec![0.0; l];
     log_dirichlet(rng, &vec![gamma / l as f64; l], &mut log_beta).unwrap();
     let hdp = HdpState {
@@ -202,7 +207,7 @@ fn counts(z: &[Vec<usize>], l: usize, dwell: usize) -> Vec<u64> {
 /// Marginal-conditional draws of the test functions.
 fn marginal_conditional(s: &Setup, draws: usize, seed: u64) -> Vec<[f64; 13]> {
     let mut rng = StdRng::seed_from_u64(seed);
-    let (l, dwell) = (s.params.truncation, s.params.min_dwell);
+    let (l, dwell) = (s.params.truncation(), s.params.min_dwell());
     (0..draws)
         .map(|_| {
             let mut st = prior_draw(&mut rng, s);
@@ -227,7 +232,7 @@ fn successive_conditional(s: &Setup, iterations: usize, seed: u64) -> Vec<[f64; 
     st.z = s
         .lengths
         .iter()
-        .map(|&n| draw_z(&mut rng, &st, n, s.params.min_dwell))
+        .map(|&n| draw_z(&mut rng, &st, n, s.params.min_dwell()))
         .collect();
     st.rng = StdRng::seed_from_u64(seed ^ 0x5eed);
     let mut out = Vec::with_capacity(iterations);

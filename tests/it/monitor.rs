@@ -73,10 +73,13 @@ fn first_alarm(model: &spair::introspect::MonitorModel, r: &Run) -> Option<f64> 
 fn monitor_quiet_on_nominal_fires_on_anomaly() {
     // Same dynamics (same generator parameters), different noise draws.
     let train_runs: Vec<Run> = (0..9).map(|i| run(100 + i, 500, None)).collect();
-    let params = MonitorParams {
-        hmm: MonitorParams::default().hmm.iterations(30).burn_in(10),
-        ..Default::default()
-    };
+    let params = MonitorParams::default().hmm(
+        spair::hmm::HdpVarHmmParams::monitoring()
+            .iterations(30)
+            .burn_in(10)
+            .check()
+            .expect("valid parameters"),
+    );
     let model = train(&train_runs, &params).unwrap();
     let mut false_alarms = 0;
     for i in 0..6 {
@@ -109,10 +112,13 @@ fn alarm_with(
 fn latent_variant_and_persistence() {
     use spair::introspect::ThresholdKind;
     let train_runs: Vec<Run> = (0..9).map(|i| run(100 + i, 500, None)).collect();
-    let params = MonitorParams {
-        hmm: MonitorParams::default().hmm.iterations(30).burn_in(10),
-        ..Default::default()
-    };
+    let params = MonitorParams::default().hmm(
+        spair::hmm::HdpVarHmmParams::monitoring()
+            .iterations(30)
+            .burn_in(10)
+            .check()
+            .expect("valid parameters"),
+    );
     let model = train(&train_runs, &params).unwrap();
     assert!(model.skills.iter().all(|s| s.latent.is_some()));
     let cumulative = model.params.detection();
@@ -170,10 +176,13 @@ fn selection_prefers_the_columns_that_show_the_anomaly() {
     // The anomaly is an offset in column `a` only: a monitor of `b` alone cannot see it.
     let nominal: Vec<Run> = (0..6).map(|i| run(400 + i, 400, None)).collect();
     let anomalous: Vec<Run> = (0..3).map(|i| run(500 + i, 400, Some(200))).collect();
-    let params = MonitorParams {
-        hmm: MonitorParams::default().hmm.iterations(20).burn_in(5),
-        ..Default::default()
-    };
+    let params = MonitorParams::default().hmm(
+        spair::hmm::HdpVarHmmParams::monitoring()
+            .iterations(20)
+            .burn_in(5)
+            .check()
+            .expect("valid parameters"),
+    );
     let g = grid(
         &[3],
         &[1],
@@ -233,14 +242,14 @@ fn monitor_files_of_version_2_and_1_read_to_the_same_model() {
     use spair::introspect::MonitorModel;
     use spair::model_file::{self, ModelFormat};
     let runs: Vec<Run> = (0..6).map(|i| run(700 + i, 300, None)).collect();
-    let params = MonitorParams {
-        hmm: MonitorParams::default()
-            .hmm
+    let params = MonitorParams::default().hmm(
+        spair::hmm::HdpVarHmmParams::monitoring()
             .iterations(10)
             .burn_in(3)
-            .seed(7),
-        ..Default::default()
-    };
+            .seed(7)
+            .check()
+            .expect("valid parameters"),
+    );
     let model = train(&runs, &params).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let v2 = dir.path().join("v2.json");
@@ -251,7 +260,7 @@ fn monitor_files_of_version_2_and_1_read_to_the_same_model() {
     assert_eq!(MonitorModel::VERSION, 2);
     assert_eq!(json["model"]["params"]["hmm"]["iterations"], 10);
     let back: MonitorModel = model_file::load(&v2).unwrap();
-    assert_eq!(back.params, params);
+    assert_eq!(MonitorParams::from(back.params), params);
 
     // Version 1: the six fields flat in `params`, no `hmm`.
     let p = json["model"]["params"].as_object_mut().unwrap();
@@ -270,7 +279,7 @@ fn monitor_files_of_version_2_and_1_read_to_the_same_model() {
     let v1 = dir.path().join("v1.json");
     std::fs::write(&v1, serde_json::to_string(&json).unwrap()).unwrap();
     let old: MonitorModel = model_file::load(&v1).unwrap();
-    assert_eq!(old.params, params);
+    assert_eq!(MonitorParams::from(old.params), params);
     assert_eq!(old.skills.len(), model.skills.len());
 
     // A version-1 file without one of the six fields is refused, naming it.
@@ -283,4 +292,24 @@ fn monitor_files_of_version_2_and_1_read_to_the_same_model() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("missing field `chains`"), "{err}");
+}
+
+#[test]
+fn monitor_defaults_are_valid_and_bad_values_are_refused() {
+    use spair::introspect::MonitorValidParams;
+    let checked = MonitorParams::default()
+        .check()
+        .expect("the defaults are valid");
+    assert_eq!(checked, MonitorValidParams::default());
+    let e = MonitorParams::default()
+        .c(-1.0)
+        .check()
+        .err()
+        .map(|e| e.to_string());
+    assert!(e.is_some_and(|m| m.contains("c must be finite")));
+    assert!(MonitorParams::default().folds(1).check().is_err());
+    // A validated value read back from JSON is checked again.
+    let mut json = serde_json::to_value(&checked).expect("json");
+    json["window"] = 0.into();
+    assert!(serde_json::from_value::<MonitorValidParams>(json).is_err());
 }

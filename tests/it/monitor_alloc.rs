@@ -65,11 +65,15 @@ fn observe_does_not_allocate() {
             }
         })
         .collect();
-    let params = MonitorParams {
-        hmm: MonitorParams::default().hmm.iterations(10).burn_in(2),
-        downsample: 2,
-        ..Default::default()
-    };
+    let params = MonitorParams::default()
+        .hmm(
+            spair::hmm::HdpVarHmmParams::monitoring()
+                .iterations(10)
+                .burn_in(2)
+                .check()
+                .expect("valid parameters"),
+        )
+        .downsample(2);
     let model = train(&runs, &params).unwrap();
     let stream = switching_var(99, 2000, 3, 2, 40, 120);
     for threshold in [ThresholdKind::Cumulative, ThresholdKind::Latent] {

@@ -45,10 +45,13 @@ fn csv(r: &Run) -> (String, Vec<String>) {
 
 fn model_file(dir: &std::path::Path) -> std::path::PathBuf {
     let runs: Vec<Run> = (0..9).map(|i| run(100 + i, 500, None)).collect();
-    let params = MonitorParams {
-        hmm: MonitorParams::default().hmm.iterations(30).burn_in(10),
-        ..Default::default()
-    };
+    let params = MonitorParams::default().hmm(
+        spair::hmm::HdpVarHmmParams::monitoring()
+            .iterations(30)
+            .burn_in(10)
+            .check()
+            .expect("valid parameters"),
+    );
     let model = train(&runs, &params).unwrap();
     let path = dir.join("monitor.json");
     spair::model_file::save(&path, &model).unwrap();

@@ -46,6 +46,7 @@ pub mod summary;
 pub mod train;
 pub mod trials;
 
+use crate::hmm::HdpVarHmmValidParams;
 use crate::introspect::diagnoser::HmmDiagnoser;
 use crate::introspect::{MonitorModel, MonitorParams, OutcomeModel, OutcomeParams, Spread};
 use crate::primitive::DmpParams;
@@ -122,21 +123,19 @@ impl KittingRunParams {
     /// Defaults that finish in a few minutes on 2 cores: 50 Hz sensing with 4
     /// physics steps per sample (200 Hz physics), six objects.
     pub fn new(urdf: PathBuf, seed: u64) -> Self {
-        let monitor = MonitorParams {
-            downsample: 2,
-            window: 25,
+        let monitor = MonitorParams::default()
+            .downsample(2)
+            .window(25)
             // Debounce: 0.1 s below the threshold (5 samples at 50 Hz, half the
             // shortest injected disturbance) before an alarm. Chosen from the
             // paired replays of seeds 0–1 (same detections, fewer false alarms);
             // seed 2 is run in CI as a seed no choice was made on.
-            persistence: 0.1,
+            .persistence(0.1)
             // Moments, not the robust estimator: in the paired replays of seeds
             // 0–1 the median/MAD band detected more but raised 1.8–3.5× the
             // false alarms on anomaly-free cycles (report.json, `detector_replay`).
-            spread: Spread::Moments,
-            hmm: MonitorParams::default().hmm.seed(seed),
-            ..MonitorParams::default()
-        };
+            .spread(Spread::Moments)
+            .hmm(HdpVarHmmValidParams::monitoring().with_seed(seed));
         Self {
             sim: RunParams {
                 rate: 50.0,
@@ -185,7 +184,8 @@ impl KittingRunParams {
             return bad("the monitor needs ≥ 3 nominal executions per skill".into());
         }
         self.monitor
-            .check()
+            .checked()
+            .map(|_| ())
             .map_err(|e| KittingError::Params(e.to_string()))
     }
 

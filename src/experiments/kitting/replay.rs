@@ -114,21 +114,19 @@ pub fn replay<D: Detector>(
 /// the other one ([`Spread`]), each with persistence 0, 0.1 and 0.2 s, all
 /// trained on the runs the final monitor was trained on.
 pub fn replay_variants(
-    p: &KittingRunParams,
+    _p: &KittingRunParams,
     evaluation: &Evaluation,
 ) -> Result<Vec<ReplayFigures>, KittingError> {
     let live = &evaluation.detector;
-    let other_spread = match p.monitor.spread {
+    let live_spread = live.monitor.params.spread();
+    let other_spread = match live_spread {
         Spread::Moments => Spread::Robust,
         Spread::Robust => Spread::Moments,
     };
-    let other_params = MonitorParams {
-        spread: other_spread,
-        ..p.monitor.clone()
-    };
+    let other_params = MonitorParams::from(live.monitor.params.clone()).spread(other_spread);
     let other = train_monitor(&live.runs, &other_params).map_err(stage("replay"))?;
     let mut figures = Vec::new();
-    for (model, spread) in [(&live.monitor, p.monitor.spread), (&other, other_spread)] {
+    for (model, spread) in [(&live.monitor, live_spread), (&other, other_spread)] {
         for persistence in [0.0, 0.1, 0.2] {
             let detection = Detection {
                 persistence,
