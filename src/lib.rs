@@ -63,9 +63,10 @@
 //! * **Trial** — one evaluation run of six cycles on an unseen seed under the
 //!   `Supervisor`, with or without injected anomalies.
 //! * **Occurrence** — one instance of an anomaly that alarms are scored against: an
-//!   injection, a recurrence of a standing wall, or a natural failure; an alarm is
-//!   credited to the latest occurrence of its cycle that started at most 4 s before
-//!   it, otherwise it is a false alarm.
+//!   injection, a recurrence of a standing wall, or a natural failure. The first
+//!   alarm within its *latency budget* (a push: 0.5 s; other types: the end of the
+//!   skill it struck + 0.5 s) detects it; alarms it explains while its effect lasts
+//!   are *repeats*; any other alarm is a false alarm.
 //!
 //! The same glossary, with the types that implement each term, is `docs/glossary.md`.
 
