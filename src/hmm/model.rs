@@ -27,8 +27,10 @@ pub struct HdpVarHmm {
     /// Noise covariances Σ_k per state.
     pub sigma: Vec<DMatrix<f64>>,
     /// log π (L×L row-major).
+    #[serde(serialize_with = "log_probs::serialize")]
     pub log_pi: Vec<f64>,
     /// log π_0 (uniform).
+    #[serde(serialize_with = "log_probs::serialize")]
     pub log_pi0: Vec<f64>,
     /// β and concentrations of the sample.
     pub hdp: HdpState,
@@ -36,6 +38,27 @@ pub struct HdpVarHmm {
     pub prior: MniwPrior,
     /// The hyper-parameters it was fitted with.
     pub params: HdpVarHmmValidParams,
+}
+
+/// A log-probability of a probability that is exactly 0 (log −∞, e.g. a
+/// transition to a state whose β underflowed) as written to a model file: JSON
+/// has no infinities (serde_json would write `null`, and the file could not be
+/// read back). Every value below −745 is an exp-underflow zero in f64, so
+/// reading this back changes no likelihood.
+pub const LOG_ZERO_IN_FILE: f64 = -1e300;
+
+mod log_probs {
+    /// Serialise log-probabilities with −∞ written as [`super::LOG_ZERO_IN_FILE`].
+    pub fn serialize<S: serde::Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        let finite = |x: &f64| {
+            if *x == f64::NEG_INFINITY {
+                super::LOG_ZERO_IN_FILE
+            } else {
+                *x
+            }
+        };
+        s.collect_seq(v.iter().map(finite))
+    }
 }
 
 impl HdpVarHmm {
