@@ -40,6 +40,18 @@ pub struct DataArgs {
     pub bag: crate::cli::bag::BagInput,
 }
 
+impl DataArgs {
+    /// These options with the skill column `model` must be read with
+    /// ([`MonitorModel::skill_column_for`]: the model's own when none is
+    /// given; an error on a mismatch).
+    pub(super) fn for_model(&self, model: &MonitorModel) -> anyhow::Result<DataArgs> {
+        Ok(DataArgs {
+            skill_column: model.skill_column_for(self.skill_column.as_deref())?,
+            ..self.clone()
+        })
+    }
+}
+
 /// Overrides of the trained detection rule (default: as trained).
 #[derive(Debug, Args, Clone, Default)]
 pub struct DetectArgs {
@@ -418,6 +430,7 @@ pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
             let mut model = train(&runs, &params)?;
             model.selection = selection;
             model.cv = cv_results;
+            model.skill_column = data.skill_column.clone();
             model_file::save(&out, &model)?;
             println!(
                 "trained {} skill monitor(s) on {} runs (L = {}, r = {}, columns {}, {}); unmonitored: {:?}; wrote {}",

@@ -24,6 +24,7 @@ pub(super) fn eval(
     out: Option<PathBuf>,
 ) -> anyhow::Result<std::process::ExitCode> {
     let m: MonitorModel = model_file::load(&model)?;
+    let data = data.for_model(&m)?;
     let det = detect.apply(m.params.detection())?;
     println!("detection: {det}");
     let runs = read_runs(&files, &data, &m.columns, truth_column.as_deref())?;
@@ -112,6 +113,7 @@ pub(super) fn plot(
     out: PathBuf,
 ) -> anyhow::Result<std::process::ExitCode> {
     let m: MonitorModel = model_file::load(&model)?;
+    let data = data.for_model(&m)?;
     let nom: Vec<Run> = read_runs(&nominal, &data, &m.columns, None)?
         .into_iter()
         .map(|r| r.0)

@@ -418,9 +418,48 @@ pub struct MonitorModel {
     /// Run-level cross-validation of the training procedure, when asked for.
     #[serde(default)]
     pub cv: Option<Vec<super::select::CvResult>>,
+    /// The column that named each row's skill in training (`None`: not
+    /// recorded, or the whole recording was one skill).
+    #[serde(default)]
+    pub skill_column: Option<String>,
 }
 
 impl MonitorModel {
+    /// Whether the model monitors named skills (trained with a skill column)
+    /// rather than whole recordings as one skill.
+    pub fn per_skill(&self) -> bool {
+        self.skills.iter().any(|s| !s.skill.is_empty())
+            || self.unmonitored.iter().any(|(s, _)| !s.is_empty())
+    }
+
+    /// The skill column to read data with when `asked` was given (`None`: not
+    /// given): the model's own when none was asked for. A mismatch is an error,
+    /// never a silent default: a per-skill model read without a skill column
+    /// would see one unknown skill and watch nothing; a whole-recording model
+    /// read with one would see no skill it knows.
+    pub fn skill_column_for(&self, asked: Option<&str>) -> Result<Option<String>, IntrospectError> {
+        let bad = |m: String| Err(IntrospectError::Params(m));
+        match (asked, self.skill_column.as_deref()) {
+            (Some(a), Some(t)) if a != t => bad(format!(
+                "the model was trained with skill column `{t}`, not `{a}`"
+            )),
+            (Some(a), _) if !self.per_skill() => bad(format!(
+                "the model watches each recording as one skill (trained without a skill \
+                 column); read the data without skill column `{a}`"
+            )),
+            (Some(a), _) => Ok(Some(a.to_string())),
+            (None, Some(t)) => Ok(Some(t.to_string())),
+            (None, None) if self.per_skill() => {
+                let names: Vec<&str> = self.skills.iter().map(|s| s.skill.as_str()).collect();
+                bad(format!(
+                    "the model monitors the skills {names:?}: give the skill column it was \
+                     trained with (--skill-column)"
+                ))
+            }
+            (None, None) => Ok(None),
+        }
+    }
+
     /// All alarms a [`MonitorRunner`] with `detection` raises on a recorded run.
     pub fn alarms(
         &self,
@@ -682,5 +721,6 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
         unmonitored,
         selection: None,
         cv: None,
+        skill_column: None,
     })
 }

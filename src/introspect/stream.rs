@@ -84,7 +84,8 @@ fn client_prefix(client: &str) -> String {
 pub struct StreamOptions {
     /// Time column.
     pub time_column: String,
-    /// Column naming the skill of each row (`None`: the whole stream is one skill).
+    /// Column naming the skill of each row (`None`: the one the model was
+    /// trained with, if any; see [`MonitorModel::skill_column_for`]).
     pub skill_column: Option<String>,
     /// Also write a `sample` line (log-likelihood and threshold) for every row.
     pub trace: bool,
@@ -157,11 +158,12 @@ pub fn monitor_stream<R: BufRead>(
             client: client.to_string(),
         });
     }
+    let skill_column = model.skill_column_for(options.skill_column.as_deref())?;
     let mut parser = StreamParser::from_header(
         &header,
         &model.columns,
         &options.time_column,
-        options.skill_column.as_deref(),
+        skill_column.as_deref(),
     )
     .map_err(|reason| StreamError::Header {
         reason,
@@ -235,6 +237,7 @@ pub fn serve(
     serve_options: ServeOptions,
     sinks: &Sinks,
 ) -> Result<bool, StreamError> {
+    model.skill_column_for(options.skill_column.as_deref())?;
     let sock: std::net::SocketAddr = addr.parse().map_err(|source| StreamError::Address {
         addr: addr.to_string(),
         source,

@@ -94,3 +94,89 @@ fn train_then_stream_with_bad_rows() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("no column `y0`"));
 }
+
+/// Run `spair monitor run --model MODEL FILE [extra]`; exit code and stderr.
+fn run_monitor(model: &std::path::Path, file: &std::path::Path, extra: &[&str]) -> (i32, String) {
+    let o = spair()
+        .args(["monitor", "run", "--model"])
+        .arg(model)
+        .arg(file)
+        .args(extra)
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_model_is_read_with_its_skill_column_or_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("d");
+    let synth = [
+        "demo",
+        "synth",
+        "--sequences",
+        "6",
+        "--samples",
+        "600",
+        "--dim",
+        "2",
+    ];
+    assert!(spair()
+        .args(synth)
+        .args(["--modes", "2", "--out"])
+        .arg(&data)
+        .status()
+        .unwrap()
+        .success());
+    let files: Vec<_> = (0..6)
+        .map(|i| data.join(format!("synth-{i:02}.csv")))
+        .collect();
+    let train = |out: &std::path::Path, skill: &[&str]| {
+        let o = spair()
+            .args(["monitor", "train"])
+            .args(&files[..5])
+            .args(["--columns", "y0,y1", "--iterations", "30"])
+            .args(skill)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let per_skill = dir.path().join("per_skill.json");
+    train(&per_skill, &["--skill-column", "mode"]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&per_skill).unwrap()).unwrap();
+    assert_eq!(
+        json["model"]["skill_column"], "mode",
+        "the model records its skill column"
+    );
+
+    // Without --skill-column the model's own is used (no error: exit 0 or 1).
+    let (code, err) = run_monitor(&per_skill, &files[5], &[]);
+    assert!(code == 0 || code == 1, "{code}: {err}");
+    // Another skill column is a mismatch, named.
+    let (code, err) = run_monitor(&per_skill, &files[5], &["--skill-column", "y0"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("trained with skill column `mode`"), "{err}");
+
+    // A per-skill model that does not record its column (an older file) is not
+    // run as one unknown skill: it asks for the flag.
+    let mut old = json.clone();
+    old["model"].as_object_mut().unwrap().remove("skill_column");
+    let old_path = dir.path().join("old.json");
+    std::fs::write(&old_path, serde_json::to_string(&old).unwrap()).unwrap();
+    let (code, err) = run_monitor(&old_path, &files[5], &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--skill-column"), "{err}");
+
+    // A whole-recording model read with a skill column is refused too.
+    let whole = dir.path().join("whole.json");
+    train(&whole, &[]);
+    let (code, err) = run_monitor(&whole, &files[5], &["--skill-column", "mode"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("without skill column `mode`"), "{err}");
+}
