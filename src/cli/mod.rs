@@ -13,6 +13,7 @@ mod kitting_plot;
 mod kitting_run;
 mod monitor;
 mod monitor_eval;
+mod monitor_train;
 mod ms2l;
 mod navigate;
 mod report;

@@ -122,6 +122,9 @@ pub(super) fn plot(
         .into_iter()
         .map(|r| r.0)
         .collect();
+    for r in nom.iter().chain(&anom) {
+        m.check_sample_period(&r.name, r.series.sample_period())?;
+    }
     let d = m.columns.len();
     let mut panels = Vec::new();
     for sm in &m.skills {

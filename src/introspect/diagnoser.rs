@@ -748,10 +748,7 @@ impl HmmDiagnoser {
             });
         }
         let period = series.sample_period();
-        if self.sample_period_s > 0.0
-            && period > 0.0
-            && ((period - self.sample_period_s) / self.sample_period_s).abs() > 0.05
-        {
+        if !super::same_sample_period(self.sample_period_s, period) {
             return Err(DiagnoserError::SamplePeriod {
                 window: name.to_string(),
                 expected: self.sample_period_s,

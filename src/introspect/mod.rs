@@ -75,6 +75,22 @@ pub enum ThresholdError {
     UnknownKind(String),
 }
 
+/// Relative difference of sampling periods beyond which a trained monitor or
+/// diagnoser refuses data (5 %). Both model the dynamics per sample (a VAR over
+/// samples, a downsampling factor, a threshold over skill time), so data at
+/// another rate would be scored against the wrong model: an error, never a
+/// silent default.
+pub const SAMPLE_PERIOD_TOLERANCE: f64 = 0.05;
+
+/// Whether sampling period `found` (s) is within [`SAMPLE_PERIOD_TOLERANCE`] of
+/// `expected`; a period that is unknown (0, or a series shorter than two
+/// samples) cannot be checked and passes.
+pub fn same_sample_period(expected: f64, found: f64) -> bool {
+    expected <= 0.0
+        || found <= 0.0
+        || ((found - expected) / expected).abs() <= SAMPLE_PERIOD_TOLERANCE
+}
+
 /// Errors of the introspection monitor.
 #[derive(Debug, thiserror::Error)]
 pub enum IntrospectError {
@@ -93,4 +109,30 @@ pub enum IntrospectError {
     /// Model fitting failed.
     #[error(transparent)]
     Hmm(#[from] crate::hmm::HmmError),
+    /// Data sampled at another rate than the model was trained on.
+    #[error("{what}: sampling period {found:.6} s ({:.3} Hz) differs from the training data's {expected:.6} s ({:.3} Hz) by more than 5 %; resample the data (for a bag: --bag-rate) or retrain", 1.0 / .found, 1.0 / .expected)]
+    SamplePeriod {
+        /// The run or stream.
+        what: String,
+        /// Training period (s).
+        expected: f64,
+        /// This data's period (s).
+        found: f64,
+    },
+    /// Columns asked for that are not the model's.
+    #[error("the model was trained on columns {expected:?}, not {asked:?}; leave out --columns to use the model's")]
+    Columns {
+        /// The model's columns.
+        expected: Vec<String>,
+        /// The columns asked for.
+        asked: Vec<String>,
+    },
+    /// A time column asked for that is not the model's.
+    #[error("the model was trained with time column `{expected}`, not `{asked}`")]
+    TimeColumn {
+        /// The model's.
+        expected: String,
+        /// The one asked for.
+        asked: String,
+    },
 }

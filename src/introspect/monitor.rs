@@ -422,6 +422,12 @@ pub struct MonitorModel {
     /// recorded, or the whole recording was one skill).
     #[serde(default)]
     pub skill_column: Option<String>,
+    /// The time column of the training data (`None`: not recorded).
+    #[serde(default)]
+    pub time_column: Option<String>,
+    /// Median sampling period of the training runs (s; 0: not recorded).
+    #[serde(default)]
+    pub sample_period_s: f64,
 }
 
 impl MonitorModel {
@@ -460,7 +466,48 @@ impl MonitorModel {
         }
     }
 
-    /// All alarms a [`MonitorRunner`] with `detection` raises on a recorded run.
+    /// The signal columns to read data with when `asked` were given (empty: not
+    /// given): the model's own; other columns are an error, never ignored.
+    pub fn columns_for(&self, asked: &[String]) -> Result<Vec<String>, IntrospectError> {
+        if asked.is_empty() || asked == self.columns.as_slice() {
+            return Ok(self.columns.clone());
+        }
+        Err(IntrospectError::Columns {
+            expected: self.columns.clone(),
+            asked: asked.to_vec(),
+        })
+    }
+
+    /// The time column to read data with when `asked` was given (`None`: not
+    /// given): the model's own, or [`crate::signal::DEFAULT_TIME_COLUMN`] for a
+    /// model that does not record it; another one is an error.
+    pub fn time_column_for(&self, asked: Option<&str>) -> Result<String, IntrospectError> {
+        match (asked, self.time_column.as_deref()) {
+            (Some(a), Some(t)) if a != t => Err(IntrospectError::TimeColumn {
+                expected: t.to_string(),
+                asked: a.to_string(),
+            }),
+            (Some(a), _) => Ok(a.to_string()),
+            (None, Some(t)) => Ok(t.to_string()),
+            (None, None) => Ok(crate::signal::DEFAULT_TIME_COLUMN.to_string()),
+        }
+    }
+
+    /// Refuse data `what` sampled with period `period` (s) when it is not the
+    /// training data's ([`super::same_sample_period`]).
+    pub fn check_sample_period(&self, what: &str, period: f64) -> Result<(), IntrospectError> {
+        if super::same_sample_period(self.sample_period_s, period) {
+            return Ok(());
+        }
+        Err(IntrospectError::SamplePeriod {
+            what: what.to_string(),
+            expected: self.sample_period_s,
+            found: period,
+        })
+    }
+
+    /// All alarms a [`MonitorRunner`] with `detection` raises on a recorded run
+    /// (refused when sampled at another rate than the training runs).
     pub fn alarms(
         &self,
         run: &Run,
@@ -473,6 +520,7 @@ impl MonitorModel {
             Some(run.with_columns(&self.columns)?)
         };
         let run = cols.as_ref().unwrap_or(run);
+        self.check_sample_period(&run.name, run.series.sample_period())?;
         let mut out = Vec::new();
         for t in 0..run.series.len() {
             if let Some(a) = m.observe(Observation {
@@ -722,5 +770,18 @@ pub fn train(runs: &[Run], params: &MonitorParams) -> Result<MonitorModel, Intro
         selection: None,
         cv: None,
         skill_column: None,
+        time_column: None,
+        sample_period_s: median_sample_period(&series),
     })
+}
+
+/// Median over `series` of their sampling periods (s; 0 when none is known).
+fn median_sample_period(series: &[TimeSeries]) -> f64 {
+    let mut periods: Vec<f64> = series
+        .iter()
+        .map(TimeSeries::sample_period)
+        .filter(|p| *p > 0.0)
+        .collect();
+    periods.sort_by(f64::total_cmp);
+    periods.get(periods.len() / 2).copied().unwrap_or(0.0)
 }

@@ -82,8 +82,9 @@ fn client_prefix(client: &str) -> String {
 /// How a stream's rows are read.
 #[derive(Debug, Clone, Default)]
 pub struct StreamOptions {
-    /// Time column.
-    pub time_column: String,
+    /// Time column (`None`: the one the model was trained with; see
+    /// [`MonitorModel::time_column_for`]).
+    pub time_column: Option<String>,
     /// Column naming the skill of each row (`None`: the one the model was
     /// trained with, if any; see [`MonitorModel::skill_column_for`]).
     pub skill_column: Option<String>,
@@ -159,10 +160,11 @@ pub fn monitor_stream<R: BufRead>(
         });
     }
     let skill_column = model.skill_column_for(options.skill_column.as_deref())?;
+    let time_column = model.time_column_for(options.time_column.as_deref())?;
     let mut parser = StreamParser::from_header(
         &header,
         &model.columns,
-        &options.time_column,
+        &time_column,
         skill_column.as_deref(),
     )
     .map_err(|reason| StreamError::Header {
@@ -170,6 +172,7 @@ pub fn monitor_stream<R: BufRead>(
         columns: model.columns.clone(),
     })?;
     let mut runner = MonitorRunner::with_detection(model, det)?;
+    let mut period = PeriodWatch::default();
     let mut s = StreamSummary::default();
     let mut line = String::new();
     let mut line_no = 1u64;
@@ -204,6 +207,9 @@ pub fn monitor_stream<R: BufRead>(
             }
         };
         s.processed += 1;
+        if let Err(e) = period.push(model, client, row.time) {
+            return Err(end_stream(sinks, client, &s, e));
+        }
         let alarm = runner.observe(Observation {
             time: row.time,
             skill: row.skill,
@@ -222,8 +228,65 @@ pub fn monitor_stream<R: BufRead>(
             emit(&sinks.out, &v.to_string());
         }
     }
-    emit(&sinks.out, &json!({"type": "summary", "client": client, "rows": s.rows, "processed": s.processed, "errors": s.errors, "alarms": s.alarms}).to_string());
+    if let Err(e) = period.finish(model, client) {
+        return Err(end_stream(sinks, client, &s, e));
+    }
+    emit_summary(sinks, client, &s);
     Ok(s)
+}
+
+fn emit_summary(sinks: &Sinks, client: &str, s: &StreamSummary) {
+    emit(&sinks.out, &json!({"type": "summary", "client": client, "rows": s.rows, "processed": s.processed, "errors": s.errors, "alarms": s.alarms}).to_string());
+}
+
+/// The summary of a stream stopped by `e` (what it processed is kept), and `e`.
+fn end_stream(sinks: &Sinks, client: &str, s: &StreamSummary, e: IntrospectError) -> StreamError {
+    emit_summary(sinks, client, s);
+    StreamError::Monitor(e)
+}
+
+/// Intervals of a stream whose median is compared with the model's sampling
+/// period ([`MonitorModel::check_sample_period`]): the median of 20 is robust
+/// to jitter and to a dropped or corrupt row.
+const PERIOD_INTERVALS: usize = 20;
+
+/// The sampling-period check of a stream: once [`PERIOD_INTERVALS`] intervals
+/// between processed rows have arrived, or at the end of a shorter stream.
+#[derive(Debug, Default)]
+struct PeriodWatch {
+    last: Option<f64>,
+    intervals: Vec<f64>,
+    checked: bool,
+}
+
+impl PeriodWatch {
+    fn push(&mut self, model: &MonitorModel, client: &str, t: f64) -> Result<(), IntrospectError> {
+        if self.checked {
+            return Ok(());
+        }
+        if let Some(last) = self.last.replace(t) {
+            self.intervals.push(t - last);
+        }
+        if self.intervals.len() < PERIOD_INTERVALS {
+            return Ok(());
+        }
+        self.finish(model, client)
+    }
+
+    fn finish(&mut self, model: &MonitorModel, client: &str) -> Result<(), IntrospectError> {
+        if self.checked || self.intervals.is_empty() {
+            return Ok(());
+        }
+        self.checked = true;
+        self.intervals.sort_by(f64::total_cmp);
+        let median = self.intervals[self.intervals.len() / 2];
+        let what = if client.is_empty() {
+            "stream".to_string()
+        } else {
+            format!("client {client}")
+        };
+        model.check_sample_period(&what, median)
+    }
 }
 
 /// Serve monitors on a loopback TCP address: every client sends one CSV stream

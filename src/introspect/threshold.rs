@@ -89,6 +89,15 @@ impl std::str::FromStr for Band {
     }
 }
 
+impl std::fmt::Display for Band {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Gaussian => "gaussian",
+            Self::Student => "student",
+        })
+    }
+}
+
 /// Width multiplier of the band for `n` nominal values: `c` for
 /// [`Band::Gaussian`], `t_{n−1}^{-1}(Φ(c))·sqrt(1 + 1/n)` for [`Band::Student`]
 /// (n < 2 is treated as n = 2).

@@ -27,7 +27,7 @@ impl Default for CsvSpec {
     fn default() -> Self {
         Self {
             columns: None,
-            time_column: "time".into(),
+            time_column: super::DEFAULT_TIME_COLUMN.into(),
             label_columns: Vec::new(),
             text_columns: Vec::new(),
         }

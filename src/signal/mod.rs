@@ -18,6 +18,9 @@ pub use stream::{StreamParser, StreamRow};
 
 use std::path::PathBuf;
 
+/// The time column's name when none is given (in seconds, strictly increasing).
+pub const DEFAULT_TIME_COLUMN: &str = "time";
+
 /// Errors from reading or validating signals. Every variant names the file and,
 /// where there is one, the 1-based line of the CSV file (the header is line 1).
 #[derive(Debug, thiserror::Error)]

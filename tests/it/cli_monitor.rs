@@ -180,3 +180,93 @@ fn a_model_is_read_with_its_skill_column_or_refused() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("without skill column `mode`"), "{err}");
 }
+
+/// Every option a trained monitor fixes (columns, time column, sampling rate)
+/// is the model's when not given, and an error when given otherwise: train with
+/// non-default options, then run, eval and plot with defaults and with others.
+#[test]
+fn a_model_refuses_other_columns_time_column_and_sampling_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let synth = |out: &std::path::Path, rate: &str| {
+        let o = spair()
+            .args(["demo", "synth", "--sequences", "6", "--samples", "600"])
+            .args(["--dim", "3", "--modes", "2", "--rate", rate, "--out"])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let (at100, at50) = (dir.path().join("d100"), dir.path().join("d50"));
+    synth(&at100, "100");
+    synth(&at50, "50");
+    let file = |d: &std::path::Path, i: usize| d.join(format!("synth-{i:02}.csv"));
+    // The training files with their time column renamed to `t`.
+    let renamed: Vec<_> = (0..6)
+        .map(|i| {
+            let text = std::fs::read_to_string(file(&at100, i)).unwrap();
+            let p = dir.path().join(format!("t-{i}.csv"));
+            std::fs::write(&p, text.replacen("time,", "t,", 1)).unwrap();
+            p
+        })
+        .collect();
+    let model = dir.path().join("m.json");
+    let o = spair()
+        .args(["monitor", "train"])
+        .args(&renamed[..5])
+        .args([
+            "--columns",
+            "y0,y2",
+            "--time-column",
+            "t",
+            "--downsample",
+            "2",
+        ])
+        .args(["--skill-column", "mode", "--iterations", "30", "--out"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    // Defaults: the model's columns, time column and skill column.
+    let (code, err) = run_monitor(&model, &renamed[5], &[]);
+    assert!(code == 0 || code == 1, "{code}: {err}");
+    // Other columns, another time column: refused, naming the model's.
+    let (code, err) = run_monitor(&model, &renamed[5], &["--columns", "y0,y1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains(r#"trained on columns ["y0", "y2"]"#), "{err}");
+    let (code, err) = run_monitor(&model, &renamed[5], &["--time-column", "time"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("trained with time column `t`"), "{err}");
+
+    // Data at half the training rate: refused by run (a stream), eval and plot.
+    let slow = dir.path().join("slow.csv");
+    let text = std::fs::read_to_string(file(&at50, 0)).unwrap();
+    std::fs::write(&slow, text.replacen("time,", "t,", 1)).unwrap();
+    let (code, err) = run_monitor(&model, &slow, &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("sampling period 0.020000 s"), "{err}");
+    for args in [
+        vec!["eval".to_string(), slow.display().to_string()],
+        vec![
+            "plot".into(),
+            "--nominal".into(),
+            slow.display().to_string(),
+        ],
+    ] {
+        let o = spair()
+            .arg("monitor")
+            .args(&args)
+            .arg("--model")
+            .arg(&model)
+            .args(["--out"])
+            .arg(dir.path().join("out.x"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("differs from the training data's 0.010000 s"),
+            "{err}"
+        );
+    }
+}
