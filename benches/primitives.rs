@@ -6,7 +6,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use spair::primitive::learn::fit_dmp;
-use spair::primitive::{Demo, DmpParams, FitMethod};
+use spair::primitive::{Demo, DmpParams, DmpValidParams, FitMethod};
 use std::hint::black_box;
 
 fn demo(n: usize, dof: usize) -> Demo {
@@ -24,11 +24,11 @@ fn demo(n: usize, dof: usize) -> Demo {
 
 fn benches(c: &mut Criterion) {
     let d = demo(1000, 10);
-    let ridge = DmpParams::default();
-    let lwr = DmpParams {
-        fit: FitMethod::Lwr,
-        ..DmpParams::default()
-    };
+    let ridge = DmpValidParams::default();
+    let lwr = DmpParams::default()
+        .fit(FitMethod::Lwr)
+        .check()
+        .expect("valid parameters");
     c.bench_function("fit ridge 1000x10 N=50", |b| {
         b.iter(|| fit_dmp(black_box(std::slice::from_ref(&d)), &ridge))
     });

@@ -85,6 +85,7 @@ pub mod model_file;
 #[cfg(feature = "ms2l")]
 pub mod ms2l;
 pub mod nav;
+pub mod params;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod primitive;

@@ -145,19 +145,17 @@ fn learn(a: LearnArgs) -> anyhow::Result<ExitCode> {
         });
     }
     let params = LearnParams {
-        dmp: DmpParams {
-            n_basis: a.basis,
-            fit: match a.fit {
+        dmp: DmpParams::default()
+            .n_basis(a.basis)
+            .fit(match a.fit {
                 FitChoice::Ridge => FitMethod::Ridge { lambda: a.lambda },
                 FitChoice::Lwr => FitMethod::Lwr,
-            },
-            ..DmpParams::default()
-        },
+            })
+            .check()?,
         columns: a.columns,
         cartesian: a.cartesian,
         min_segment_samples: a.min_samples,
     };
-    params.dmp.validate()?;
     let lib = ImpLibrary::learn(&demos, &params)?;
     for w in &lib.warnings {
         eprintln!("warning: {w}");

@@ -24,7 +24,7 @@ use super::basis::GaussianBasis;
 use super::canonical::{for_each_step, Step};
 use super::dmp::{check_timing, check_vector, Dmp, LinearStep};
 use super::learn::{check_time, derivatives, fit_dmp, mean_std, Demo, WeightFit};
-use super::{DemoError, DmpParams, PrimitiveError};
+use super::{DemoError, DmpValidParams, PrimitiveError};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -173,8 +173,7 @@ fn mean_quaternion(qs: &[[f64; 4]]) -> [f64; 4] {
 
 impl CartesianDmp {
     /// Fit position and orientation to one or several pose demonstrations.
-    pub fn fit(demos: &[PoseDemo], params: &DmpParams) -> Result<Self, PrimitiveError> {
-        params.validate()?;
+    pub fn fit(demos: &[PoseDemo], params: &DmpValidParams) -> Result<Self, PrimitiveError> {
         if demos.is_empty() {
             return Err(PrimitiveError::NoDemo);
         }
@@ -192,8 +191,8 @@ impl CartesianDmp {
             .collect::<Result<_, _>>()?;
         let position = fit_dmp(&pos_demos, params)?;
         let basis: &GaussianBasis = &position.basis;
-        let mut fit = WeightFit::new(basis, params.fit, 3);
-        let (az, bz) = (params.alpha_z, params.beta_z);
+        let mut fit = WeightFit::new(basis, params.fit(), 3);
+        let (az, bz) = (params.alpha_z(), params.beta_z());
         let mut starts = Vec::new();
         let mut goals = Vec::new();
         for (index, demo) in demos.iter().enumerate() {
@@ -226,7 +225,7 @@ impl CartesianDmp {
             for i in 0..n {
                 let e = rotation_error(&goal, &qs[i]);
                 let f = domega[i] * (tau * tau) - (e * bz - omega[i] * tau) * az;
-                let x = (-params.alpha_x * (t[i] - t[0]) / tau).exp();
+                let x = (-params.alpha_x() * (t[i] - t[0]) / tau).exp();
                 fit.add(x, f.as_slice(), c);
             }
             starts.push(demo.orientation[0]);
@@ -242,7 +241,7 @@ impl CartesianDmp {
     }
 
     /// Hyper-parameters (shared by position and orientation).
-    pub fn params(&self) -> &DmpParams {
+    pub fn params(&self) -> &DmpValidParams {
         &self.position.params
     }
 
@@ -271,7 +270,7 @@ impl CartesianDmp {
         let hs = h / m as f64;
         for _ in 0..m {
             let e = rotation_error(goal, &st.q);
-            st.eta += ((e * p.beta_z - st.eta) * p.alpha_z + f) * (hs / tau);
+            st.eta += ((e * p.beta_z() - st.eta) * p.alpha_z() + f) * (hs / tau);
             let rot = UnitQuaternion::from_scaled_axis(st.eta * (hs / tau));
             st.q = UnitQuaternion::new_normalize((rot * st.q).into_inner());
         }

@@ -25,7 +25,7 @@
 
 use super::basis::GaussianBasis;
 use super::canonical::{for_each_step, CanonicalSystem, Step};
-use super::{DmpParams, PrimitiveError};
+use super::{DmpValidParams, PrimitiveError};
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
@@ -33,7 +33,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Dmp {
     /// Hyper-parameters it was fitted with.
-    pub params: DmpParams,
+    pub params: DmpValidParams,
     /// The basis functions of the forcing term.
     pub basis: GaussianBasis,
     /// Forcing-term weights, `weights[d][i]` for degree of freedom `d`, basis `i`.
@@ -79,9 +79,9 @@ pub(crate) struct LinearStep {
 
 impl LinearStep {
     /// `Φ = exp(A h)` for a movement of duration `tau`.
-    pub(crate) fn new(params: &DmpParams, tau: f64, h: f64) -> Self {
-        let k = params.alpha_z * params.beta_z;
-        let a = Matrix2::new(0.0, 1.0 / tau, -k / tau, -params.alpha_z / tau);
+    pub(crate) fn new(params: &DmpValidParams, tau: f64, h: f64) -> Self {
+        let k = params.alpha_z() * params.beta_z();
+        let a = Matrix2::new(0.0, 1.0 / tau, -k / tau, -params.alpha_z() / tau);
         Self {
             phi: (a * h).exp(),
             k,
@@ -146,13 +146,13 @@ impl Dmp {
     }
 
     /// Hyper-parameters.
-    pub fn params(&self) -> &DmpParams {
+    pub fn params(&self) -> &DmpValidParams {
         &self.params
     }
 
     /// The canonical system of this DMP.
     pub fn canonical(&self) -> CanonicalSystem {
-        CanonicalSystem::new(self.params.alpha_x)
+        CanonicalSystem::new(self.params.alpha_x())
     }
 
     /// Amplitude factor of degree of freedom `d`: `g − y_0`, or 1 when unscaled.

@@ -22,7 +22,7 @@
 
 use super::basis::GaussianBasis;
 use super::dmp::Dmp;
-use super::{DemoError, DmpParams, FitMethod, PrimitiveError};
+use super::{DemoError, DmpValidParams, FitMethod, PrimitiveError};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -288,8 +288,7 @@ pub(crate) fn mean_std(rows: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
 /// Fit a joint-space DMP to one or several demonstrations of the same movement
 /// (see the module documentation for the time normalisation). The DMP's default
 /// start, goal and duration are the demonstrations' means.
-pub fn fit_dmp(demos: &[Demo], params: &DmpParams) -> Result<Dmp, PrimitiveError> {
-    params.validate()?;
+pub fn fit_dmp(demos: &[Demo], params: &DmpValidParams) -> Result<Dmp, PrimitiveError> {
     let first = demos.first().ok_or(PrimitiveError::NoDemo)?;
     let dim = first.dim;
     for (index, demo) in demos.iter().enumerate() {
@@ -305,10 +304,10 @@ pub fn fit_dmp(demos: &[Demo], params: &DmpParams) -> Result<Dmp, PrimitiveError
             return Err(bad("positions do not match the time axis".into()));
         }
     }
-    let basis = GaussianBasis::new(params.n_basis, params.alpha_x);
+    let basis = GaussianBasis::new(params.n_basis(), params.alpha_x());
     let goal_scaled = decide_goal_scaling(demos);
-    let mut fit = WeightFit::new(&basis, params.fit, dim);
-    let (az, bz) = (params.alpha_z, params.beta_z);
+    let mut fit = WeightFit::new(&basis, params.fit(), dim);
+    let (az, bz) = (params.alpha_z(), params.beta_z());
     let mut starts = Vec::new();
     let mut goals = Vec::new();
     let mut taus = Vec::new();
@@ -334,7 +333,7 @@ pub fn fit_dmp(demos: &[Demo], params: &DmpParams) -> Result<Dmp, PrimitiveError
         }
         let c = 1.0 / n as f64;
         for (t, target) in targets.iter().enumerate() {
-            let x = (-params.alpha_x * (demo.time[t] - t0) / tau).exp();
+            let x = (-params.alpha_x() * (demo.time[t] - t0) / tau).exp();
             fit.add(x, target, c);
         }
         starts.push(start);
@@ -346,7 +345,7 @@ pub fn fit_dmp(demos: &[Demo], params: &DmpParams) -> Result<Dmp, PrimitiveError
     let (goal, _) = mean_std(&goals);
     let (tau, _) = mean_std(&taus);
     Ok(Dmp {
-        params: *params,
+        params: params.clone(),
         basis,
         weights,
         goal_scaled,

@@ -168,27 +168,27 @@ pub enum FitMethod {
     },
 }
 
-/// Hyper-parameters of a DMP (Ijspeert 2013 section 2.1), checked by [`DmpParams::validate`].
-///
-/// Defaults: `N = 50` basis functions, `α_z = 25`, `β_z = α_z / 4` (critical
-/// damping), `α_x = ln 100` so that the phase has decayed to 1 % at `t = τ`, and
-/// ridge fitting with `λ = 1e-6` (reproduces the demonstration more closely than
-/// LWR at the same `N`; see the test `ridge_fits_better_than_lwr`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct DmpParams {
-    /// Number of Gaussian basis functions `N` (≥ 2).
-    pub n_basis: usize,
-    /// Spring-damper gain `α_z` (> 0).
-    pub alpha_z: f64,
-    /// Spring gain `β_z` (> 0); `α_z / 4` is critically damped.
-    pub beta_z: f64,
-    /// Canonical-system gain `α_x` (> 0).
-    pub alpha_x: f64,
-    /// How the weights are fitted.
-    pub fit: FitMethod,
+crate::checked_params! {
+    /// Hyper-parameters of a DMP (Ijspeert 2013 section 2.1), unchecked: set
+    /// values, then [`DmpParams::check`].
+    ///
+    /// Defaults: `N = 50` basis functions, `α_z = 25`, `β_z = α_z / 4` (critical
+    /// damping), `α_x = ln 100` so that the phase has decayed to 1 % at `t = τ`, and
+    /// ridge fitting with `λ = 1e-6` (reproduces the demonstration more closely than
+    /// LWR at the same `N`; see the test `ridge_fits_better_than_lwr`).
+    pub struct DmpParams;
+    /// Validated DMP hyper-parameters (from [`DmpParams::check`]; a model file
+    /// is checked when read).
+    pub struct DmpValidParams;
+    values DmpValues, error PrimitiveError;
+    n_basis: usize = "number of Gaussian basis functions `N` (≥ 2).",
+    alpha_z: f64 = "spring-damper gain `α_z` (> 0).",
+    beta_z: f64 = "spring gain `β_z` (> 0); `α_z / 4` is critically damped.",
+    alpha_x: f64 = "canonical-system gain `α_x` (> 0).",
+    fit: FitMethod = "how the weights are fitted.",
 }
 
-impl Default for DmpParams {
+impl Default for DmpValues {
     fn default() -> Self {
         Self {
             n_basis: 50,
@@ -200,9 +200,9 @@ impl Default for DmpParams {
     }
 }
 
-impl DmpParams {
+impl DmpValues {
     /// Check every value; the error names the first bad parameter.
-    pub fn validate(&self) -> Result<(), PrimitiveError> {
+    fn validate(&self) -> Result<(), PrimitiveError> {
         let bad = |name, problem: String| Err(PrimitiveError::BadParameter { name, problem });
         if self.n_basis < 2 {
             return bad("n_basis", format!("{} < 2", self.n_basis));

@@ -9,7 +9,7 @@ use super::canonical::{for_each_step, schedule, CanonicalSystem, Step};
 use super::cartesian::{quat_from_xyzw, quat_to_xyzw, CartesianDmp, OrientationState, PoseDemo};
 use super::dmp::{check_timing, check_vector, Dmp, LinearStep};
 use super::learn::{fit_dmp, Demo, SegmentStats};
-use super::{DmpParams, PrimitiveError};
+use super::{DmpValidParams, PrimitiveError};
 use crate::signal::TimeSeries;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -101,9 +101,8 @@ impl MovementPrimitive {
         segments: &[TimeSeries],
         joint_columns: &[String],
         cartesian: Option<&[String]>,
-        params: &DmpParams,
+        params: &DmpValidParams,
     ) -> Result<Self, PrimitiveError> {
-        params.validate()?;
         if segments.is_empty() {
             return Err(PrimitiveError::NoDemo);
         }
@@ -196,7 +195,7 @@ impl MovementPrimitive {
     }
 
     /// Hyper-parameters of the primitive.
-    pub fn params(&self) -> Option<&DmpParams> {
+    pub fn params(&self) -> Option<&DmpValidParams> {
         self.joint
             .as_ref()
             .map(Dmp::params)
@@ -219,8 +218,9 @@ impl MovementPrimitive {
         check_vector("start", &start, dim)?;
         check_vector("goal", &goal, dim)?;
         check_timing(tau, spec.dt)?;
-        let params = *self
+        let params = self
             .params()
+            .cloned()
             .ok_or_else(|| PrimitiveError::BadRollout("primitive has no DMP".into()))?;
         let nj = self.joint_dim();
         let dmp_ref = self
@@ -270,7 +270,7 @@ impl MovementPrimitive {
         let (_, rest) = schedule(tau, spec.dt);
         let partial = LinearStep::new(&params, tau, rest.max(f64::MIN_POSITIVE));
         let mut feats = vec![0.0; basis.len()];
-        let canon = CanonicalSystem::new(params.alpha_x);
+        let canon = CanonicalSystem::new(params.alpha_x());
         for_each_step(&canon, tau, spec.dt, |s: Step| {
             basis.features(s.x_mid, &mut feats);
             let lin = if s.full { &full } else { &partial };

@@ -11,7 +11,7 @@
 //! behaviour before `B_i` and joining the one after it.
 
 use crate::primitive::learn::fit_dmp;
-use crate::primitive::{Demo, Dmp, DmpParams, PrimitiveError};
+use crate::primitive::{Demo, Dmp, DmpValidParams, PrimitiveError};
 use crate::task::{TaskError, TaskGraph};
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
@@ -139,7 +139,7 @@ impl BranchLibrary {
         span: &BehaviourSpan,
         demo: &JointDemonstration,
         arm: &dyn ToolKinematics,
-        params: &DmpParams,
+        params: &DmpValidParams,
     ) -> Result<usize, BranchError> {
         let n = demo.joints.len();
         let dim = span.start.len();

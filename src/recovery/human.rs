@@ -16,7 +16,7 @@ use super::reverse::not_started;
 use super::{CapabilityError, RetryWatch, TaskProgress};
 use crate::anomaly::{Anomaly, Attempt, Detector, Diagnosis, Human, Nature, Outcome};
 use crate::anomaly::{RecoveryPolicy, Tick};
-use crate::primitive::DmpParams;
+use crate::primitive::DmpValidParams;
 use std::collections::BTreeMap;
 
 /// A world that can execute a taught motion in place of one of its behaviours.
@@ -53,7 +53,7 @@ pub struct HumanInteraction<A> {
     /// The learned branches and the task graph with their exploring nodes.
     pub library: BranchLibrary,
     /// Hyper-parameters of the branch DMPs.
-    pub dmp: DmpParams,
+    pub dmp: DmpValidParams,
     arm: A,
     failed_branch: Option<(String, usize)>,
     running: Option<BranchRun>,
@@ -88,7 +88,7 @@ impl<A: ToolKinematics> HumanInteraction<A> {
             reuses: BTreeMap::new(),
             retrained: BTreeMap::new(),
             library,
-            dmp: DmpParams::default(),
+            dmp: DmpValidParams::default(),
             arm,
             failed_branch: None,
             running: None,

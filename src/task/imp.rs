@@ -18,7 +18,7 @@ use super::graph::{NodeId, NodeKind, TaskGraph};
 use super::labels::{segments, LabelFile};
 use super::TaskError;
 use crate::model_file::{self, ModelFormat};
-use crate::primitive::{DmpParams, MovementPrimitive, PrimitiveError};
+use crate::primitive::{DmpValidParams, MovementPrimitive, PrimitiveError};
 use crate::signal::{SeriesError, TimeSeries};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LearnParams {
     /// DMP hyper-parameters.
-    pub dmp: DmpParams,
+    pub dmp: DmpValidParams,
     /// Joint-space columns, learned as one multi-DoF DMP.
     pub columns: Vec<String>,
     /// Cartesian pose columns `x, y, z, qx, qy, qz, qw`, if any.
@@ -40,7 +40,7 @@ pub struct LearnParams {
 impl Default for LearnParams {
     fn default() -> Self {
         Self {
-            dmp: DmpParams::default(),
+            dmp: DmpValidParams::default(),
             columns: Vec::new(),
             cartesian: None,
             min_segment_samples: 3,
@@ -272,9 +272,7 @@ impl ImpLibrary {
                 {
                     return bad(format!("primitive {}: DMP shapes disagree", imp.id));
                 }
-                d.params
-                    .validate()
-                    .map_err(|e| TaskError::Inconsistent(format!("primitive {}: {e}", imp.id)))?;
+                // `d.params` was checked when the file was read (DmpValidParams).
             }
             if let Some(c) = &p.cartesian {
                 let n = c.position.basis.len();

@@ -4,7 +4,7 @@
 use spair::primitive::cartesian::{quat_from_xyzw, rotation_error};
 use spair::primitive::learn::fit_dmp;
 use spair::primitive::{
-    CartesianDmp, Demo, DmpParams, FitMethod, MovementPrimitive, PoseDemo, RolloutSpec,
+    CartesianDmp, Demo, DmpParams, DmpValidParams, FitMethod, MovementPrimitive, PoseDemo, RolloutSpec,
 };
 use spair::signal::TimeSeries;
 use std::f64::consts::PI;
@@ -58,10 +58,7 @@ fn rmse(d: &Demo, rollout: &[f64]) -> Vec<f64> {
 fn dmp_reproduces_its_demonstration() {
     let d = demo(201, 2.0, 1.0);
     for fit in [FitMethod::Ridge { lambda: 1e-6 }, FitMethod::Lwr] {
-        let params = DmpParams {
-            fit,
-            ..DmpParams::default()
-        };
+        let params = DmpParams::default().fit(fit).check().unwrap();
         let dmp = fit_dmp(std::slice::from_ref(&d), &params).expect("fit");
         let r = dmp.rollout_default(0.01).expect("rollout");
         assert_eq!(r.time.len(), d.time.len());
@@ -94,7 +91,7 @@ fn dmp_reproduces_its_demonstration() {
 #[test]
 fn shifted_goal_does_not_overshoot() {
     let d = demo(201, 2.0, 1.0);
-    let dmp = fit_dmp(std::slice::from_ref(&d), &DmpParams::default()).expect("fit");
+    let dmp = fit_dmp(std::slice::from_ref(&d), &DmpValidParams::default()).expect("fit");
     let mut goal = dmp.goal.clone();
     goal[0] = 1.5;
     let r = dmp
@@ -118,7 +115,7 @@ fn shifted_goal_does_not_overshoot() {
 #[test]
 fn temporal_scaling_changes_duration_not_path() {
     let d = demo(201, 2.0, 1.0);
-    let dmp = fit_dmp(std::slice::from_ref(&d), &DmpParams::default()).expect("fit");
+    let dmp = fit_dmp(std::slice::from_ref(&d), &DmpValidParams::default()).expect("fit");
     let fast = dmp
         .rollout(&dmp.start, &dmp.goal, 2.0, 0.01)
         .expect("rollout");
@@ -152,7 +149,7 @@ fn several_demos_give_one_primitive_with_spread() {
         demo(201, 2.0, 1.0),
         demo(301, 2.5, 1.2),
     ];
-    let dmp = fit_dmp(&demos, &DmpParams::default()).expect("fit");
+    let dmp = fit_dmp(&demos, &DmpValidParams::default()).expect("fit");
     assert!((dmp.tau - 2.0).abs() < 1e-12);
     assert!((dmp.goal[0] - 1.0).abs() < 1e-12);
     // All three are time- and amplitude-scaled copies of one movement: the primitive
@@ -180,10 +177,7 @@ fn ridge_fits_better_than_lwr() {
     let err = |fit| {
         let dmp = fit_dmp(
             std::slice::from_ref(&d),
-            &DmpParams {
-                fit,
-                ..DmpParams::default()
-            },
+            &DmpParams::default().fit(fit).check().unwrap(),
         )
         .expect("fit");
         let r = dmp.rollout_default(0.01).expect("rollout");
@@ -195,18 +189,24 @@ fn ridge_fits_better_than_lwr() {
 #[test]
 fn bad_parameters_and_rollouts_are_errors() {
     let d = demo(51, 1.0, 1.0);
-    let bad = DmpParams {
-        n_basis: 1,
-        ..DmpParams::default()
-    };
-    assert!(fit_dmp(std::slice::from_ref(&d), &bad).is_err());
-    let bad = DmpParams {
-        alpha_z: f64::NAN,
-        ..DmpParams::default()
-    };
-    assert!(fit_dmp(std::slice::from_ref(&d), &bad).is_err());
-    assert!(fit_dmp(&[], &DmpParams::default()).is_err());
-    let dmp = fit_dmp(std::slice::from_ref(&d), &DmpParams::default()).expect("fit");
+    let err = DmpParams::default().n_basis(1).check().unwrap_err();
+    assert!(err.to_string().contains("n_basis"), "{err}");
+    let err = DmpParams::default().alpha_z(f64::NAN).check().unwrap_err();
+    assert!(err.to_string().contains("alpha_z"), "{err}");
+    let err = DmpParams::default()
+        .fit(FitMethod::Ridge { lambda: -1.0 })
+        .check()
+        .unwrap_err();
+    assert!(err.to_string().contains("lambda"), "{err}");
+    // The defaults are valid, and a model file with a bad value is refused.
+    let ok = DmpParams::default().check().unwrap();
+    assert_eq!(ok, DmpValidParams::default());
+    let mut json = serde_json::to_value(&ok).unwrap();
+    json["n_basis"] = serde_json::json!(0);
+    let back = serde_json::from_value::<DmpValidParams>(json).unwrap_err();
+    assert!(back.to_string().contains("n_basis"), "{back}");
+    assert!(fit_dmp(&[], &DmpValidParams::default()).is_err());
+    let dmp = fit_dmp(std::slice::from_ref(&d), &DmpValidParams::default()).expect("fit");
     assert!(dmp.rollout(&[0.0], &dmp.goal, 1.0, 0.01).is_err());
     assert!(dmp.rollout(&dmp.start, &dmp.goal, -1.0, 0.01).is_err());
     assert!(dmp.rollout(&dmp.start, &dmp.goal, 1.0, 0.0).is_err());
@@ -248,7 +248,7 @@ fn half_way(progress: &[f64]) -> usize {
 #[test]
 fn cartesian_dmp_keeps_unit_quaternions_and_sync() {
     let d = pose_demo(201, 2.0, 1.5);
-    let c = CartesianDmp::fit(std::slice::from_ref(&d), &DmpParams::default()).expect("fit");
+    let c = CartesianDmp::fit(std::slice::from_ref(&d), &DmpValidParams::default()).expect("fit");
     let p0 = d.position[0];
     let p1 = d.position[200];
     let q0 = d.orientation[0];
@@ -325,7 +325,7 @@ fn movement_primitive_rolls_out_joint_and_pose_together() {
         .map(|s| s.to_string())
         .collect();
     let m =
-        MovementPrimitive::learn(&segs, &joint, Some(&cart), &DmpParams::default()).expect("learn");
+        MovementPrimitive::learn(&segs, &joint, Some(&cart), &DmpValidParams::default()).expect("learn");
     assert_eq!(m.columns.len(), 9);
     assert_eq!(m.stats.count, 2);
     assert!((m.stats.duration_mean - 1.25).abs() < 1e-12);
@@ -348,7 +348,7 @@ fn movement_primitive_rolls_out_joint_and_pose_together() {
     assert!(m.rollout(&zero_q).is_err());
     // Missing column.
     let bad = vec!["nope".to_string()];
-    assert!(MovementPrimitive::learn(&segs, &bad, None, &DmpParams::default()).is_err());
+    assert!(MovementPrimitive::learn(&segs, &bad, None, &DmpValidParams::default()).is_err());
 }
 
 /// Write a demo with joint columns `a,b` and a pose, states 0 / 1 for 50 / 40 rows.
@@ -522,7 +522,7 @@ proptest::proptest! {
         y0 in -2.0f64..2.0, amp in 0.2f64..3.0, sign in proptest::bool::ANY, tau in 0.5f64..4.0
     ) {
         let d = demo(101, 1.0, 1.0);
-        let dmp = fit_dmp(std::slice::from_ref(&d), &DmpParams::default()).expect("fit");
+        let dmp = fit_dmp(std::slice::from_ref(&d), &DmpValidParams::default()).expect("fit");
         let g = y0 + if sign { amp } else { -amp };
         let mut start = dmp.start.clone();
         let mut goal = dmp.goal.clone();
@@ -582,7 +582,7 @@ fn building_blocks_are_exact_where_they_should_be() {
 #[test]
 fn cartesian_dmp_generalises_to_a_new_orientation_goal() {
     let d = pose_demo(201, 2.0, 1.0);
-    let c = CartesianDmp::fit(std::slice::from_ref(&d), &DmpParams::default()).expect("fit");
+    let c = CartesianDmp::fit(std::slice::from_ref(&d), &DmpValidParams::default()).expect("fit");
     let g = nalgebra::UnitQuaternion::from_euler_angles(0.9, 0.3, -0.5);
     let gq = spair::primitive::cartesian::quat_to_xyzw(&g);
     let r = c

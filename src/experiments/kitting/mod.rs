@@ -49,7 +49,7 @@ pub mod trials;
 use crate::hmm::HdpVarHmmValidParams;
 use crate::introspect::diagnoser::HmmDiagnoser;
 use crate::introspect::{MonitorModel, MonitorParams, OutcomeModel, OutcomeParams, Spread};
-use crate::primitive::DmpParams;
+use crate::primitive::DmpValidParams;
 use crate::recovery::{HumanInteraction, ReverseExecution};
 use crate::robot::RobotModel;
 use crate::sim::baxter::{AnomalyKind, AnomalyRates, RunParams};
@@ -269,7 +269,7 @@ pub fn run_pipeline(
         .and_then(|m| m.chain("base", "right_gripper"))
         .map_err(stage("robot model"))?;
     let dmps = Arc::new(primitives::SkillPrimitives {
-        primitives: primitives::learn_skill_primitives(&demo_files, &DmpParams::default())?,
+        primitives: primitives::learn_skill_primitives(&demo_files, &DmpValidParams::default())?,
         chain,
     });
     lap("primitives");

@@ -4,7 +4,7 @@
 use super::{stage, KittingError};
 use crate::primitive::cartesian::quat_to_xyzw;
 use crate::primitive::learn::fit_dmp;
-use crate::primitive::{CartesianDmp, Demo, Dmp, DmpParams, PoseDemo};
+use crate::primitive::{CartesianDmp, Demo, Dmp, DmpValidParams, PoseDemo};
 use crate::primitive::{PrimitiveError, PrimitiveExecutor};
 use crate::robot::Chain;
 use crate::signal::{read_csv, CsvSpec};
@@ -97,7 +97,7 @@ impl SkillPrimitives {
 /// the tool pose `ee_x … ee_qw` for the contact skills Pick and Place.
 pub fn learn_skill_primitives(
     files: &[std::path::PathBuf],
-    params: &DmpParams,
+    params: &DmpValidParams,
 ) -> Result<Vec<SkillPrimitive>, KittingError> {
     let mut columns: Vec<String> = ARM_JOINTS
         .iter()
