@@ -34,7 +34,7 @@ pub use monitor::{
     train, Detection, MonitorModel, MonitorParams, MonitorRunner, MonitorValidParams, Run,
     SkillMonitor, ThresholdKind,
 };
-pub use outcome::{train_outcome, OutcomeChecker, OutcomeModel, OutcomeParams};
+pub use outcome::{train_outcome, OutcomeChecker, OutcomeModel, OutcomeParams, OutcomeValidParams};
 pub use threshold::{Band, Spread};
 
 /// Errors of the threshold rules: fitting them, and parsing their names.

@@ -29,21 +29,22 @@ use serde::{Deserialize, Serialize};
 /// of their distances would otherwise be a fraction of the sensor noise).
 pub const MIN_THRESHOLD: f64 = 1.0;
 
-/// Parameters of the outcome check.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct OutcomeParams {
-    /// Samples at the end of a skill that are averaged.
-    pub tail: usize,
-    /// Threshold width: `μ + k·σ` of the nominal leave-one-out distances.
-    pub k: f64,
-    /// Floor of the spread as a fraction of the feature's overall spread.
-    pub floor: f64,
-    /// Samples of history an alarm carries.
-    pub window: usize,
+crate::checked_params! {
+    /// Parameters of the outcome check, unchecked: set values, then
+    /// [`OutcomeParams::check`]. Defaults: `tail = 10`, `k = 3`, `floor = 0.1`,
+    /// `window = 25`.
+    pub struct OutcomeParams;
+    /// Validated parameters of the outcome check (from [`OutcomeParams::check`];
+    /// a model file is checked when read).
+    pub struct OutcomeValidParams;
+    values OutcomeValues, error IntrospectError;
+    tail: usize = "samples at the end of a skill that are averaged (≥ 1).",
+    k: f64 = "threshold width: `μ + k·σ` of the nominal leave-one-out distances (> 0).",
+    floor: f64 = "floor of the spread as a fraction of the feature's overall spread (≥ 0).",
+    window: usize = "samples of history an alarm carries (≥ 1).",
 }
 
-impl Default for OutcomeParams {
-    /// `tail = 10`, `k = 3`, `floor = 0.1`, `window = 25`.
+impl Default for OutcomeValues {
     fn default() -> Self {
         Self {
             tail: 10,
@@ -54,18 +55,17 @@ impl Default for OutcomeParams {
     }
 }
 
-impl OutcomeParams {
-    /// Validate.
-    pub fn check(&self) -> Result<(), IntrospectError> {
+impl OutcomeValues {
+    fn validate(&self) -> Result<(), IntrospectError> {
+        let bad = |m: &str| Err(IntrospectError::Params(m.to_string()));
         if self.tail == 0 || self.window == 0 {
-            return Err(IntrospectError::Params(
-                "tail and window must be ≥ 1".into(),
-            ));
+            return bad("outcome: tail and window must be ≥ 1");
         }
-        if !(self.k.is_finite() && self.k > 0.0 && self.floor.is_finite() && self.floor >= 0.0) {
-            return Err(IntrospectError::Params(
-                "k must be finite and > 0, floor finite and ≥ 0".into(),
-            ));
+        if !(self.k.is_finite() && self.k > 0.0) {
+            return bad("outcome: k must be finite and > 0");
+        }
+        if !(self.floor.is_finite() && self.floor >= 0.0) {
+            return bad("outcome: floor must be finite and ≥ 0");
         }
         Ok(())
     }
@@ -106,7 +106,7 @@ pub struct OutcomeModel {
     /// Feature columns.
     pub columns: Vec<String>,
     /// Parameters.
-    pub params: OutcomeParams,
+    pub params: OutcomeValidParams,
     /// Per skill.
     pub skills: Vec<SkillOutcome>,
 }
@@ -126,9 +126,8 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
 /// of at least `tail` samples).
 pub fn train_outcome(
     runs: &[Run],
-    params: &OutcomeParams,
+    params: &OutcomeValidParams,
 ) -> Result<OutcomeModel, IntrospectError> {
-    params.check()?;
     let first = runs
         .first()
         .ok_or_else(|| IntrospectError::Data("no training run".into()))?;
@@ -147,15 +146,15 @@ pub fn train_outcome(
             col.extend((0..r.series.len()).map(|t| r.series.data[t * d + j]));
         }
         for (skill, a, b) in r.executions() {
-            if b - a < params.tail {
+            if b - a < params.tail() {
                 continue;
             }
             let avg: Vec<f64> = (0..d)
                 .map(|j| {
-                    (b - params.tail..b)
+                    (b - params.tail()..b)
                         .map(|t| r.series.data[t * d + j])
                         .sum::<f64>()
-                        / params.tail as f64
+                        / params.tail() as f64
                 })
                 .collect();
             match tails.iter_mut().find(|(s, _)| *s == skill) {
@@ -173,7 +172,7 @@ pub fn train_outcome(
                 .map(|j| {
                     let col: Vec<f64> = v.iter().map(|x| x[j]).collect();
                     let s = mean_sd(&col).1;
-                    (s * s + (params.floor * overall[j]).powi(2))
+                    (s * s + (params.floor() * overall[j]).powi(2))
                         .sqrt()
                         .max(f64::MIN_POSITIVE)
                 })
@@ -189,7 +188,7 @@ pub fn train_outcome(
             SkillOutcome {
                 skill,
                 scale,
-                threshold: (m + params.k * sd).max(MIN_THRESHOLD),
+                threshold: (m + params.k() * sd).max(MIN_THRESHOLD),
                 executions: ends.len(),
                 ends,
             }
@@ -225,7 +224,7 @@ pub struct OutcomeChecker<'m> {
 impl<'m> OutcomeChecker<'m> {
     /// A checker for `model`.
     pub fn new(model: &'m OutcomeModel) -> Self {
-        let cap = model.params.window.max(model.params.tail);
+        let cap = model.params.window().max(model.params.tail());
         Self {
             model,
             current: None,
@@ -251,7 +250,7 @@ impl<'m> OutcomeChecker<'m> {
     /// if it is checked and long enough.
     fn end_score(&mut self) -> Option<(f64, f64)> {
         let si = self.current?;
-        let tail = self.model.params.tail;
+        let tail = self.model.params.tail();
         if self.n < tail {
             return None;
         }
@@ -275,7 +274,7 @@ impl Detector for OutcomeChecker<'_> {
         if !self.active || obs.skill != self.label {
             if let Some((score, k)) = self.end_score() {
                 if score > k {
-                    let w = self.model.params.window.min(self.len);
+                    let w = self.model.params.window().min(self.len);
                     alarm = Some(Anomaly {
                         time: obs.time,
                         skill: self.label.clone(),
@@ -315,5 +314,29 @@ impl Detector for OutcomeChecker<'_> {
     /// A skill's end state is judged on the first sample of the next skill.
     fn settle_steps(&self) -> usize {
         1
+    }
+}
+
+#[cfg(test)]
+mod params_tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_bad_values_are_named() {
+        assert_eq!(
+            OutcomeParams::default().check().ok(),
+            Some(OutcomeValidParams::default())
+        );
+        for (p, word) in [
+            (OutcomeParams::default().tail(0), "tail"),
+            (OutcomeParams::default().k(f64::NAN), "k must"),
+            (OutcomeParams::default().floor(-1.0), "floor"),
+        ] {
+            let e = p.check().unwrap_err().to_string();
+            assert!(e.contains(word), "{e}");
+        }
+        let mut json = serde_json::to_value(OutcomeValidParams::default()).unwrap();
+        json["window"] = serde_json::json!(0);
+        assert!(serde_json::from_value::<OutcomeValidParams>(json).is_err());
     }
 }

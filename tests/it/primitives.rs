@@ -4,7 +4,8 @@
 use spair::primitive::cartesian::{quat_from_xyzw, rotation_error};
 use spair::primitive::learn::fit_dmp;
 use spair::primitive::{
-    CartesianDmp, Demo, DmpParams, DmpValidParams, FitMethod, MovementPrimitive, PoseDemo, RolloutSpec,
+    CartesianDmp, Demo, DmpParams, DmpValidParams, FitMethod, MovementPrimitive, PoseDemo,
+    RolloutSpec,
 };
 use spair::signal::TimeSeries;
 use std::f64::consts::PI;
@@ -324,8 +325,8 @@ fn movement_primitive_rolls_out_joint_and_pose_together() {
         .iter()
         .map(|s| s.to_string())
         .collect();
-    let m =
-        MovementPrimitive::learn(&segs, &joint, Some(&cart), &DmpValidParams::default()).expect("learn");
+    let m = MovementPrimitive::learn(&segs, &joint, Some(&cart), &DmpValidParams::default())
+        .expect("learn");
     assert_eq!(m.columns.len(), 9);
     assert_eq!(m.stats.count, 2);
     assert!((m.stats.duration_mean - 1.25).abs() < 1e-12);

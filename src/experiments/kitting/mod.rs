@@ -48,7 +48,7 @@ pub mod trials;
 
 use crate::hmm::HdpVarHmmValidParams;
 use crate::introspect::diagnoser::HmmDiagnoser;
-use crate::introspect::{MonitorModel, MonitorParams, OutcomeModel, OutcomeParams, Spread};
+use crate::introspect::{MonitorModel, MonitorParams, OutcomeModel, OutcomeValidParams, Spread};
 use crate::primitive::DmpValidParams;
 use crate::recovery::{HumanInteraction, ReverseExecution};
 use crate::robot::RobotModel;
@@ -116,7 +116,7 @@ pub struct KittingRunParams {
     /// ([`diagnose::SkillLikelihood`]); `false`: signals only.
     pub diagnose_with_skill: bool,
     /// Skill-outcome check parameters.
-    pub outcome: OutcomeParams,
+    pub outcome: OutcomeValidParams,
 }
 
 impl KittingRunParams {
@@ -158,7 +158,7 @@ impl KittingRunParams {
             monitor,
             diagnoser_truncation: 10,
             diagnose_with_skill: true,
-            outcome: OutcomeParams::default(),
+            outcome: OutcomeValidParams::default(),
         }
     }
 

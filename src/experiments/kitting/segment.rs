@@ -3,7 +3,7 @@
 
 use super::{stage, KittingError};
 use crate::hmm::HdpVarHmmParams;
-use crate::segment::{score_against_truth, segment, SegmentOptions, TruthScores};
+use crate::segment::{score_recordings, segment, Labelled, SegmentOptions, TruthScores};
 use crate::signal::{read_csv, CsvSpec, IMP_FEATURE_NAMES};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -18,6 +18,9 @@ pub struct SegmentationSummary {
     /// Settings used.
     pub settings: String,
 }
+
+/// Boundary tolerance of the scores (s), as the segmentation issue's targets.
+const BOUNDARY_TOLERANCE_S: f64 = 0.25;
 
 /// Segment the demonstrations' IMP features (standardised, 10 Hz block
 /// averages, 0.5 s minimum duration, truncation 12) and score against `skill_id`.
@@ -49,34 +52,22 @@ pub fn segment_demos(files: &[PathBuf], seed: u64) -> Result<SegmentationSummary
         .chains(2)
         .seed(seed);
     let seg = segment(&recs, "time", &params, &opts, || {}).map_err(stage("segmentation"))?;
-    let mut per_demo = Vec::new();
-    let mut all_states = Vec::new();
-    let mut all_time = Vec::new();
-    let mut all_truth = Vec::new();
-    let mut offset = 0.0;
-    for (rec, lab) in recs.iter().zip(&seg.labelled) {
-        let name = rec.path.file_name().map_or_else(
-            || rec.path.display().to_string(),
-            |f| f.to_string_lossy().into_owned(),
-        );
-        per_demo.push(score_against_truth(
-            &name,
-            lab,
-            &rec.labels[0],
-            &[],
-            0.25,
-            &[],
-        ));
-        all_states.extend_from_slice(&lab.states);
-        all_time.extend(lab.time.iter().map(|t| t + offset));
-        all_truth.extend_from_slice(&rec.labels[0]);
-        offset = all_time.last().copied().unwrap_or(0.0) + 1.0;
-    }
-    let pooled = crate::segment::Labelled {
-        time: all_time,
-        states: all_states,
-    };
-    let overall = score_against_truth("overall", &pooled, &all_truth, &[], 0.25, &[]);
+    let names: Vec<String> = recs
+        .iter()
+        .map(|r| {
+            r.path.file_name().map_or_else(
+                || r.path.display().to_string(),
+                |f| f.to_string_lossy().into_owned(),
+            )
+        })
+        .collect();
+    let inputs: Vec<(String, &Labelled, &[i64])> = names
+        .into_iter()
+        .zip(recs.iter().zip(&seg.labelled))
+        .map(|(n, (r, l))| (n, l, r.labels[0].as_slice()))
+        .collect();
+    let scored = score_recordings(&inputs, &[], BOUNDARY_TOLERANCE_S, &[]);
+    let (overall, per_demo) = (scored.overall, scored.per_file);
     Ok(SegmentationSummary {
         overall,
         per_demo,

@@ -10,13 +10,20 @@
 //! boxcar anti-aliasing filter followed by decimation) before fitting, so that
 //! the VAR dynamics describe the motion. Every input row gets the label of its
 //! block, so the output still has one label per row.
+//!
+//! [`score`]: the labels against a ground-truth column, per recording and pooled.
 
-use crate::hmm::metrics::{
-    boundary_score, boundary_times, many_to_one_accuracy, matched_accuracy, nmi, BoundaryScore,
-};
 use crate::hmm::{fit_valid, Design, FitResult, HdpVarHmmParams, HmmError, SegmentationModel};
 use crate::signal::{Recording, Standardizer, TimeSeries};
 use serde::{Deserialize, Serialize};
+
+mod report;
+mod score;
+pub use report::{SegmentReport, TruthReport};
+pub use score::{
+    score_against_truth, score_recordings, KeyBoundary, KeyBoundaryError, ScoredSegmentation,
+    TruthScores,
+};
 
 /// Options of a segmentation run besides the sampler's hyper-parameters.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -155,130 +162,4 @@ pub fn segment<F: Fn() + Sync>(
         fit: result,
         states_used: next,
     })
-}
-
-/// A boundary of interest in the ground truth: leaving label `from` and/or
-/// entering label `to` (`None` = any).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct KeyBoundary {
-    /// Label left (None = any).
-    pub from: Option<i64>,
-    /// Label entered (None = any).
-    pub to: Option<i64>,
-}
-
-/// Errors parsing a [`KeyBoundary`].
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum KeyBoundaryError {
-    /// No `>`.
-    #[error("key boundary `{0}`: expected FROM>TO, FROM> or >TO")]
-    Syntax(String),
-    /// A side is not an integer label.
-    #[error("key boundary `{boundary}`: `{label}` is not an integer label")]
-    Label {
-        /// The boundary as given.
-        boundary: String,
-        /// The side that does not parse.
-        label: String,
-    },
-}
-
-impl std::str::FromStr for KeyBoundary {
-    type Err = KeyBoundaryError;
-    /// Parse `FROM>TO`, `FROM>` or `>TO`.
-    fn from_str(s: &str) -> Result<Self, KeyBoundaryError> {
-        let (a, b) = s
-            .split_once('>')
-            .ok_or_else(|| KeyBoundaryError::Syntax(s.to_string()))?;
-        let parse = |x: &str| -> Result<Option<i64>, KeyBoundaryError> {
-            if x.trim().is_empty() {
-                Ok(None)
-            } else {
-                x.trim()
-                    .parse()
-                    .map(Some)
-                    .map_err(|_| KeyBoundaryError::Label {
-                        boundary: s.to_string(),
-                        label: x.to_string(),
-                    })
-            }
-        };
-        Ok(Self {
-            from: parse(a)?,
-            to: parse(b)?,
-        })
-    }
-}
-
-/// Scores of one recording (or all of them pooled) against ground truth.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct TruthScores {
-    /// File (or "overall").
-    pub file: String,
-    /// Hungarian-matched frame accuracy.
-    pub accuracy: f64,
-    /// Many-to-one frame accuracy (several states may serve one label).
-    pub many_to_one: f64,
-    /// Normalised mutual information.
-    pub nmi: f64,
-    /// Boundary precision/recall/F1 against all true boundaries.
-    pub boundaries: BoundaryScore,
-    /// Boundary F1 against the key boundaries only (if any were given).
-    pub key_boundaries: Option<BoundaryScore>,
-    /// Predicted segments per recording (mean for "overall").
-    pub segments: f64,
-    /// Mean predicted segment duration (s).
-    pub mean_segment_s: f64,
-}
-
-/// Evaluate labels against a truth column. Rows whose truth is `ignore` (e.g. -1)
-/// are left out of the frame metrics. `truth_map` rewrites truth labels first
-/// (e.g. merge two phases).
-pub fn score_against_truth(
-    file: &str,
-    labelled: &Labelled,
-    truth: &[i64],
-    truth_map: &[(i64, i64)],
-    tolerance: f64,
-    keys: &[KeyBoundary],
-) -> TruthScores {
-    let truth: Vec<i64> = truth
-        .iter()
-        .map(|t| {
-            truth_map
-                .iter()
-                .find(|(a, _)| a == t)
-                .map(|(_, b)| *b)
-                .unwrap_or(*t)
-        })
-        .collect();
-    let keep: Vec<usize> = (0..truth.len()).filter(|&i| truth[i] >= 0).collect();
-    let tt: Vec<i64> = keep.iter().map(|&i| truth[i]).collect();
-    let pp: Vec<usize> = keep.iter().map(|&i| labelled.states[i]).collect();
-    let pred_b = boundary_times(&labelled.time, &labelled.states);
-    let true_b = boundary_times(&labelled.time, &truth);
-    let key_b: Vec<f64> = truth
-        .windows(2)
-        .enumerate()
-        .filter(|(_, w)| {
-            w[0] != w[1]
-                && keys
-                    .iter()
-                    .any(|k| k.from.is_none_or(|f| f == w[0]) && k.to.is_none_or(|t| t == w[1]))
-        })
-        .map(|(i, _)| labelled.time[i + 1])
-        .collect();
-    let duration = labelled.time.last().copied().unwrap_or(0.0)
-        - labelled.time.first().copied().unwrap_or(0.0);
-    let segments = pred_b.len() + 1;
-    TruthScores {
-        file: file.to_string(),
-        accuracy: matched_accuracy(&tt, &pp),
-        many_to_one: many_to_one_accuracy(&tt, &pp),
-        nmi: nmi(&tt, &pp),
-        boundaries: boundary_score(&pred_b, &true_b, tolerance),
-        key_boundaries: (!keys.is_empty()).then(|| boundary_score(&pred_b, &key_b, tolerance)),
-        segments: segments as f64,
-        mean_segment_s: duration / segments as f64,
-    }
 }
