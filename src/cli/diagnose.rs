@@ -12,8 +12,7 @@ use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use serde_json::json;
 use spair::hmm::HdpVarHmmParams;
-use spair::introspect::cv::ConfusionReport;
-use spair::introspect::diagnoser::{evaluate, DiagnoserOptions, HmmDiagnoser, LabelledWindow};
+use spair::introspect::diagnoser::{DiagnoserOptions, HmmDiagnoser, LabelledWindow};
 use spair::model_file;
 use spair::signal::CsvSpec;
 use std::path::{Path, PathBuf};
@@ -159,11 +158,13 @@ pub fn run(args: DiagnoseArgs) -> anyhow::Result<std::process::ExitCode> {
     match args.action {
         DiagnoseAction::Train(a) => train(a),
         DiagnoseAction::Run(a) => run_model(a),
-        DiagnoseAction::Eval(a) => eval(a),
+        DiagnoseAction::Eval(a) => super::diagnose_eval::eval(a),
     }
 }
 
-fn params_and_options(a: &FitArgs) -> anyhow::Result<(HdpVarHmmParams, DiagnoserOptions)> {
+pub(super) fn params_and_options(
+    a: &FitArgs,
+) -> anyhow::Result<(HdpVarHmmParams, DiagnoserOptions)> {
     let params = a.hmm.params();
     params.checked()?;
     let options = DiagnoserOptions {
@@ -178,7 +179,7 @@ fn params_and_options(a: &FitArgs) -> anyhow::Result<(HdpVarHmmParams, Diagnoser
     Ok((params, options))
 }
 
-fn file_name(p: &Path) -> String {
+pub(super) fn file_name(p: &Path) -> String {
     p.file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| p.display().to_string())
@@ -214,7 +215,7 @@ fn read_label_table(path: &Path) -> anyhow::Result<Vec<(String, String)>> {
 }
 
 /// Read every file and label it.
-fn read_windows(a: &FitArgs) -> anyhow::Result<Vec<LabelledWindow>> {
+pub(super) fn read_windows(a: &FitArgs) -> anyhow::Result<Vec<LabelledWindow>> {
     let src = &a.labels;
     let spec = CsvSpec {
         columns: Some(a.columns.clone()),
@@ -285,7 +286,7 @@ fn read_windows(a: &FitArgs) -> anyhow::Result<Vec<LabelledWindow>> {
     Ok(windows)
 }
 
-fn class_counts(windows: &[LabelledWindow]) -> String {
+pub(super) fn class_counts(windows: &[LabelledWindow]) -> String {
     let mut names: Vec<&str> = windows.iter().map(|w| w.label.as_str()).collect();
     names.sort();
     names.dedup();
@@ -369,180 +370,4 @@ fn run_model(a: RunArgs) -> anyhow::Result<std::process::ExitCode> {
         None => print!("{out}"),
     }
     Ok(std::process::ExitCode::SUCCESS)
-}
-
-fn summary_row(name: &str, r: &ConfusionReport) -> String {
-    format!(
-        "{:<32} {:>8.3} {:>9.3} {:>8}",
-        name, r.accuracy, r.macro_f1, r.abstained
-    )
-}
-
-fn eval(a: EvalArgs) -> anyhow::Result<std::process::ExitCode> {
-    let (params, options) = params_and_options(&a.fit)?;
-    let windows = read_windows(&a.fit)?;
-    if a.repeats < 1 {
-        bail!("--repeats must be ≥ 1");
-    }
-    let start = Instant::now();
-    let mut reports = Vec::with_capacity(a.repeats);
-    for r in 0..a.repeats as u64 {
-        let seed = a.fit.hmm.seed.wrapping_add(r);
-        let p = params.clone().seed(seed);
-        reports.push(evaluate(
-            &windows,
-            &a.fit.time_column,
-            &p,
-            &options,
-            a.cv,
-            seed,
-        )?);
-    }
-    let wall = start.elapsed().as_secs_f64();
-    let report = &reports[0];
-    println!(
-        "{}-fold stratified CV (seed {}) on {} windows: {}  [{:.1} s for {} repeat(s)]",
-        a.cv,
-        a.fit.hmm.seed,
-        windows.len(),
-        class_counts(&windows),
-        wall,
-        a.repeats
-    );
-    let methods: [(&str, &ConfusionReport); 4] = [
-        ("HMM diagnoser (unknown rule)", &report.hmm),
-        ("HMM diagnoser (forced choice)", &report.hmm_forced),
-        ("logistic regression (linfa)", &report.logistic),
-        ("RBF SVM one-vs-rest (linfa)", &report.svm),
-    ];
-    println!(
-        "{:<32} {:>8} {:>9} {:>8}",
-        "method", "accuracy", "macro F1", "unknown"
-    );
-    for (n, r) in methods {
-        println!("{}", summary_row(n, r));
-    }
-    println!(
-        "HMM calibrated log loss (held out): {:.3} nats",
-        report.hmm_log_loss
-    );
-    println!();
-    let w = report
-        .classes
-        .iter()
-        .map(|c| c.len())
-        .max()
-        .unwrap_or(5)
-        .max(5);
-    print!("{:<w$} {:>4}", "class", "n");
-    for h in ["HMM", "HMM forced", "logistic", "SVM"] {
-        print!(" | {h:^16}");
-    }
-    println!();
-    print!("{:<w$} {:>4}", "", "");
-    for _ in 0..4 {
-        print!(" | {:>4} {:>5} {:>5}", "P", "R", "F1");
-    }
-    println!();
-    for (i, c) in report.classes.iter().enumerate() {
-        print!("{c:<w$} {:>4}", report.hmm.per_class[i].support);
-        for (_, r) in methods {
-            let s = &r.per_class[i];
-            print!(" | {:>4.2} {:>5.2} {:>5.2}", s.precision, s.recall, s.f1);
-        }
-        println!();
-    }
-    for (n, r) in methods {
-        println!("\nconfusion matrix, {n}:");
-        print!("{}", r.matrix_table());
-    }
-    println!("\nper window (held out):");
-    let nw = report
-        .windows
-        .iter()
-        .map(|o| file_name(Path::new(&o.window)).len())
-        .max()
-        .unwrap_or(6);
-    println!(
-        "{:<nw$} {:<w$} {:<w$} {:>6} {:<w$} {:<w$}",
-        "window", "truth", "HMM", "conf", "logistic", "SVM"
-    );
-    for o in &report.windows {
-        println!(
-            "{:<nw$} {:<w$} {:<w$} {:>6.3} {:<w$} {:<w$}",
-            file_name(Path::new(&o.window)),
-            o.truth,
-            o.diagnosis.label.as_deref().unwrap_or("unknown"),
-            o.diagnosis.confidence,
-            o.logistic,
-            o.svm
-        );
-    }
-    let mut repeat_summary = serde_json::Map::new();
-    if a.repeats > 1 {
-        println!(
-            "\n{} repeats (seeds {}..={}): accuracy and macro F1 as mean ± sd [min, max]",
-            a.repeats,
-            a.fit.hmm.seed,
-            a.fit.hmm.seed.wrapping_add(a.repeats as u64 - 1)
-        );
-        let pick: [(&str, Pick); 4] = [
-            ("HMM diagnoser (unknown rule)", |r| &r.hmm),
-            ("HMM diagnoser (forced choice)", |r| &r.hmm_forced),
-            ("logistic regression (linfa)", |r| &r.logistic),
-            ("RBF SVM one-vs-rest (linfa)", |r| &r.svm),
-        ];
-        for (name, f) in pick {
-            let acc: Vec<f64> = reports.iter().map(|r| f(r).accuracy).collect();
-            let f1: Vec<f64> = reports.iter().map(|r| f(r).macro_f1).collect();
-            let (am, asd, amin, amax) = stats(&acc);
-            let (fm, fsd, fmin, fmax) = stats(&f1);
-            println!(
-                "{name:<32} acc {am:.3} ± {asd:.3} [{amin:.3}, {amax:.3}]   macro F1 {fm:.3} ± {fsd:.3} [{fmin:.3}, {fmax:.3}]"
-            );
-            repeat_summary.insert(
-                name.to_string(),
-                json!({"accuracy": acc, "macro_f1": f1, "accuracy_mean": am, "accuracy_sd": asd, "macro_f1_mean": fm, "macro_f1_sd": fsd}),
-            );
-        }
-        let ll: Vec<f64> = reports.iter().map(|r| r.hmm_log_loss).collect();
-        let (lm, lsd, lmin, lmax) = stats(&ll);
-        println!("HMM calibrated log loss          {lm:.3} ± {lsd:.3} [{lmin:.3}, {lmax:.3}] nats");
-    }
-    if let Some(p) = &a.out {
-        let doc = json!({
-            "spair_version": env!("CARGO_PKG_VERSION"),
-            "command": "diagnose eval",
-            "files": a.fit.files,
-            "columns": a.fit.columns,
-            "seed": a.fit.hmm.seed,
-            "params": params,
-            "options": options,
-            "wall_seconds": wall,
-            "repeats": a.repeats,
-            "report": report,
-            "repeat_summary": repeat_summary,
-            "repeat_reports": &reports[1..],
-        });
-        model_file::write_atomic(p, &serde_json::to_vec_pretty(&doc)?)?;
-        println!("wrote {}", p.display());
-    }
-    Ok(std::process::ExitCode::SUCCESS)
-}
-
-/// Selects one method's report from an evaluation.
-type Pick = fn(&spair::introspect::diagnoser::EvalReport) -> &ConfusionReport;
-
-/// Mean, sample standard deviation, minimum and maximum.
-fn stats(v: &[f64]) -> (f64, f64, f64, f64) {
-    let n = v.len().max(1) as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let sd = if v.len() > 1 {
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-    } else {
-        0.0
-    };
-    let min = v.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (m, sd, min, max)
 }

@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 mod bag;
 mod demo;
 mod diagnose;
+mod diagnose_eval;
 mod hmm_args;
 mod kitting;
 mod kitting_plot;

@@ -11,7 +11,8 @@
 //!   confidence and an `unknown` answer for types never seen;
 //! - [`stream`]: the deployable stream monitor (CSV on stdin, a file or loopback TCP);
 //! - [`baselines`]: linfa classifiers on per-window summary features, and
-//!   [`compare`]: the diagnoser's cross-validation beside them (feature `baselines`);
+//!   [`compare`]: the diagnoser's cross-validation beside them, [`repeats`]: its
+//!   spread over fold seeds (feature `baselines`);
 //! - [`cv`]: stratified k-fold splits and the confusion-matrix report.
 
 #[cfg(feature = "baselines")]
@@ -24,6 +25,8 @@ pub mod filter;
 pub mod latent;
 pub mod monitor;
 pub mod outcome;
+#[cfg(feature = "baselines")]
+pub mod repeats;
 pub mod runner;
 pub mod select;
 pub mod stream;
