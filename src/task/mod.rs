@@ -15,6 +15,7 @@ pub mod dot;
 pub mod graph;
 pub mod imp;
 pub mod labels;
+pub mod layout;
 pub mod svg;
 
 pub use graph::{Edge, Milestone, Node, NodeId, NodeKind, TaskGraph};
