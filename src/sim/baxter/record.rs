@@ -1,6 +1,8 @@
 //! Run the kitting task and record it: CSV rows, ground truth, feature plot.
 
-use super::anomaly::{natural_failure, schedule, AnomalyEvent, AnomalyKind, AnomalyRates};
+use super::anomaly::{
+    natural_failure, schedule, AnomalyEvent, AnomalyKind, AnomalyRates, Scheduled,
+};
 use super::coworker::{Arrival, CoWorker};
 use super::sensors::{gauss, sense, SensorFrame, SensorNoise};
 use super::task::{home_joints, plan_object, tool_position, SkillPlan};
@@ -181,154 +183,232 @@ pub fn record_run(params: &RunParams) -> Result<RunOutput, SimError> {
     let mut rng = StdRng::seed_from_u64(params.seed);
     let model = RobotModel::load(&params.urdf)?;
     let chain = model.chain("base", "right_gripper")?;
-    let dt_sample = 1.0 / params.rate;
-    let dt = (dt_sample / params.substeps as f64) as f32;
+    let dt = (1.0 / params.rate / params.substeps as f64) as f32;
     let mut world = BaxterScene::new(&params.urdf, dt)?;
     let q_home = home_joints(&chain)?;
     // Warm-up (not recorded): from zero joints to home in 1.5 s, settle 0.5 s.
     warm_up(&mut world, &q_home);
-    let noise = &params.noise;
-    let bias = draw_bias(noise, &mut rng);
-    let columns = csv_columns();
-    let mut csv = columns.join(",");
-    csv.push('\n');
-    let mut out_time = Vec::new();
-    let mut skill_ids = Vec::new();
-    let mut features = Vec::new();
-    let mut events: Vec<AnomalyEvent> = Vec::new();
-    let mut active: Vec<Active> = Vec::new();
-    let mut t = 0.0f64;
+    let bias = draw_bias(&params.noise, &mut rng);
     let objects = kitting_objects();
-    let mut coworker = CoWorker::new(
+    let coworker = CoWorker::new(
         objects.iter().take(params.objects).cloned().collect(),
         params.seed,
     );
+    let mut rec = Recorder::new(params, world, chain, rng, bias, coworker);
     for (i, spec) in objects.iter().take(params.objects).enumerate() {
-        // The co-worker slides the next object onto the pick spot.
-        let (ox, oy) = pick_spot(&mut rng);
-        let Some(idx) = coworker.hand_over(&mut world, t, ox, oy) else {
+        if !rec.object(i, spec, &q_home)? {
             break;
-        };
-        // The camera: ground-truth pose plus Gaussian noise.
-        let seen = (
-            ox as f64 + noise.camera_sigma * gauss(&mut rng),
-            oy as f64 + noise.camera_sigma * gauss(&mut rng),
-        );
-        let plan = plan_object(&chain, &q_home, spec, seen, i)?;
-        let mut scheduled = schedule(&params.anomalies, false, &mut rng);
-        for sp in &plan {
-            let n = (sp.duration * params.rate).round() as usize;
-            let skill_start = t;
-            // Gripper: close after the pick descent, open after the place descent.
-            for s in 0..n {
-                let tl = s as f64 * dt_sample;
-                world.set_arm_targets(&sp.at(tl));
-                match sp.skill {
-                    Skill::Pick if tl >= sp.move_time => world.command_gripper(false, 20.0),
-                    Skill::Place if tl >= sp.move_time => world.command_gripper(true, 20.0),
-                    Skill::Home if s == 0 => world.command_gripper(true, 20.0),
-                    _ => {}
-                }
-                if let Some((kind, skill, frac)) = scheduled {
-                    if skill == sp.skill && tl >= frac * sp.duration {
-                        scheduled = None;
-                        let ev = inject(&mut world, &chain, kind, sp, idx, t, &mut rng);
-                        events.push(AnomalyEvent {
-                            kind,
-                            skill,
-                            object: i,
-                            start_time: t,
-                            duration: if ev.end.is_finite() {
-                                Some(ev.end - ev.start)
-                            } else {
-                                None
-                            },
-                            nature: if kind.persistent() {
-                                "persistent"
-                            } else {
-                                "accidental"
-                            },
-                        });
-                        active.push(ev);
-                    }
-                }
-                update_disturbances(&mut world, &mut active, t);
-                coworker.tick(&mut world, t);
-                let mut prev_v = None;
-                for _ in 0..params.substeps {
-                    prev_v = world
-                        .grasp
-                        .and_then(|(_, k)| world.pw.bodies.get(world.objects[k].body))
-                        .map(|b| b.linvel());
-                    world.step();
-                }
-                let anomaly_on = active.iter().any(|a| t >= a.start) as u8;
-                let SensorFrame {
-                    wrench,
-                    tactile_l: tl_l,
-                    tactile_r: tl_r,
-                    pose,
-                    twist,
-                    features: feat,
-                } = sense(&world, prev_v, &bias, noise, &mut rng);
-                let (q, qd) = world.arm_state();
-                let eff = world.efforts();
-                let fing = world.finger_state();
-                let _ = write!(
-                    csv,
-                    "{t:.3},{},{},{i},{anomaly_on}",
-                    sp.skill.name(),
-                    sp.skill.id()
-                );
-                let mut put = |v: f64| {
-                    let _ = write!(csv, ",{v:.4}");
-                };
-                wrench
-                    .iter()
-                    .chain(&tl_l)
-                    .chain(&tl_r)
-                    .chain(&pose)
-                    .chain(&twist)
-                    .for_each(|v| put(*v));
-                q.iter()
-                    .chain(&qd)
-                    .chain(&eff)
-                    .chain(&fing)
-                    .for_each(|v| put(*v as f64));
-                put(if world.gripper_open_commanded() {
-                    0.0
-                } else {
-                    1.0
-                });
-                put(if world.grasp.is_some() { 1.0 } else { 0.0 });
-                feat.iter().for_each(|v| put(*v));
-                csv.push('\n');
-                out_time.push(t);
-                skill_ids.push(sp.skill.id());
-                features.push(feat);
-                t += dt_sample;
-            }
-            let holding = world.grasp.is_some_and(|(_, k)| k == idx);
-            if let Some(e) = natural_failure(sp.skill, holding, &events, i, skill_start) {
-                events.push(e);
-            }
-        }
-        // The co-worker takes away whatever is not in the container (a missed or
-        // dropped object) before placing the next one.
-        if !world.object_in_container(idx) {
-            world.remove_object(idx);
         }
     }
-    Ok(RunOutput {
-        columns,
-        csv,
-        time: out_time,
-        skill_ids,
-        features,
-        anomalies: events,
-        arrivals: coworker.arrivals().to_vec(),
-        sim_time: t,
-    })
+    Ok(rec.finish())
+}
+
+/// A run being recorded: the world, what drives it, and the rows so far.
+struct Recorder<'a> {
+    params: &'a RunParams,
+    world: BaxterScene,
+    chain: crate::robot::Chain,
+    rng: StdRng,
+    /// The run's constant F/T bias.
+    bias: Vec<f64>,
+    coworker: CoWorker,
+    out: RunOutput,
+    /// Disturbances in effect.
+    active: Vec<Active>,
+    /// Simulated time of the next sample, s.
+    t: f64,
+}
+
+impl<'a> Recorder<'a> {
+    fn new(
+        params: &'a RunParams,
+        world: BaxterScene,
+        chain: crate::robot::Chain,
+        rng: StdRng,
+        bias: Vec<f64>,
+        coworker: CoWorker,
+    ) -> Self {
+        let columns = csv_columns();
+        let mut csv = columns.join(",");
+        csv.push('\n');
+        Self {
+            params,
+            world,
+            chain,
+            rng,
+            bias,
+            coworker,
+            out: RunOutput {
+                columns,
+                csv,
+                time: Vec::new(),
+                skill_ids: Vec::new(),
+                features: Vec::new(),
+                anomalies: Vec::new(),
+                arrivals: Vec::new(),
+                sim_time: 0.0,
+            },
+            active: Vec::new(),
+            t: 0.0,
+        }
+    }
+
+    /// One object's cycle: the co-worker slides it onto the pick spot, the
+    /// camera sees it (ground truth plus Gaussian noise), the robot runs its
+    /// skills; whatever is not in the container is taken away after. `false`
+    /// when no object was left to hand over.
+    fn object(
+        &mut self,
+        i: usize,
+        spec: &super::world::ObjectSpec,
+        q_home: &[f64],
+    ) -> Result<bool, SimError> {
+        let (ox, oy) = pick_spot(&mut self.rng);
+        let Some(idx) = self.coworker.hand_over(&mut self.world, self.t, ox, oy) else {
+            return Ok(false);
+        };
+        let noise = &self.params.noise;
+        let seen = (
+            ox as f64 + noise.camera_sigma * gauss(&mut self.rng),
+            oy as f64 + noise.camera_sigma * gauss(&mut self.rng),
+        );
+        let plan = plan_object(&self.chain, q_home, spec, seen, i)?;
+        let mut scheduled = schedule(&self.params.anomalies, false, &mut self.rng);
+        for sp in &plan {
+            let skill_start = self.t;
+            self.skill(sp, i, idx, &mut scheduled);
+            let holding = self.world.grasp.is_some_and(|(_, k)| k == idx);
+            if let Some(e) = natural_failure(sp.skill, holding, &self.out.anomalies, i, skill_start)
+            {
+                self.out.anomalies.push(e);
+            }
+        }
+        if !self.world.object_in_container(idx) {
+            self.world.remove_object(idx);
+        }
+        Ok(true)
+    }
+
+    /// One skill execution of object `i` (body `idx`), sample by sample; the
+    /// scheduled anomaly is injected when its moment comes.
+    fn skill(&mut self, sp: &SkillPlan, i: usize, idx: usize, scheduled: &mut Option<Scheduled>) {
+        let dt_sample = 1.0 / self.params.rate;
+        let n = (sp.duration * self.params.rate).round() as usize;
+        for s in 0..n {
+            let tl = s as f64 * dt_sample;
+            self.world.set_arm_targets(&sp.at(tl));
+            // Gripper: close after the pick descent, open after the place descent.
+            match sp.skill {
+                Skill::Pick if tl >= sp.move_time => self.world.command_gripper(false, 20.0),
+                Skill::Place if tl >= sp.move_time => self.world.command_gripper(true, 20.0),
+                Skill::Home if s == 0 => self.world.command_gripper(true, 20.0),
+                _ => {}
+            }
+            if let Some((kind, skill, frac)) = *scheduled {
+                if skill == sp.skill && tl >= frac * sp.duration {
+                    *scheduled = None;
+                    self.inject(kind, sp, i, idx);
+                }
+            }
+            update_disturbances(&mut self.world, &mut self.active, self.t);
+            self.coworker.tick(&mut self.world, self.t);
+            self.sample(sp, i);
+            self.t += dt_sample;
+        }
+    }
+
+    /// Inject `kind` now, and log it as ground truth.
+    fn inject(&mut self, kind: AnomalyKind, sp: &SkillPlan, i: usize, idx: usize) {
+        let ev = inject(
+            &mut self.world,
+            &self.chain,
+            kind,
+            sp,
+            idx,
+            self.t,
+            &mut self.rng,
+        );
+        self.out.anomalies.push(AnomalyEvent {
+            kind,
+            skill: sp.skill,
+            object: i,
+            start_time: self.t,
+            duration: ev.end.is_finite().then(|| ev.end - ev.start),
+            nature: if kind.persistent() {
+                "persistent"
+            } else {
+                "accidental"
+            },
+        });
+        self.active.push(ev);
+    }
+
+    /// Step the physics to the next sample, sense, and write the row.
+    fn sample(&mut self, sp: &SkillPlan, i: usize) {
+        let mut prev_v = None;
+        for _ in 0..self.params.substeps {
+            prev_v = self
+                .world
+                .grasp
+                .and_then(|(_, k)| self.world.pw.bodies.get(self.world.objects[k].body))
+                .map(|b| b.linvel());
+            self.world.step();
+        }
+        let t = self.t;
+        let anomaly_on = self.active.iter().any(|a| t >= a.start) as u8;
+        let frame = sense(
+            &self.world,
+            prev_v,
+            &self.bias,
+            &self.params.noise,
+            &mut self.rng,
+        );
+        let csv = &mut self.out.csv;
+        let _ = write!(
+            csv,
+            "{t:.3},{},{},{i},{anomaly_on}",
+            sp.skill.name(),
+            sp.skill.id()
+        );
+        write_values(csv, &self.world, &frame);
+        self.out.time.push(t);
+        self.out.skill_ids.push(sp.skill.id());
+        self.out.features.push(frame.features);
+    }
+
+    fn finish(mut self) -> RunOutput {
+        self.out.arrivals = self.coworker.arrivals().to_vec();
+        self.out.sim_time = self.t;
+        self.out
+    }
+}
+
+/// The values of one CSV row after its labels, in [`csv_columns`] order.
+fn write_values(csv: &mut String, world: &BaxterScene, f: &SensorFrame) {
+    let mut put = |v: f64| {
+        let _ = write!(csv, ",{v:.4}");
+    };
+    f.wrench
+        .iter()
+        .chain(&f.tactile_l)
+        .chain(&f.tactile_r)
+        .chain(&f.pose)
+        .chain(&f.twist)
+        .for_each(|v| put(*v));
+    let (q, qd) = world.arm_state();
+    q.iter()
+        .chain(&qd)
+        .chain(&world.efforts())
+        .chain(&world.finger_state())
+        .for_each(|v| put(*v as f64));
+    put(if world.gripper_open_commanded() {
+        0.0
+    } else {
+        1.0
+    });
+    put(if world.grasp.is_some() { 1.0 } else { 0.0 });
+    f.features.iter().for_each(|v| put(*v));
+    csv.push('\n');
 }
 
 pub(super) fn inject(
