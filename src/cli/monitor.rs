@@ -212,13 +212,6 @@ fn stem(p: &Path) -> String {
         .unwrap_or_default()
 }
 
-pub(super) fn skill_starts(run: &Run) -> Vec<(String, f64)> {
-    run.executions()
-        .into_iter()
-        .map(|(s, a, _)| (s, run.series.time[a]))
-        .collect()
-}
-
 /// Run `spair monitor`.
 pub fn run(args: MonitorArgs) -> anyhow::Result<std::process::ExitCode> {
     match args.what {

@@ -1,17 +1,11 @@
 //! `spair monitor eval | plot` and the tables `spair monitor train` prints.
 
-use super::monitor::{read_runs, skill_starts, DataArgs, DetectArgs};
-use serde_json::json;
-use spair::anomaly::Anomaly;
+use super::monitor::{read_runs, DataArgs, DetectArgs};
+use spair::introspect::evaluation::{evaluate_run, MonitorEvalReport, RunEvaluation};
 use spair::introspect::select::{CvResult, SelectionRow};
-use spair::introspect::{Detection, MonitorModel, Run};
+use spair::introspect::{MonitorModel, Run};
 use spair::model_file;
 use std::path::PathBuf;
-
-/// All alarms of one recorded run.
-fn alarms_of(model: &MonitorModel, run: &Run, det: &Detection) -> anyhow::Result<Vec<Anomaly>> {
-    Ok(model.alarms(run, det)?)
-}
 
 /// `spair monitor eval`.
 pub(super) fn eval(
@@ -28,80 +22,47 @@ pub(super) fn eval(
     let det = detect.apply(m.params.detection())?;
     println!("detection: {det}");
     let runs = read_runs(&files, &data, &m.columns, truth_column.as_deref())?;
-    let mut per_file = Vec::new();
-    let (mut nominal, mut nominal_alarmed, mut anomalous, mut detected) = (0, 0, 0, 0);
-    let mut latencies = Vec::new();
     println!(
         "{:<44} {:>7} {:>9} {:>7} {:>9}  alarms (skill@time)",
         "file", "kind", "1st alarm", "skill", "skill t"
     );
+    let mut per_file = Vec::new();
     for (run, truth) in &runs {
-        let alarms = alarms_of(&m, run, &det)?;
-        let onset = truth
-            .iter()
-            .position(|&v| v != 0)
-            .map(|i| run.series.time[i]);
-        let is_anom = all_anomalous || onset.is_some();
-        let first = alarms.first();
-        if is_anom {
-            anomalous += 1;
-            let hit = alarms.iter().find(|a| onset.is_none_or(|o| a.time >= o));
-            if let Some(a) = hit {
-                detected += 1;
-                if let Some(o) = onset {
-                    latencies.push(a.time - o);
-                }
-            }
-        } else {
-            nominal += 1;
-            if first.is_some() {
-                nominal_alarmed += 1;
-            }
-        }
-        println!(
-            "{:<44} {:>7} {:>9} {:>7} {:>9}  {}",
-            run.name,
-            if is_anom { "anomal." } else { "nominal" },
-            first
-                .map(|a| format!("{:.2}", a.time))
-                .unwrap_or_else(|| "-".into()),
-            first.map(|a| a.skill.clone()).unwrap_or_else(|| "-".into()),
-            first
-                .map(|a| format!("{:.2}", a.skill_time))
-                .unwrap_or_else(|| "-".into()),
-            alarms
-                .iter()
-                .map(|a| format!("{}@{:.2}", a.skill, a.time))
-                .collect::<Vec<_>>()
-                .join(" ")
-        );
-        per_file.push(json!({
-            "file": run.name,
-            "anomalous": is_anom,
-            "onset": onset,
-            "skill_starts": skill_starts(run),
-            "alarms": alarms.iter().map(|a| json!({"time": a.time, "skill": a.skill, "skill_time": a.skill_time, "loglik": a.score, "threshold": a.threshold, "margin": a.margin})).collect::<Vec<_>>(),
-        }));
+        let r = evaluate_run(&m, &det, run, truth, all_anomalous)?;
+        print_run(&r);
+        per_file.push(r);
     }
-    let summary = json!({
-        "spair_version": env!("CARGO_PKG_VERSION"),
-        "model": model,
-        "params": m.params,
-        "detection": det,
-        "nominal_runs": nominal,
-        "nominal_runs_with_alarm": nominal_alarmed,
-        "anomalous_runs": anomalous,
-        "anomalous_runs_detected": detected,
-        "detection_latency_s": latencies,
-        "per_file": per_file,
-    });
+    let report = MonitorEvalReport::new(model, &m, det, per_file);
     println!(
-        "nominal runs with a false alarm: {nominal_alarmed}/{nominal}; anomalous runs detected: {detected}/{anomalous}"
+        "nominal runs with a false alarm: {}/{}; anomalous runs detected: {}/{}",
+        report.nominal_runs_with_alarm,
+        report.nominal_runs,
+        report.anomalous_runs_detected,
+        report.anomalous_runs
     );
     if let Some(o) = out {
-        model_file::write_atomic(&o, &serde_json::to_vec_pretty(&summary)?)?;
+        model_file::write_atomic(&o, &serde_json::to_vec_pretty(&report)?)?;
     }
     Ok(std::process::ExitCode::SUCCESS)
+}
+
+/// One run's row: kind, first alarm (time, skill, skill time), every alarm.
+fn print_run(r: &RunEvaluation) {
+    let first = r.alarms.first();
+    let or_dash = |s: Option<String>| s.unwrap_or_else(|| "-".into());
+    println!(
+        "{:<44} {:>7} {:>9} {:>7} {:>9}  {}",
+        r.name,
+        if r.anomalous { "anomal." } else { "nominal" },
+        or_dash(first.map(|a| format!("{:.2}", a.time))),
+        or_dash(first.map(|a| a.skill.clone())),
+        or_dash(first.map(|a| format!("{:.2}", a.skill_time))),
+        r.alarms
+            .iter()
+            .map(|a| format!("{}@{:.2}", a.skill, a.time))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
 }
 
 /// `spair monitor plot`.

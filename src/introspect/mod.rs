@@ -6,6 +6,7 @@
 //! - [`threshold`]: the `μ − c·σ` threshold curve over skill time;
 //! - [`latent`]: the latent-state variant (thresholds per most likely hidden state);
 //! - [`monitor`]: training (cross-validated calibration); [`runner`]: the online monitor;
+//! - [`evaluation`]: a trained monitor scored on recorded runs (run level);
 //! - [`select`]: run-level cross-validation and model selection over a grid;
 //! - [`diagnoser`]: one sticky HDP-VAR-HMM per anomaly type, calibrated
 //!   confidence and an `unknown` answer for types never seen;
@@ -21,6 +22,7 @@ pub mod baselines;
 pub mod compare;
 pub mod cv;
 pub mod diagnoser;
+pub mod evaluation;
 pub mod filter;
 pub mod latent;
 pub mod monitor;
