@@ -153,6 +153,52 @@ pub fn monitor_stream<R: BufRead>(
     client: &str,
     sinks: &Sinks,
 ) -> Result<StreamSummary, StreamError> {
+    let mut parser = read_header(model, &mut reader, options, client)?;
+    let mut m = ClientMonitor {
+        model,
+        runner: MonitorRunner::with_detection(model, det)?,
+        period: PeriodWatch::default(),
+        s: StreamSummary::default(),
+        client,
+        sinks,
+        trace: options.trace,
+    };
+    let mut line = String::new();
+    let mut line_no = 1u64;
+    loop {
+        line.clear();
+        match reader.read_line(&mut line) {
+            Ok(0) => break,
+            Ok(_) => line_no += 1,
+            Err(e) => {
+                m.refuse(line_no + 1, format!("read error: {e}"));
+                break;
+            }
+        }
+        if line.trim().is_empty() {
+            continue;
+        }
+        if let Err(e) = m.row(&mut parser, &line, line_no) {
+            emit_summary(sinks, client, &m.s);
+            return Err(e);
+        }
+    }
+    if let Err(e) = m.period.finish(model, client) {
+        emit_summary(sinks, client, &m.s);
+        return Err(e.into());
+    }
+    emit_summary(sinks, client, &m.s);
+    Ok(m.s)
+}
+
+/// The parser of the stream's header line, with the columns the model reads
+/// them with ([`MonitorModel::skill_column_for`], [`MonitorModel::time_column_for`]).
+fn read_header<R: BufRead>(
+    model: &MonitorModel,
+    reader: &mut R,
+    options: &StreamOptions,
+    client: &str,
+) -> Result<StreamParser, StreamError> {
     let mut header = String::new();
     if reader.read_line(&mut header)? == 0 {
         return Err(StreamError::Empty {
@@ -161,7 +207,7 @@ pub fn monitor_stream<R: BufRead>(
     }
     let skill_column = model.skill_column_for(options.skill_column.as_deref())?;
     let time_column = model.time_column_for(options.time_column.as_deref())?;
-    let mut parser = StreamParser::from_header(
+    StreamParser::from_header(
         &header,
         &model.columns,
         &time_column,
@@ -170,79 +216,74 @@ pub fn monitor_stream<R: BufRead>(
     .map_err(|reason| StreamError::Header {
         reason,
         columns: model.columns.clone(),
-    })?;
-    let mut runner = MonitorRunner::with_detection(model, det)?;
-    let mut period = PeriodWatch::default();
-    let mut s = StreamSummary::default();
-    let mut line = String::new();
-    let mut line_no = 1u64;
-    loop {
-        line.clear();
-        match reader.read_line(&mut line) {
-            Ok(0) => break,
-            Ok(_) => {}
-            Err(e) => {
-                let reason = format!("read error: {e}");
-                emit(&sinks.log, &json!({"type": "error", "client": client, "line": line_no + 1, "reason": reason}).to_string());
-                s.errors += 1;
-                break;
-            }
-        }
-        line_no += 1;
-        if line.trim().is_empty() {
-            continue;
-        }
-        s.rows += 1;
-        let row = match parser.parse(&line) {
+    })
+}
+
+/// One stream's monitor: its runner, period check, counts and output.
+struct ClientMonitor<'a> {
+    model: &'a MonitorModel,
+    runner: MonitorRunner<'a>,
+    period: PeriodWatch,
+    s: StreamSummary,
+    client: &'a str,
+    sinks: &'a Sinks,
+    trace: bool,
+}
+
+impl ClientMonitor<'_> {
+    /// An `error` line for line `line_no` (the row is skipped; counted).
+    fn refuse(&mut self, line_no: u64, reason: String) {
+        self.s.errors += 1;
+        emit(
+            &self.sinks.log,
+            &json!({"type": "error", "client": self.client, "line": line_no, "reason": reason})
+                .to_string(),
+        );
+    }
+
+    /// One non-empty row: refused when it does not parse; otherwise observed,
+    /// traced, and its alarm written. An error ends the stream (a sampling
+    /// period that is not the model's, or an output failure).
+    fn row(
+        &mut self,
+        parser: &mut StreamParser,
+        line: &str,
+        line_no: u64,
+    ) -> Result<(), StreamError> {
+        self.s.rows += 1;
+        let row = match parser.parse(line) {
             Ok(r) => r,
             Err(e) => {
-                let reason = e.to_string();
-                s.errors += 1;
-                emit(
-                    &sinks.log,
-                    &json!({"type": "error", "client": client, "line": line_no, "reason": reason})
-                        .to_string(),
-                );
-                continue;
+                self.refuse(line_no, e.to_string());
+                return Ok(());
             }
         };
-        s.processed += 1;
-        if let Err(e) = period.push(model, client, row.time) {
-            return Err(end_stream(sinks, client, &s, e));
-        }
-        let alarm = runner.observe(Observation {
+        self.s.processed += 1;
+        self.period.push(self.model, self.client, row.time)?;
+        let alarm = self.runner.observe(Observation {
             time: row.time,
             skill: row.skill,
             values: row.values,
         });
-        if options.trace {
-            if let Some(st) = runner.status() {
-                emit(&sinks.out, &json!({"type": "sample", "client": client, "t": row.time, "skill": row.skill, "loglik": st.loglik, "threshold": st.threshold}).to_string());
+        let client = self.client;
+        if self.trace {
+            if let Some(st) = self.runner.status() {
+                emit(&self.sinks.out, &json!({"type": "sample", "client": client, "t": row.time, "skill": row.skill, "loglik": st.loglik, "threshold": st.threshold}).to_string());
             }
         }
         if let Some(a) = alarm {
-            s.alarms += 1;
+            self.s.alarms += 1;
             let mut v = serde_json::to_value(&a)?;
             v["type"] = json!("anomaly");
             v["client"] = json!(client);
-            emit(&sinks.out, &v.to_string());
+            emit(&self.sinks.out, &v.to_string());
         }
+        Ok(())
     }
-    if let Err(e) = period.finish(model, client) {
-        return Err(end_stream(sinks, client, &s, e));
-    }
-    emit_summary(sinks, client, &s);
-    Ok(s)
 }
 
 fn emit_summary(sinks: &Sinks, client: &str, s: &StreamSummary) {
     emit(&sinks.out, &json!({"type": "summary", "client": client, "rows": s.rows, "processed": s.processed, "errors": s.errors, "alarms": s.alarms}).to_string());
-}
-
-/// The summary of a stream stopped by `e` (what it processed is kept), and `e`.
-fn end_stream(sinks: &Sinks, client: &str, s: &StreamSummary, e: IntrospectError) -> StreamError {
-    emit_summary(sinks, client, s);
-    StreamError::Monitor(e)
 }
 
 /// Intervals of a stream whose median is compared with the model's sampling
@@ -335,36 +376,16 @@ pub fn serve(
                     continue;
                 }
             };
-            let client = stream
-                .peer_addr()
-                .map(|a| a.to_string())
-                .unwrap_or_else(|_| format!("#{served}"));
-            // A stalled client must not hold its thread forever.
-            if let Err(e) = stream.set_read_timeout(Some(serve_options.client_timeout)) {
-                let reason = format!("cannot set the read timeout: {e}");
-                emit(
-                    &sinks.log,
-                    &json!({"type": "error", "client": client, "reason": reason}).to_string(),
-                );
-            }
             handles.retain(|h: &std::thread::ScopedJoinHandle<'_, ()>| !h.is_finished());
-            let alarms = &alarms;
-            handles.push(scope.spawn(move || {
-                let reader = std::io::BufReader::new(stream);
-                match monitor_stream(model, det, reader, options, &client, sinks) {
-                    Ok(s) => {
-                        alarms.fetch_add(s.alarms, Ordering::Relaxed);
-                    }
-                    Err(e) => {
-                        let reason = error_chain(&e);
-                        emit(
-                            &sinks.log,
-                            &json!({"type": "error", "client": client, "reason": reason})
-                                .to_string(),
-                        );
-                    }
-                }
-            }));
+            let client = Client {
+                model,
+                det,
+                options,
+                sinks,
+                alarms: &alarms,
+            };
+            let timeout = serve_options.client_timeout;
+            handles.push(scope.spawn(move || client.serve(stream, served, timeout)));
             served += 1;
             if serve_options.max_clients.is_some_and(|n| served >= n) {
                 break;
@@ -380,6 +401,55 @@ pub fn serve(
         &json!({"type": "shutdown", "alarms": n}).to_string(),
     );
     Ok(n > 0)
+}
+
+/// What a server's client thread shares with the others.
+struct Client<'a> {
+    model: &'a MonitorModel,
+    det: Detection,
+    options: &'a StreamOptions,
+    sinks: &'a Sinks,
+    /// Alarms of all clients.
+    alarms: &'a AtomicU64,
+}
+
+impl Client<'_> {
+    /// Monitor one connection (the `n`-th) with a read timeout: its alarms
+    /// counted, an error that ends it written as an `error` line.
+    fn serve(self, stream: std::net::TcpStream, n: usize, timeout: Duration) {
+        let client = stream
+            .peer_addr()
+            .map(|a| a.to_string())
+            .unwrap_or_else(|_| format!("#{n}"));
+        // A stalled client must not hold its thread forever.
+        if let Err(e) = stream.set_read_timeout(Some(timeout)) {
+            let reason = format!("cannot set the read timeout: {e}");
+            emit(
+                &self.sinks.log,
+                &json!({"type": "error", "client": client, "reason": reason}).to_string(),
+            );
+        }
+        let reader = std::io::BufReader::new(stream);
+        match monitor_stream(
+            self.model,
+            self.det,
+            reader,
+            self.options,
+            &client,
+            self.sinks,
+        ) {
+            Ok(s) => {
+                self.alarms.fetch_add(s.alarms, Ordering::Relaxed);
+            }
+            Err(e) => {
+                let reason = error_chain(&e);
+                emit(
+                    &self.sinks.log,
+                    &json!({"type": "error", "client": client, "reason": reason}).to_string(),
+                );
+            }
+        }
+    }
 }
 
 /// An error and its causes, `: `-separated (as `anyhow`'s `{:#}`).
