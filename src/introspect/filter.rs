@@ -114,8 +114,20 @@ impl ForwardFilter {
         for k in 0..self.l {
             self.ll[k] = self.emissions[k].loglik(y, &self.x, &mut self.scratch);
         }
+        self.predict();
+        let log_c = self.update();
+        self.started = true;
+        self.cumulative += log_c;
+        self.steps += 1;
+        self.shift_in(y);
+        Some(log_c)
+    }
+
+    /// The prediction p(s_t | y_{1:t-1}) into `pred`: π₀ at the first step,
+    /// else the filtered `alpha` through the transitions (with a minimum dwell
+    /// D > 1, through the dwell chain of [`crate::hmm::dwell`]).
+    fn predict(&mut self) {
         let (l, dd) = (self.l, self.dwell);
-        // Prediction p(s_t | y_{1:t-1}).
         if !self.started {
             self.pred.iter_mut().for_each(|v| *v = 0.0);
             for k in 0..l {
@@ -146,11 +158,18 @@ impl ForwardFilter {
                 self.pred[k * dd] = enter;
             }
         }
-        // Update and normalise, in log space per state: with P_k the predicted
-        // mass of state k, the shift is mx = max_k (ln P_k + ll_k), so the state
-        // carrying the most joint mass contributes exp(0) = 1 and c ≥ 1. (Shifting
-        // by the largest emission alone underflows to c = 0 when the predicted
-        // mass sits only on states whose emission is > 745 nats below it.)
+    }
+
+    /// The update by this step's emissions `ll`, normalised: `alpha` becomes
+    /// p(s_t | y_{1:t}) and the return value is ln p(y_t | y_{1:t-1}).
+    ///
+    /// In log space per state: with P_k the predicted mass of state k, the
+    /// shift is mx = max_k (ln P_k + ll_k), so the state carrying the most joint
+    /// mass contributes exp(0) = 1 and c ≥ 1. (Shifting by the largest emission
+    /// alone underflows to c = 0 when the predicted mass sits only on states
+    /// whose emission is > 745 nats below it.)
+    fn update(&mut self) -> f64 {
+        let (l, dd) = (self.l, self.dwell);
         let mut mx = f64::NEG_INFINITY;
         for k in 0..l {
             let mass: f64 = self.pred[k * dd..(k + 1) * dd].iter().sum();
@@ -173,19 +192,12 @@ impl ForwardFilter {
                 c += v;
             }
         }
-        let log_c = if c > 0.0 {
+        if c > 0.0 {
+            self.alpha.iter_mut().for_each(|v| *v /= c);
             mx + c.ln()
         } else {
             f64::NEG_INFINITY
-        };
-        if c > 0.0 {
-            self.alpha.iter_mut().for_each(|v| *v /= c);
         }
-        self.started = true;
-        self.cumulative += log_c;
-        self.steps += 1;
-        self.shift_in(y);
-        Some(log_c)
     }
 
     fn shift_in(&mut self, y: &[f64]) {
