@@ -145,18 +145,7 @@ pub fn train_outcome(
         for (j, col) in all.iter_mut().enumerate() {
             col.extend((0..r.series.len()).map(|t| r.series.data[t * d + j]));
         }
-        for (skill, a, b) in r.executions() {
-            if b - a < params.tail() {
-                continue;
-            }
-            let avg: Vec<f64> = (0..d)
-                .map(|j| {
-                    (b - params.tail()..b)
-                        .map(|t| r.series.data[t * d + j])
-                        .sum::<f64>()
-                        / params.tail() as f64
-                })
-                .collect();
+        for (skill, avg) in end_states(r, params.tail()) {
             match tails.iter_mut().find(|(s, _)| *s == skill) {
                 Some((_, v)) => v.push(avg),
                 None => tails.push((skill, vec![avg])),
@@ -167,32 +156,7 @@ pub fn train_outcome(
     let skills = tails
         .into_iter()
         .filter(|(_, v)| v.len() >= 3)
-        .map(|(skill, v)| {
-            let scale: Vec<f64> = (0..d)
-                .map(|j| {
-                    let col: Vec<f64> = v.iter().map(|x| x[j]).collect();
-                    let s = mean_sd(&col).1;
-                    (s * s + (params.floor() * overall[j]).powi(2))
-                        .sqrt()
-                        .max(f64::MIN_POSITIVE)
-                })
-                .collect();
-            let ends: Vec<Vec<f64>> = v
-                .iter()
-                .map(|x| x.iter().zip(&scale).map(|(a, s)| a / s).collect())
-                .collect();
-            let loo: Vec<f64> = (0..ends.len())
-                .map(|i| nearest(&ends, &ends[i], Some(i)))
-                .collect();
-            let (m, sd) = mean_sd(&loo);
-            SkillOutcome {
-                skill,
-                scale,
-                threshold: (m + params.k() * sd).max(MIN_THRESHOLD),
-                executions: ends.len(),
-                ends,
-            }
-        })
+        .map(|(skill, v)| skill_outcome(skill, &v, &overall, params))
         .collect::<Vec<_>>();
     if skills.is_empty() {
         return Err(IntrospectError::Data(
@@ -204,6 +168,62 @@ pub fn train_outcome(
         params: params.clone(),
         skills,
     })
+}
+
+/// Every execution of `run` at least `tail` samples long: its skill and the
+/// mean of its last `tail` samples per feature.
+fn end_states(run: &Run, tail: usize) -> Vec<(String, Vec<f64>)> {
+    let d = run.series.dim();
+    run.executions()
+        .into_iter()
+        .filter(|(_, a, b)| b - a >= tail)
+        .map(|(skill, _, b)| {
+            let avg = (0..d)
+                .map(|j| {
+                    (b - tail..b)
+                        .map(|t| run.series.data[t * d + j])
+                        .sum::<f64>()
+                        / tail as f64
+                })
+                .collect();
+            (skill, avg)
+        })
+        .collect()
+}
+
+/// The nominal end states of one skill: per-feature scale (spread across
+/// executions, floored by `floor` × the feature's overall spread), the scaled
+/// ends, and the threshold μ + k·σ of their leave-one-out nearest distances.
+fn skill_outcome(
+    skill: String,
+    ends: &[Vec<f64>],
+    overall: &[f64],
+    params: &OutcomeValidParams,
+) -> SkillOutcome {
+    let scale: Vec<f64> = (0..overall.len())
+        .map(|j| {
+            let col: Vec<f64> = ends.iter().map(|x| x[j]).collect();
+            let s = mean_sd(&col).1;
+            (s * s + (params.floor() * overall[j]).powi(2))
+                .sqrt()
+                .max(f64::MIN_POSITIVE)
+        })
+        .collect();
+    let ends: Vec<Vec<f64>> = ends
+        .iter()
+        .map(|x| x.iter().zip(&scale).map(|(a, s)| a / s).collect())
+        .collect();
+    let loo: Vec<f64> = (0..ends.len())
+        .map(|i| nearest(&ends, &ends[i], Some(i)))
+        .collect();
+    let (m, sd) = mean_sd(&loo);
+    SkillOutcome {
+        skill,
+        scale,
+        threshold: (m + params.k() * sd).max(MIN_THRESHOLD),
+        executions: ends.len(),
+        ends,
+    }
 }
 
 /// The online outcome check (a [`Detector`]): constant work per sample, no
