@@ -103,83 +103,45 @@ impl MovementPrimitive {
         cartesian: Option<&[String]>,
         params: &DmpValidParams,
     ) -> Result<Self, PrimitiveError> {
-        if segments.is_empty() {
-            return Err(PrimitiveError::NoDemo);
-        }
-        if let Some(c) = cartesian {
-            if c.len() != 7 {
-                return Err(PrimitiveError::BadParameter {
-                    name: "cartesian",
-                    problem: format!("needs 7 columns x,y,z,qx,qy,qz,qw, got {}", c.len()),
-                });
-            }
-        }
-        if joint_columns.is_empty() && cartesian.is_none() {
-            return Err(PrimitiveError::BadParameter {
-                name: "columns",
-                problem: "no joint and no Cartesian column to learn".into(),
-            });
-        }
+        check_columns(segments, joint_columns, cartesian)?;
         let mut columns: Vec<String> = joint_columns.to_vec();
         columns.extend(cartesian.unwrap_or(&[]).iter().cloned());
+        let nj = joint_columns.len();
         let mut joint_demos = Vec::new();
         let mut pose_demos = Vec::new();
-        let mut starts = Vec::new();
-        let mut goals = Vec::new();
-        let mut durations = Vec::new();
+        let (mut starts, mut goals, mut durations) = (Vec::new(), Vec::new(), Vec::new());
         for (index, s) in segments.iter().enumerate() {
             let idx = indices(s, &columns, index)?;
             let n = s.len();
             let bad = |source| PrimitiveError::Demo { index, source };
-            let nj = joint_columns.len();
             if nj > 0 {
                 let data = (0..n)
                     .flat_map(|t| idx[..nj].iter().map(move |&c| s.row(t)[c]))
                     .collect();
                 joint_demos.push(Demo::new(s.time.clone(), nj, data).map_err(bad)?);
             }
-            if cartesian.is_some() {
-                let c = &idx[nj..];
-                let pos = (0..n)
-                    .map(|t| [s.row(t)[c[0]], s.row(t)[c[1]], s.row(t)[c[2]]])
-                    .collect();
-                let ori = (0..n)
-                    .map(|t| {
-                        [
-                            s.row(t)[c[3]],
-                            s.row(t)[c[4]],
-                            s.row(t)[c[5]],
-                            s.row(t)[c[6]],
-                        ]
-                    })
-                    .collect();
-                let demo = PoseDemo::new(s.time.clone(), pos, ori).map_err(bad)?;
-                pose_demos.push(demo);
-            }
             // Start and goal rows, with the (normalised, sign-continuous) quaternions.
             let mut start: Vec<f64> = idx[..nj].iter().map(|&c| s.row(0)[c]).collect();
             let mut goal: Vec<f64> = idx[..nj].iter().map(|&c| s.row(n - 1)[c]).collect();
-            if let Some(p) = pose_demos.last().filter(|_| cartesian.is_some()) {
+            if cartesian.is_some() {
+                let p = pose_demo(s, &idx[nj..]).map_err(bad)?;
                 start.extend(p.position[0]);
                 start.extend(p.orientation[0]);
                 goal.extend(p.position[n - 1]);
                 goal.extend(p.orientation[n - 1]);
+                pose_demos.push(p);
             }
             starts.push(start);
             goals.push(goal);
             durations.push(s.time[n - 1] - s.time[0]);
         }
-        let joint = if joint_demos.is_empty() {
-            None
-        } else {
-            Some(fit_dmp(&joint_demos, params)?)
-        };
-        let cart = if pose_demos.is_empty() {
-            None
-        } else {
-            Some(CartesianDmp::fit(&pose_demos, params)?)
-        };
-        let quat = cartesian.map(|_| joint_columns.len() + 3);
+        let joint = (!joint_demos.is_empty())
+            .then(|| fit_dmp(&joint_demos, params))
+            .transpose()?;
+        let cart = (!pose_demos.is_empty())
+            .then(|| CartesianDmp::fit(&pose_demos, params))
+            .transpose()?;
+        let quat = cartesian.map(|_| nj + 3);
         let stats = SegmentStats::from_samples(&starts, &goals, &durations, quat);
         Ok(Self {
             columns,
@@ -288,4 +250,51 @@ impl MovementPrimitive {
         });
         Ok(out)
     }
+}
+
+/// What [`MovementPrimitive::learn`] needs: segments, and joint or Cartesian
+/// columns (7 of them: x, y, z, qx, qy, qz, qw).
+fn check_columns(
+    segments: &[TimeSeries],
+    joint_columns: &[String],
+    cartesian: Option<&[String]>,
+) -> Result<(), PrimitiveError> {
+    if segments.is_empty() {
+        return Err(PrimitiveError::NoDemo);
+    }
+    if let Some(c) = cartesian {
+        if c.len() != 7 {
+            return Err(PrimitiveError::BadParameter {
+                name: "cartesian",
+                problem: format!("needs 7 columns x,y,z,qx,qy,qz,qw, got {}", c.len()),
+            });
+        }
+    }
+    if joint_columns.is_empty() && cartesian.is_none() {
+        return Err(PrimitiveError::BadParameter {
+            name: "columns",
+            problem: "no joint and no Cartesian column to learn".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The pose demonstration of segment `s` from its columns `c` (x, y, z, qx,
+/// qy, qz, qw).
+fn pose_demo(s: &TimeSeries, c: &[usize]) -> Result<PoseDemo, super::DemoError> {
+    let n = s.len();
+    let pos = (0..n)
+        .map(|t| [s.row(t)[c[0]], s.row(t)[c[1]], s.row(t)[c[2]]])
+        .collect();
+    let ori = (0..n)
+        .map(|t| {
+            [
+                s.row(t)[c[3]],
+                s.row(t)[c[4]],
+                s.row(t)[c[5]],
+                s.row(t)[c[6]],
+            ]
+        })
+        .collect();
+    PoseDemo::new(s.time.clone(), pos, ori)
 }

@@ -333,7 +333,7 @@ impl<'a> Recorder<'a> {
             skill: sp.skill,
             object: i,
             start_time: self.t,
-            duration: ev.end.is_finite().then(|| ev.end - ev.start),
+            duration: ev.end.is_finite().then_some(ev.end - ev.start),
             nature: if kind.persistent() {
                 "persistent"
             } else {
