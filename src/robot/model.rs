@@ -56,6 +56,7 @@ impl JointKind {
         )
     }
 
+    /// The kind of a `urdf-rs` joint type.
     fn from_urdf(t: &urdf_rs::JointType) -> Self {
         match t {
             urdf_rs::JointType::Revolute => JointKind::Revolute,
@@ -190,131 +191,24 @@ impl RobotModel {
     }
 
     /// Validate an already parsed `urdf-rs` robot (`source` names it in errors).
+    ///
+    /// Checks, in this order (the first failure is returned): at least one link;
+    /// each link (unique name, finite numbers); each joint (unique name, parent and
+    /// child links defined, finite numbers, no link with two parents); every link
+    /// reachable from a root (no cycle); a single root; mimicked joints defined.
     pub fn from_urdf(urdf: urdf_rs::Robot, source: PathBuf) -> Result<Self, RobotError> {
         let path = source;
-        let invalid = |element: String, problem: String| RobotError::Invalid {
-            path: path.clone(),
-            element,
-            problem,
-        };
         if urdf.links.is_empty() {
             return Err(invalid(
+                &path,
                 format!("robot `{}`", urdf.name),
                 "no <link> element".into(),
             ));
         }
-        let mut link_index = HashMap::new();
-        let mut links = Vec::with_capacity(urdf.links.len());
-        for l in &urdf.links {
-            if link_index.insert(l.name.clone(), links.len()).is_some() {
-                return Err(invalid(
-                    format!("link `{}`", l.name),
-                    "defined twice".into(),
-                ));
-            }
-            check_link(l).map_err(|problem| RobotError::BadNumber {
-                path: path.clone(),
-                element: format!("link `{}`", l.name),
-                problem,
-            })?;
-            links.push(LinkInfo {
-                name: l.name.clone(),
-                parent_joint: None,
-                child_joints: Vec::new(),
-                mass: l.inertial.mass.value,
-            });
-        }
-        let mut joint_index = HashMap::new();
-        let mut joints = Vec::with_capacity(urdf.joints.len());
-        for j in &urdf.joints {
-            let ji = joints.len();
-            if joint_index.insert(j.name.clone(), ji).is_some() {
-                return Err(invalid(
-                    format!("joint `{}`", j.name),
-                    "defined twice".into(),
-                ));
-            }
-            let find = |role: &'static str, link: &str| {
-                link_index
-                    .get(link)
-                    .copied()
-                    .ok_or_else(|| RobotError::MissingLink {
-                        path: path.clone(),
-                        joint: j.name.clone(),
-                        role,
-                        link: link.to_string(),
-                    })
-            };
-            let parent = find("parent", &j.parent.link)?;
-            let child = find("child", &j.child.link)?;
-            let info = joint_info(j, parent, child).map_err(|problem| RobotError::Invalid {
-                path: path.clone(),
-                element: format!("joint `{}`", j.name),
-                problem,
-            })?;
-            if parent == child {
-                return Err(RobotError::Cycle {
-                    path: path.clone(),
-                    joints: format!("`{}`", j.name),
-                });
-            }
-            if let Some(other) = links[child].parent_joint {
-                return Err(invalid(
-                    format!("link `{}`", j.child.link),
-                    format!(
-                        "child of two joints, `{}` and `{}` (a URDF must be a tree)",
-                        joints_name(&joints, other),
-                        j.name
-                    ),
-                ));
-            }
-            links[child].parent_joint = Some(ji);
-            links[parent].child_joints.push(ji);
-            joints.push(info);
-        }
-        let roots: Vec<usize> = (0..links.len())
-            .filter(|&i| links[i].parent_joint.is_none())
-            .collect();
-        // Every link has at most one parent, so links not reachable from a root lie
-        // on, or hang below, a cycle of parent pointers.
-        let mut reached = vec![false; links.len()];
-        let mut stack = roots.clone();
-        while let Some(l) = stack.pop() {
-            reached[l] = true;
-            stack.extend(links[l].child_joints.iter().map(|&j| joints[j].child));
-        }
-        if let Some(start) = reached.iter().position(|r| !r) {
-            return Err(RobotError::Cycle {
-                path: path.clone(),
-                joints: cycle_from(&links, &joints, start),
-            });
-        }
-        if roots.len() > 1 {
-            let names: Vec<String> = roots
-                .iter()
-                .map(|&r| format!("`{}`", links[r].name))
-                .collect();
-            return Err(RobotError::MultipleRoots {
-                path,
-                roots: names.join(", "),
-            });
-        }
-        if let Some((j, m)) = joints.iter().find_map(|j| {
-            j.mimic
-                .as_ref()
-                .filter(|m| !joint_index.contains_key(&m.joint))
-                .map(|m| (j, m))
-        }) {
-            return Err(invalid(
-                format!("joint `{}` <mimic>", j.name),
-                format!(
-                    "mimics joint `{}`, which is not defined in the file",
-                    m.joint
-                ),
-            ));
-        }
-        // `roots` is non-empty here: links exist and all are reachable from a root.
-        let root = roots.first().copied().unwrap_or(0);
+        let (mut links, link_index) = read_links(&urdf.links, &path)?;
+        let (joints, joint_index) = read_joints(&urdf.joints, &mut links, &link_index, &path)?;
+        let root = find_root(&links, &joints, &path)?;
+        check_mimics(&joints, &joint_index, &path)?;
         Ok(Self {
             name: urdf.name.clone(),
             source: path,
@@ -396,6 +290,182 @@ impl RobotModel {
     }
 }
 
+/// [`RobotError::Invalid`] for `element` of the file at `path`.
+fn invalid(path: &Path, element: String, problem: String) -> RobotError {
+    RobotError::Invalid {
+        path: path.to_path_buf(),
+        element,
+        problem,
+    }
+}
+
+/// The links of the file, in file order, and their indices by name; rejects a
+/// name defined twice and non-finite or negative numbers (see [`check_link`]).
+/// Parent and child joints are filled in by [`read_joints`].
+fn read_links(
+    urdf_links: &[urdf_rs::Link],
+    path: &Path,
+) -> Result<(Vec<LinkInfo>, HashMap<String, usize>), RobotError> {
+    let mut link_index = HashMap::new();
+    let mut links = Vec::with_capacity(urdf_links.len());
+    for l in urdf_links {
+        if link_index.insert(l.name.clone(), links.len()).is_some() {
+            return Err(invalid(
+                path,
+                format!("link `{}`", l.name),
+                "defined twice".into(),
+            ));
+        }
+        check_link(l).map_err(|problem| RobotError::BadNumber {
+            path: path.to_path_buf(),
+            element: format!("link `{}`", l.name),
+            problem,
+        })?;
+        links.push(LinkInfo {
+            name: l.name.clone(),
+            parent_joint: None,
+            child_joints: Vec::new(),
+            mass: l.inertial.mass.value,
+        });
+    }
+    Ok((links, link_index))
+}
+
+/// The joints of the file, in file order, and their indices by name, each read by
+/// [`read_joint`]; links get their parent and child joints.
+fn read_joints(
+    urdf_joints: &[urdf_rs::Joint],
+    links: &mut [LinkInfo],
+    link_index: &HashMap<String, usize>,
+    path: &Path,
+) -> Result<(Vec<JointInfo>, HashMap<String, usize>), RobotError> {
+    let mut joint_index = HashMap::new();
+    let mut joints = Vec::with_capacity(urdf_joints.len());
+    for j in urdf_joints {
+        let ji = joints.len();
+        if joint_index.insert(j.name.clone(), ji).is_some() {
+            return Err(invalid(
+                path,
+                format!("joint `{}`", j.name),
+                "defined twice".into(),
+            ));
+        }
+        let info = read_joint(j, links, &joints, link_index, path)?;
+        links[info.child].parent_joint = Some(ji);
+        links[info.parent].child_joints.push(ji);
+        joints.push(info);
+    }
+    Ok((joints, joint_index))
+}
+
+/// One joint: its parent and child links must be defined (by name in
+/// `link_index`) and distinct, its numbers valid (see [`joint_info`]), and its
+/// child must not already be the child of one of the `joints` read before it.
+fn read_joint(
+    j: &urdf_rs::Joint,
+    links: &[LinkInfo],
+    joints: &[JointInfo],
+    link_index: &HashMap<String, usize>,
+    path: &Path,
+) -> Result<JointInfo, RobotError> {
+    let find = |role: &'static str, link: &str| {
+        link_index
+            .get(link)
+            .copied()
+            .ok_or_else(|| RobotError::MissingLink {
+                path: path.to_path_buf(),
+                joint: j.name.clone(),
+                role,
+                link: link.to_string(),
+            })
+    };
+    let parent = find("parent", &j.parent.link)?;
+    let child = find("child", &j.child.link)?;
+    let info = joint_info(j, parent, child).map_err(|problem| RobotError::Invalid {
+        path: path.to_path_buf(),
+        element: format!("joint `{}`", j.name),
+        problem,
+    })?;
+    if parent == child {
+        return Err(RobotError::Cycle {
+            path: path.to_path_buf(),
+            joints: format!("`{}`", j.name),
+        });
+    }
+    if let Some(other) = links[child].parent_joint {
+        return Err(invalid(
+            path,
+            format!("link `{}`", j.child.link),
+            format!(
+                "child of two joints, `{}` and `{}` (a URDF must be a tree)",
+                joints_name(joints, other),
+                j.name
+            ),
+        ));
+    }
+    Ok(info)
+}
+
+/// The index of the single root link (the one without a parent joint), after
+/// checking that every link is reachable from a root (else a cycle is named) and
+/// that there is only one root.
+fn find_root(links: &[LinkInfo], joints: &[JointInfo], path: &Path) -> Result<usize, RobotError> {
+    let roots: Vec<usize> = (0..links.len())
+        .filter(|&i| links[i].parent_joint.is_none())
+        .collect();
+    // Every link has at most one parent, so links not reachable from a root lie
+    // on, or hang below, a cycle of parent pointers.
+    let mut reached = vec![false; links.len()];
+    let mut stack = roots.clone();
+    while let Some(l) = stack.pop() {
+        reached[l] = true;
+        stack.extend(links[l].child_joints.iter().map(|&j| joints[j].child));
+    }
+    if let Some(start) = reached.iter().position(|r| !r) {
+        return Err(RobotError::Cycle {
+            path: path.to_path_buf(),
+            joints: cycle_from(links, joints, start),
+        });
+    }
+    if roots.len() > 1 {
+        let names: Vec<String> = roots
+            .iter()
+            .map(|&r| format!("`{}`", links[r].name))
+            .collect();
+        return Err(RobotError::MultipleRoots {
+            path: path.to_path_buf(),
+            roots: names.join(", "),
+        });
+    }
+    // `roots` is non-empty here: links exist and all are reachable from a root.
+    Ok(roots.first().copied().unwrap_or(0))
+}
+
+/// Reject the first `<mimic>` whose followed joint is not in `joint_index`.
+fn check_mimics(
+    joints: &[JointInfo],
+    joint_index: &HashMap<String, usize>,
+    path: &Path,
+) -> Result<(), RobotError> {
+    if let Some((j, m)) = joints.iter().find_map(|j| {
+        j.mimic
+            .as_ref()
+            .filter(|m| !joint_index.contains_key(&m.joint))
+            .map(|m| (j, m))
+    }) {
+        return Err(invalid(
+            path,
+            format!("joint `{}` <mimic>", j.name),
+            format!(
+                "mimics joint `{}`, which is not defined in the file",
+                m.joint
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The name of joint `i` (`?` if out of range).
 fn joints_name(joints: &[JointInfo], i: usize) -> &str {
     joints.get(i).map(|j| j.name.as_str()).unwrap_or("?")
 }
@@ -424,6 +494,7 @@ fn cycle_from(links: &[LinkInfo], joints: &[JointInfo], start: usize) -> String 
     names.join(", ")
 }
 
+/// Reject `values` (of `what`) with a non-finite entry.
 fn finite(what: &str, values: &[f64]) -> Result<(), String> {
     if values.iter().any(|v| !v.is_finite()) {
         return Err(format!("{what} {values:?} is not finite"));
@@ -431,6 +502,8 @@ fn finite(what: &str, values: &[f64]) -> Result<(), String> {
     Ok(())
 }
 
+/// Check a link's numbers: finite inertial origin and inertia, mass finite and
+/// ≥ 0, visual and collision origins finite and geometry sizes finite and ≥ 0.
 fn check_link(l: &urdf_rs::Link) -> Result<(), String> {
     let i = &l.inertial;
     finite("<inertial><origin xyz>", &i.origin.xyz.0)?;
@@ -471,6 +544,9 @@ fn check_link(l: &urdf_rs::Link) -> Result<(), String> {
     Ok(())
 }
 
+/// The [`JointInfo`] of `j` (links `parent`, `child`): finite origin, axis,
+/// limits and mimic, a non-zero axis for moving joints, velocity and effort ≥ 0
+/// and `lower ≤ upper` for revolute and prismatic joints.
 fn joint_info(j: &urdf_rs::Joint, parent: usize, child: usize) -> Result<JointInfo, String> {
     let kind = JointKind::from_urdf(&j.joint_type);
     finite("<origin xyz>", &j.origin.xyz.0)?;
