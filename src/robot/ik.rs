@@ -67,6 +67,7 @@ pub struct IkParams {
     pub max_step: f64,
 }
 
+/// Serialise a time budget in ms (`null` for none).
 fn ser_budget<S: serde::Serializer>(b: &Option<Duration>, s: S) -> Result<S::Ok, S::Error> {
     match b {
         Some(d) => s.serialize_some(&(d.as_secs_f64() * 1e3)),
@@ -135,12 +136,15 @@ pub struct IkSolution {
     pub iterations: usize,
 }
 
+/// Buffers of one solve, made once: the Jacobian, the candidate configuration
+/// and the active set of locked joints.
 struct Work {
     jac: Matrix6xX<f64>,
     q_new: Vec<f64>,
     locked: Vec<bool>,
 }
 
+/// The outcome of one descent (see [`Chain::attempt`]).
 struct Attempt {
     cost: f64,
     position_error: f64,
@@ -149,6 +153,50 @@ struct Attempt {
     iterations: usize,
 }
 
+impl Attempt {
+    /// The outcome of an attempt at residual `e` (cost `‖e‖²`) after `it`
+    /// iterations: converged when the position error, and for a pose target the
+    /// orientation error, are within the tolerances of `params`.
+    fn judge(
+        e: &Vector6<f64>,
+        cost: f64,
+        it: usize,
+        params: &IkParams,
+        position_only: bool,
+    ) -> Self {
+        let pe = e.fixed_rows::<3>(0).norm();
+        let re = e.fixed_rows::<3>(3).norm();
+        Attempt {
+            cost,
+            position_error: pe,
+            orientation_error: re,
+            converged: pe <= params.position_tolerance
+                && (position_only || re <= params.orientation_tolerance),
+            iterations: it,
+        }
+    }
+}
+
+/// Reject a target with a non-finite coordinate.
+fn check_target(target: &IkTarget) -> Result<(), RobotError> {
+    let finite_target = match target {
+        IkTarget::Pose(t) => {
+            t.translation.vector.iter().all(|v| v.is_finite())
+                && t.rotation.coords.iter().all(|v| v.is_finite())
+        }
+        IkTarget::Position(p) => p.iter().all(|v| v.is_finite()),
+    };
+    if !finite_target {
+        return Err(RobotError::BadParameter {
+            name: "IK target",
+            problem: "must be finite".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The error `e = [p* − p; log(R* Rᵀ)]` of `pose` from `target` (orientation
+/// rows zero for a position target).
 fn residual(target: &IkTarget, pose: &Isometry3<f64>) -> Vector6<f64> {
     let mut e = Vector6::zeros();
     match target {
@@ -190,26 +238,49 @@ impl Chain {
         rng: &mut R,
     ) -> Result<IkSolution, RobotError> {
         params.check()?;
-        let finite_target = match target {
-            IkTarget::Pose(t) => {
-                t.translation.vector.iter().all(|v| v.is_finite())
-                    && t.rotation.coords.iter().all(|v| v.is_finite())
-            }
-            IkTarget::Position(p) => p.iter().all(|v| v.is_finite()),
-        };
-        if !finite_target {
-            return Err(RobotError::BadParameter {
-                name: "IK target",
-                problem: "must be finite".into(),
-            });
-        }
-        let mut q = match seed {
+        check_target(target)?;
+        let q = match seed {
             Some(s) => {
                 self.check_joints(s)?;
                 s.to_vec()
             }
             None => vec![0.0; self.dof()],
         };
+        let (best, attempts, iterations) = self.restarts(target, q, params, rng);
+        let (a, mut joints) = match best {
+            Some(b) => b,
+            None => {
+                return Err(RobotError::BadParameter {
+                    name: "max_attempts",
+                    problem: "no attempt was made".into(),
+                })
+            }
+        };
+        self.wrap_continuous(&mut joints);
+        Ok(IkSolution {
+            joints,
+            position_error: a.position_error,
+            orientation_error: match target {
+                IkTarget::Pose(_) => Some(a.orientation_error),
+                IkTarget::Position(_) => None,
+            },
+            converged: a.converged,
+            attempts,
+            iterations,
+        })
+    }
+
+    /// Attempts from `q`, then from configurations drawn from `rng`, until one
+    /// converges or `params.max_attempts` or the time budget runs out. Returns the
+    /// best attempt (lowest cost, or the converged one) with its configuration,
+    /// the attempts made and the iterations over all attempts.
+    fn restarts<R: Rng + ?Sized>(
+        &self,
+        target: &IkTarget,
+        mut q: Vec<f64>,
+        params: &IkParams,
+        rng: &mut R,
+    ) -> (Option<(Attempt, Vec<f64>)>, usize, usize) {
         let start = Instant::now();
         let deadline = params.time_budget.map(|b| start + b);
         let mut work = Work {
@@ -238,35 +309,23 @@ impl Chain {
                 break;
             }
         }
-        let (a, mut joints) = match best {
-            Some(b) => b,
-            None => {
-                return Err(RobotError::BadParameter {
-                    name: "max_attempts",
-                    problem: "no attempt was made".into(),
-                })
-            }
-        };
+        (best, attempts, iterations)
+    }
+
+    /// Wrap the values of continuous joints into `[−π, π]`.
+    fn wrap_continuous(&self, joints: &mut [f64]) {
         for (v, j) in joints.iter_mut().zip(self.joints()) {
             if j.kind == JointKind::Continuous {
                 *v = (*v + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
                     - std::f64::consts::PI;
             }
         }
-        Ok(IkSolution {
-            joints,
-            position_error: a.position_error,
-            orientation_error: match target {
-                IkTarget::Pose(_) => Some(a.orientation_error),
-                IkTarget::Position(_) => None,
-            },
-            converged: a.converged,
-            attempts,
-            iterations,
-        })
     }
 
-    /// One damped-least-squares descent from `q` (updated in place).
+    /// One damped-least-squares descent from `q` (updated in place): steps from
+    /// [`Chain::damped_step`] and [`Chain::step_into`], accepted only when they
+    /// lower the cost `‖e‖²` (then `λ` shrinks, else it grows; the module docs
+    /// give the stopping rules).
     fn attempt(
         &self,
         target: &IkTarget,
@@ -284,16 +343,7 @@ impl Chain {
         let mut it = 0;
         let mut have_jac = false;
         let report = |e: &Vector6<f64>, cost: f64, it: usize| {
-            let pe = e.fixed_rows::<3>(0).norm();
-            let re = e.fixed_rows::<3>(3).norm();
-            Attempt {
-                cost,
-                position_error: pe,
-                orientation_error: re,
-                converged: pe <= params.position_tolerance
-                    && (position_only || re <= params.orientation_tolerance),
-                iterations: it,
-            }
+            Attempt::judge(e, cost, it, params, position_only)
         };
         while it < params.max_iterations {
             let r = report(&e, cost, it);
@@ -312,56 +362,8 @@ impl Chain {
                 }
                 have_jac = true;
             }
-            // Active set: a joint at a limit whose step would push it further out
-            // is locked (its column dropped) and the step solved again, so the
-            // other joints make up for it instead of the step being clipped.
-            work.locked.fill(false);
-            let mut y = Vector6::zeros();
-            for _ in 0..4 {
-                let mut a = Matrix6::identity() * lambda;
-                for (c, &l) in work.jac.column_iter().zip(&work.locked) {
-                    if !l {
-                        a += c * c.transpose();
-                    }
-                }
-                y = match a.cholesky() {
-                    Some(ch) => ch.solve(&e),
-                    None => break,
-                };
-                let mut newly = false;
-                for (i, (c, j)) in work.jac.column_iter().zip(self.joints()).enumerate() {
-                    if work.locked[i] {
-                        continue;
-                    }
-                    let d = c.dot(&y);
-                    if (q[i] <= j.limits.lower && d < 0.0) || (q[i] >= j.limits.upper && d > 0.0) {
-                        work.locked[i] = true;
-                        newly = true;
-                    }
-                }
-                if !newly {
-                    break;
-                }
-            }
-            let mut largest: f64 = 0.0;
-            for ((dq, c), &l) in work
-                .q_new
-                .iter_mut()
-                .zip(work.jac.column_iter())
-                .zip(&work.locked)
-            {
-                *dq = if l { 0.0 } else { c.dot(&y) };
-                largest = largest.max(dq.abs());
-            }
-            let scale = if largest > params.max_step {
-                params.max_step / largest
-            } else {
-                1.0
-            };
-            for (qn, &qi) in work.q_new.iter_mut().zip(q.iter()) {
-                *qn = qi + scale * *qn;
-            }
-            self.clamp_to_limits(&mut work.q_new);
+            let y = self.damped_step(q, &e, lambda, work);
+            self.step_into(q, &y, params.max_step, work);
             let e_new = residual(target, &self.pose_unchecked(&work.q_new));
             let cost_new = e_new.norm_squared();
             if cost_new < cost {
@@ -382,5 +384,72 @@ impl Chain {
             }
         }
         report(&e, cost, it)
+    }
+
+    /// `y = (J Jᵀ + λ I)⁻¹ e` over the unlocked columns of `work.jac` (so that
+    /// `Δq_i = J_iᵀ y`), with the active set in `work.locked`: a joint at a limit
+    /// whose step would push it further out is locked (its column dropped) and the
+    /// system solved again, at most 4 times, so the other joints make up for it
+    /// instead of the step being clipped. A failed Cholesky keeps the last `y`.
+    fn damped_step(
+        &self,
+        q: &[f64],
+        e: &Vector6<f64>,
+        lambda: f64,
+        work: &mut Work,
+    ) -> Vector6<f64> {
+        work.locked.fill(false);
+        let mut y = Vector6::zeros();
+        for _ in 0..4 {
+            let mut a = Matrix6::identity() * lambda;
+            for (c, &l) in work.jac.column_iter().zip(&work.locked) {
+                if !l {
+                    a += c * c.transpose();
+                }
+            }
+            y = match a.cholesky() {
+                Some(ch) => ch.solve(e),
+                None => break,
+            };
+            let mut newly = false;
+            for (i, (c, j)) in work.jac.column_iter().zip(self.joints()).enumerate() {
+                if work.locked[i] {
+                    continue;
+                }
+                let d = c.dot(&y);
+                if (q[i] <= j.limits.lower && d < 0.0) || (q[i] >= j.limits.upper && d > 0.0) {
+                    work.locked[i] = true;
+                    newly = true;
+                }
+            }
+            if !newly {
+                break;
+            }
+        }
+        y
+    }
+
+    /// `work.q_new = Π_limits(q + s Δq)` with `Δq_i = J_iᵀ y` (0 for locked
+    /// joints) and `s` scaling the largest `|Δq_i|` down to `max_step`.
+    fn step_into(&self, q: &[f64], y: &Vector6<f64>, max_step: f64, work: &mut Work) {
+        let mut largest: f64 = 0.0;
+        for ((dq, c), &l) in work
+            .q_new
+            .iter_mut()
+            .zip(work.jac.column_iter())
+            .zip(&work.locked)
+        {
+            *dq = if l { 0.0 } else { c.dot(y) };
+            largest = largest.max(dq.abs());
+        }
+        let scale = if largest > max_step {
+            max_step / largest
+        } else {
+            1.0
+        };
+        for (qn, &qi) in work.q_new.iter_mut().zip(q.iter()) {
+            *qn = qi + scale * *qn;
+        }
+        self.clamp_to_limits(&mut work.q_new);
     }
 }
