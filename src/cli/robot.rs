@@ -6,8 +6,11 @@ use clap::{Args, Subcommand};
 use nalgebra::Vector3;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
-use serde_json::{json, Map, Value};
-use spair::robot::{self, Chain, IkParams, IkTarget, JointKind, RobotModel};
+use spair::robot::report::SPAIR_VERSION;
+use spair::robot::{
+    self, Chain, IkEvalReport, IkParams, IkReport, IkTarget, JointKind, ModelReport, PoseReport,
+    RobotModel,
+};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -129,6 +132,7 @@ pub fn run(args: RobotArgs) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// The model of `c.urdf` and its chain from `c.from` to `c.to`.
 fn load_chain(c: &ChainArgs) -> anyhow::Result<(RobotModel, Chain)> {
     let model = RobotModel::load(&c.urdf)?;
     let chain = model
@@ -167,11 +171,7 @@ fn parse_named(model: &RobotModel, chain: &Chain, s: &str) -> anyhow::Result<Vec
     Ok(chain.joints_from_named(&named)?)
 }
 
-fn pose_json(pose: &nalgebra::Isometry3<f64>) -> Value {
-    let (p, q) = robot::pose_to_xyz_xyzw(pose);
-    json!({ "position": p, "orientation_xyzw": q })
-}
-
+/// Parse `--target`: 7 finite values (a pose) or 3 (a position).
 fn parse_target(s: &str) -> anyhow::Result<IkTarget> {
     let v: Vec<f64> = s
         .split(',')
@@ -194,6 +194,7 @@ fn parse_target(s: &str) -> anyhow::Result<IkTarget> {
     }
 }
 
+/// A `--budget-ms` value as a duration; it must be finite and > 0.
 fn budget(ms: Option<f64>) -> anyhow::Result<Option<Duration>> {
     match ms {
         None => Ok(None),
@@ -202,14 +203,16 @@ fn budget(ms: Option<f64>) -> anyhow::Result<Option<Duration>> {
     }
 }
 
+/// `spair robot fk`: the tip pose as one line of JSON ([`PoseReport`]).
 fn fk(a: FkArgs) -> anyhow::Result<ExitCode> {
     let (model, chain) = load_chain(&a.chain)?;
     let q = parse_named(&model, &chain, &a.joints)?;
     let pose = chain.pose(&q)?;
-    println!("{}", pose_json(&pose));
+    println!("{}", serde_json::to_string(&PoseReport::new(&pose))?);
     Ok(ExitCode::SUCCESS)
 }
 
+/// `spair robot ik`: solve and print the [`IkReport`]; status 1 when not converged.
 fn ik(a: IkArgs) -> anyhow::Result<ExitCode> {
     let (model, chain) = load_chain(&a.chain)?;
     let target = parse_target(&a.target)?;
@@ -223,26 +226,8 @@ fn ik(a: IkArgs) -> anyhow::Result<ExitCode> {
         ..IkParams::default()
     };
     let sol = chain.solve_ik(&target, Some(&seed), &params)?;
-    let mut joints = Map::new();
-    for (name, v) in chain.joint_names().iter().zip(&sol.joints) {
-        joints.insert((*name).to_string(), json!(v));
-    }
-    let pose = chain.pose(&sol.joints)?;
-    let out = json!({
-        "spair_version": env!("CARGO_PKG_VERSION"),
-        "from": chain.from_link(),
-        "to": chain.to_link(),
-        "joint_order": chain.joint_names(),
-        "joints": joints,
-        "pose": pose_json(&pose),
-        "position_error": sol.position_error,
-        "orientation_error": sol.orientation_error,
-        "converged": sol.converged,
-        "attempts": sol.attempts,
-        "iterations": sol.iterations,
-        "params": params,
-    });
-    println!("{}", serde_json::to_string_pretty(&out)?);
+    let report = IkReport::new(&chain, &params, &sol)?;
+    println!("{}", serde_json::to_string_pretty(&report)?);
     Ok(if sol.converged {
         ExitCode::SUCCESS
     } else {
@@ -261,6 +246,7 @@ fn emit(text: &str) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// A limit with 4 decimals, `-` when unbounded.
 fn fmt_limit(v: f64) -> String {
     if v.is_finite() {
         format!("{v:.4}")
@@ -269,67 +255,19 @@ fn fmt_limit(v: f64) -> String {
     }
 }
 
+/// `spair robot info`: the model's [`ModelReport`] as JSON or as tables.
 fn info(a: InfoArgs) -> anyhow::Result<ExitCode> {
     let model = RobotModel::load(&a.urdf)?;
-    let root = model.root().name.clone();
-    let chains: Vec<(String, Vec<String>)> = model
-        .leaf_links()
-        .map(|l| {
-            let idx = model.link_index(&l.name).unwrap_or(0);
-            let moving = model
-                .joints_to_root(idx)
-                .into_iter()
-                .map(|j| &model.joints()[j])
-                .filter(|j| j.kind.is_moving())
-                .map(|j| j.name.clone())
-                .collect();
-            (l.name.clone(), moving)
-        })
-        .collect();
+    let report = ModelReport::new(&model);
     if a.json {
-        let links: Vec<Value> = model
-            .links()
-            .iter()
-            .map(|l| {
-                json!({
-                    "name": l.name,
-                    "parent_joint": l.parent_joint.map(|j| model.joints()[j].name.clone()),
-                    "mass": l.mass,
-                })
-            })
-            .collect();
-        let joints: Vec<Value> = model
-            .joints()
-            .iter()
-            .map(|j| {
-                let lim = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
-                json!({
-                    "name": j.name,
-                    "type": j.kind,
-                    "parent": model.links()[j.parent].name,
-                    "child": model.links()[j.child].name,
-                    "axis": [j.axis.x, j.axis.y, j.axis.z],
-                    "lower": lim(j.limits.lower),
-                    "upper": lim(j.limits.upper),
-                    "velocity": j.limits.velocity,
-                    "effort": j.limits.effort,
-                    "mimic": j.mimic,
-                })
-            })
-            .collect();
-        let chains: Vec<Value> = chains
-            .iter()
-            .map(|(leaf, js)| json!({"from": root, "to": leaf, "moving_joints": js}))
-            .collect();
-        let out = json!({
-            "name": model.name(),
-            "root": root,
-            "links": links,
-            "joints": joints,
-            "chains": chains,
-        });
-        return emit(&serde_json::to_string_pretty(&out)?);
+        return emit(&serde_json::to_string_pretty(&report)?);
     }
+    emit(&info_text(&model, &report)?)
+}
+
+/// The tables of `spair robot info`: a summary line, the joints, the links and
+/// the chains of `report` (made from `model`).
+fn info_text(model: &RobotModel, report: &ModelReport) -> Result<String, std::fmt::Error> {
     let mut o = String::new();
     writeln!(
         o,
@@ -338,9 +276,31 @@ fn info(a: InfoArgs) -> anyhow::Result<ExitCode> {
         model.links().len(),
         model.joints().len(),
         model.moving_joints().count(),
-        root
+        report.root
     )?;
     writeln!(o)?;
+    write_joint_table(&mut o, model)?;
+    writeln!(o)?;
+    writeln!(o, "{:<36} {:>9}", "link", "mass kg")?;
+    for l in model.links() {
+        writeln!(o, "{:<36} {:>9.4}", l.name, l.mass)?;
+    }
+    writeln!(o)?;
+    writeln!(
+        o,
+        "chains from `{}` to each leaf link (moving joints):",
+        report.root
+    )?;
+    for c in &report.chains {
+        let (leaf, js) = (&c.to, &c.moving_joints);
+        writeln!(o, "  {leaf:<34} [{}] {}", js.len(), js.join(" "))?;
+    }
+    Ok(o)
+}
+
+/// The joint table of `spair robot info`: type, links and limits of each joint
+/// (`-` for the position limits of fixed joints and for unbounded limits).
+fn write_joint_table(o: &mut String, model: &RobotModel) -> std::fmt::Result {
     writeln!(
         o,
         "{:<36} {:<10} {:<28} {:<32} {:>9} {:>9} {:>8} {:>8}",
@@ -365,19 +325,19 @@ fn info(a: InfoArgs) -> anyhow::Result<ExitCode> {
             fmt_limit(j.limits.effort)
         )?;
     }
-    writeln!(o)?;
-    writeln!(o, "{:<36} {:>9}", "link", "mass kg")?;
-    for l in model.links() {
-        writeln!(o, "{:<36} {:>9.4}", l.name, l.mass)?;
-    }
-    writeln!(o)?;
-    writeln!(o, "chains from `{root}` to each leaf link (moving joints):")?;
-    for (leaf, js) in &chains {
-        writeln!(o, "  {leaf:<34} [{}] {}", js.len(), js.join(" "))?;
-    }
-    emit(&o)
+    Ok(())
 }
 
+/// Solve times (ms), attempts, solved count and limit check of an IK evaluation.
+struct IkEvalRun {
+    times: Vec<f64>,
+    attempts: usize,
+    solved: usize,
+    within_limits: bool,
+}
+
+/// `spair robot ik-eval`: solve `--poses` random reachable targets from random
+/// starts and report the [`IkEvalReport`].
 fn ik_eval(a: IkEvalArgs) -> anyhow::Result<ExitCode> {
     let (_, chain) = load_chain(&a.chain)?;
     if a.poses == 0 {
@@ -392,55 +352,79 @@ fn ik_eval(a: IkEvalArgs) -> anyhow::Result<ExitCode> {
         ..IkParams::default()
     };
     params.check()?;
-    let mut rng = StdRng::seed_from_u64(a.seed);
-    let mut times = Vec::with_capacity(a.poses);
-    let mut solved = 0usize;
-    let mut within_limits = true;
-    let mut attempts = 0usize;
-    for _ in 0..a.poses {
+    let run = run_ik_eval(&chain, &params, a.poses, a.position_only)?;
+    let report = ik_eval_report(&a, &chain, params, &run);
+    println!("{}", serde_json::to_string_pretty(&report)?);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Draw `poses` targets (a random configuration's pose, or its position) and
+/// random starts from a `StdRng` seeded by `params.seed`, and time each solve.
+fn run_ik_eval(
+    chain: &Chain,
+    params: &IkParams,
+    poses: usize,
+    position_only: bool,
+) -> anyhow::Result<IkEvalRun> {
+    let mut rng = StdRng::seed_from_u64(params.seed);
+    let mut run = IkEvalRun {
+        times: Vec::with_capacity(poses),
+        attempts: 0,
+        solved: 0,
+        within_limits: true,
+    };
+    for _ in 0..poses {
         let q_true = chain.random_joints(&mut rng);
         let pose = chain.pose(&q_true)?;
-        let target = if a.position_only {
+        let target = if position_only {
             IkTarget::Position(pose.translation.vector)
         } else {
             IkTarget::Pose(pose)
         };
         let seed = chain.random_joints(&mut rng);
         let t0 = Instant::now();
-        let sol = chain.solve_ik_with_rng(&target, Some(&seed), &params, &mut rng)?;
-        times.push(t0.elapsed().as_secs_f64() * 1e3);
-        attempts += sol.attempts;
+        let sol = chain.solve_ik_with_rng(&target, Some(&seed), params, &mut rng)?;
+        run.times.push(t0.elapsed().as_secs_f64() * 1e3);
+        run.attempts += sol.attempts;
         if sol.converged {
-            solved += 1;
-            within_limits &= chain.within_limits(&sol.joints, 1e-12);
+            run.solved += 1;
+            run.within_limits &= chain.within_limits(&sol.joints, 1e-12);
         }
     }
-    let mut sorted = times.clone();
+    Ok(run)
+}
+
+/// The report of `run` (at least one solve), with the arguments `a`.
+fn ik_eval_report(
+    a: &IkEvalArgs,
+    chain: &Chain,
+    params: IkParams,
+    run: &IkEvalRun,
+) -> IkEvalReport {
+    let mut sorted = run.times.clone();
     sorted.sort_by(f64::total_cmp);
     let pct =
         |p: f64| sorted[((p * (sorted.len() - 1) as f64).round() as usize).min(sorted.len() - 1)];
     let n = a.poses as f64;
-    let out = json!({
-        "spair_version": env!("CARGO_PKG_VERSION"),
-        "urdf": a.chain.urdf.display().to_string(),
-        "from": chain.from_link(),
-        "to": chain.to_link(),
-        "dof": chain.dof(),
-        "poses": a.poses,
-        "seed": a.seed,
-        "target": if a.position_only { "position" } else { "pose" },
-        "tolerance": a.tolerance,
-        "budget_ms": a.budget_ms,
-        "solved": solved,
-        "solve_rate": solved as f64 / n,
-        "solutions_within_limits": within_limits,
-        "mean_ms": times.iter().sum::<f64>() / n,
-        "median_ms": pct(0.5),
-        "p99_ms": pct(0.99),
-        "max_ms": sorted[sorted.len() - 1],
-        "mean_attempts": attempts as f64 / n,
-        "params": params,
-    });
-    println!("{}", serde_json::to_string_pretty(&out)?);
-    Ok(ExitCode::SUCCESS)
+    IkEvalReport {
+        budget_ms: a.budget_ms,
+        dof: chain.dof(),
+        from: chain.from_link().to_string(),
+        max_ms: sorted[sorted.len() - 1],
+        mean_attempts: run.attempts as f64 / n,
+        mean_ms: run.times.iter().sum::<f64>() / n,
+        median_ms: pct(0.5),
+        p99_ms: pct(0.99),
+        params,
+        poses: a.poses,
+        seed: a.seed,
+        solutions_within_limits: run.within_limits,
+        solve_rate: run.solved as f64 / n,
+        solved: run.solved,
+        spair_version: SPAIR_VERSION,
+        target: if a.position_only { "position" } else { "pose" },
+        to: chain.to_link().to_string(),
+        tolerance: a.tolerance,
+        urdf: a.chain.urdf.display().to_string(),
+    }
 }

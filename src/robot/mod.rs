@@ -52,11 +52,13 @@ pub mod fk;
 pub mod ik;
 pub mod jacobian;
 pub mod model;
+pub mod report;
 mod scan;
 
 pub use chain::{Chain, ChainJoint, MotionKind};
 pub use ik::{IkParams, IkSolution, IkTarget};
 pub use model::{JointInfo, JointKind, JointLimits, LinkInfo, Mimic, RobotModel};
+pub use report::{IkEvalReport, IkReport, ModelReport, PoseReport};
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use std::path::PathBuf;
