@@ -7,6 +7,8 @@
 //! * [`regression`] — multi-output GP regression (GPML Alg. 2.1), log marginal
 //!   likelihood (Eq. 2.30) and its gradient (Eq. 5.9), hyper-parameters by
 //!   maximising the marginal likelihood ([`lbfgs`], a small L-BFGS of our own).
+//! * [`sparse`] — sparse GP regression with inducing inputs, the collapsed
+//!   variational bound of Titsias (2009), O(n m²) per evaluation.
 //! * [`classification`] — binary GP classification with the Laplace approximation
 //!   (GPML Alg. 3.1 and 3.2).
 //!
@@ -32,11 +34,13 @@ pub mod classification;
 pub mod kernel;
 pub mod lbfgs;
 pub mod regression;
+pub mod sparse;
 
 pub use cholesky::{Cholesky, CholeskyError, JitterPolicy};
 pub use classification::{GpClassifier, GpClassifierParams};
 pub use kernel::{Kernel, Linear, SquaredExponential};
 pub use regression::{GpRegression, GpRegressionParams, OptimizerReport, Prediction};
+pub use sparse::{SparseGp, SparseGpParams, SparseGpValidParams};
 
 use faer::Mat;
 
