@@ -12,10 +12,11 @@ use anyhow::Context;
 use clap::{Args, Subcommand, ValueEnum};
 use spair::experiments::navigation::figures::{plot_curves_of, plot_last_lap, plot_pair};
 use spair::experiments::navigation::{
-    learn_online, load_env, run_experiment, ExperimentConfig, ExperimentReport, PairReport,
-    RouteReport, Scenario,
+    learn_online, load_env, run_experiment, DetectionPoint, ExperimentConfig, ExperimentReport,
+    PairReport, RouteReport, Scenario,
 };
 use spair::model_file::write_atomic;
+use spair::recovery::nav_gp::VarianceGate;
 use spair::sim::scitos::NavEnv;
 use std::path::{Path, PathBuf};
 
@@ -67,6 +68,22 @@ pub enum NavigateCommand {
         /// Detector training sizes (failure observations).
         #[arg(long, value_delimiter = ',', default_value = "5,10,20,30,40")]
         train_sizes: Vec<usize>,
+        /// Observations of the paper's on-the-job detection protocol at which
+        /// its curve is measured (`0` alone: not run).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "5,10,15,20,25,30,35,40,45,50"
+        )]
+        observation_sizes: Vec<usize>,
+        /// Variance gate of the recovery regressor: `paper` (latent + σ_n²
+        /// below τ = 0.03, Eq. 3) or `calibrated` (latent below the LOO-quantile τ).
+        #[arg(long, default_value = "calibrated")]
+        gate: VarianceGate,
+        /// Inducing inputs of the sparse recovery regressor (default: the
+        /// policy's, 100).
+        #[arg(long)]
+        inducing: Option<usize>,
         /// Recovery training sizes (demonstrations).
         #[arg(long, value_delimiter = ',', default_value = "5,10,15,20,25,30,35")]
         demo_sizes: Vec<usize>,
@@ -112,6 +129,22 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> anyhow::Result<()> 
     Ok(())
 }
 
+fn print_detection_point(d: &DetectionPoint) {
+    println!(
+        "    {:>3}  {:>4}/{:<4}  {:.3}  {:.3}  ({} {} {})  {:.2}  {:.3}",
+        d.train_failures,
+        d.positives,
+        d.negatives,
+        d.sensitivity,
+        d.precision,
+        d.tp,
+        d.fp,
+        d.missed,
+        d.mean_lead,
+        d.fit_seconds
+    );
+}
+
 fn print_pair(p: &PairReport) {
     println!("pair {} (window {})", p.pair, p.window);
     for f in &p.frequency {
@@ -126,19 +159,13 @@ fn print_pair(p: &PairReport) {
     );
     println!("  detection: failures_learned  pos/neg  sensitivity  precision  (tp fp missed)  lead_s  fit_s");
     for d in &p.detection {
-        println!(
-            "    {:>3}  {:>4}/{:<4}  {:.3}  {:.3}  ({} {} {})  {:.2}  {:.3}",
-            d.train_failures,
-            d.positives,
-            d.negatives,
-            d.sensitivity,
-            d.precision,
-            d.tp,
-            d.fp,
-            d.missed,
-            d.mean_lead,
-            d.fit_seconds
-        );
+        print_detection_point(d);
+    }
+    if !p.paper_detection.is_empty() {
+        println!("  detection, paper protocol (on the job): observations  pos/neg  sensitivity  precision  (tp fp missed)  lead_s  fit_s");
+        for d in &p.paper_detection {
+            print_detection_point(d);
+        }
     }
     println!(
         "  demonstrations: {} given, {} reached the goal",
@@ -243,6 +270,9 @@ pub fn run(args: NavigateArgs) -> anyhow::Result<std::process::ExitCode> {
             runs,
             seed,
             train_sizes,
+            observation_sizes,
+            gate,
+            inducing,
             demo_sizes,
             no_baseline,
             files,
@@ -256,6 +286,9 @@ pub fn run(args: NavigateArgs) -> anyhow::Result<std::process::ExitCode> {
             let cfg = ExperimentConfig {
                 runs,
                 train_sizes,
+                observation_sizes,
+                gate,
+                n_inducing: inducing,
                 demo_sizes,
                 baseline: !no_baseline,
                 ..ExperimentConfig::paper(scenario, seed)

@@ -13,9 +13,10 @@
 //!   Laplace evidence (GPML Eq. 3.32).
 //! * [`NavGpRecovery`] — a [`RecoveryPolicy`] over any [`MobileBase`] (the
 //!   capability "drive a command, read the scan window"): per place
-//!   (topological edge), GP regression with a squared-exponential kernel from
-//!   the window to `(v, ω)`, length-scale, signal and noise by maximising the
-//!   marginal likelihood ([`crate::gp::GpRegression`]). It drives step by step
+//!   (topological edge), sparse GP regression (Titsias 2009 variational bound,
+//!   [`crate::gp::SparseGp`], m inducing inputs) with a squared-exponential
+//!   kernel from the window to `(v, ω)` on every demonstration sample,
+//!   length-scale, signal and noise by maximising the bound. It drives step by step
 //!   while the normalised predictive variance stays below τ (0.03); when it rises
 //!   above τ before the robot made progress, it asks the operator for a
 //!   demonstration ([`Human::demonstrate`]), which joins the training set (or
@@ -34,7 +35,7 @@ use super::reverse::not_started;
 use crate::anomaly::{
     Anomaly, Attempt, Detector, Diagnoser, Diagnosis, Human, Nature, Outcome, RecoveryPolicy, Tick,
 };
-use crate::gp::{GpError, GpRegression, GpRegressionParams, SquaredExponential};
+use crate::gp::{GpError, SparseGp, SparseGpParams, SquaredExponential};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -57,6 +58,31 @@ pub fn place_of(skill: &str) -> String {
     ends.join("-")
 }
 
+/// How the regressor's predictive variance decides whether the policy may act.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VarianceGate {
+    /// Del Duchetto et al. (RA-L 2018, Eq. 3): the predictive variance of a
+    /// new observation, latent variance plus σ_n², on normalised outputs,
+    /// below τ (0.03).
+    Paper,
+    /// The latent variance below [`effective_tau`]: τ raised to a quantile
+    /// of the regressor's leave-one-out latent variances (spair's variant).
+    #[default]
+    Calibrated,
+}
+
+impl std::str::FromStr for VarianceGate {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "paper" => Ok(Self::Paper),
+            "calibrated" => Ok(Self::Calibrated),
+            _ => Err(format!("unknown variance gate `{s}` (paper | calibrated)")),
+        }
+    }
+}
+
 /// Parameters of the GP recovery policy.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct NavGpParams {
@@ -66,9 +92,9 @@ pub struct NavGpParams {
     pub tau: f64,
     /// Keep every `stride`-th step of a demonstration for training (3).
     pub stride: usize,
-    /// At most this many training samples: beyond it the rows are thinned
-    /// evenly (400; keeps the ML-II fit on 35 demonstrations under a second).
-    pub max_points: usize,
+    /// Inducing inputs of the sparse regressor (100; every training sample
+    /// is used, the fit costs O(n m²)).
+    pub n_inducing: usize,
     /// Longest autonomous recovery, steps (400 = 40 s).
     pub max_steps: usize,
     /// Steps of near-zero command after which the recovery hands back (10).
@@ -81,6 +107,8 @@ pub struct NavGpParams {
     pub max_iters: u64,
     /// Quantile of the leave-one-out variances for [`effective_tau`] (0.95).
     pub tau_quantile: f64,
+    /// Which variance is compared with which threshold (calibrated).
+    pub gate: VarianceGate,
 }
 
 impl Default for NavGpParams {
@@ -89,13 +117,14 @@ impl Default for NavGpParams {
             window: 10,
             tau: 0.03,
             stride: 3,
-            max_points: 400,
+            n_inducing: 100,
             max_steps: 400,
             settle_steps: 10,
             min_progress: 0.3,
             ask_human: true,
             max_iters: 60,
             tau_quantile: 0.95,
+            gate: VarianceGate::Calibrated,
         }
     }
 }
@@ -106,20 +135,20 @@ pub struct PlaceModel {
     /// Demonstrations, in the order given.
     pub demonstrations: Vec<NavDemonstration>,
     /// The regressor (fitted on all demonstrations).
-    pub gp: Option<GpRegression<SquaredExponential>>,
+    pub gp: Option<SparseGp<SquaredExponential>>,
     /// Variance threshold in force for this place (see [`effective_tau`]).
     pub tau: f64,
 }
 
 /// The variance threshold of a fitted regressor: the paper's τ, raised to the
 /// `tau_quantile` quantile of the regressor's leave-one-out latent variances at
-/// its own training inputs ([`GpRegression::loo_variances`]) when that is
+/// its own training inputs ([`SparseGp::loo_variances`]) when that is
 /// larger. With a human's command noise the evidence puts σ_n high, and the
 /// variance even at demonstrated states exceeds τ = 0.03; the threshold then
 /// means "as familiar as a demonstrated state would be, were it not in the
 /// training set". Computed from the training data only.
-pub fn effective_tau(gp: &GpRegression<SquaredExponential>, tau: f64, tau_quantile: f64) -> f64 {
-    let mut v = gp.loo_variances();
+pub fn effective_tau(gp: &SparseGp<SquaredExponential>, tau: f64, tau_quantile: f64) -> f64 {
+    let mut v = gp.loo_variances().to_vec();
     if v.is_empty() {
         return tau;
     }
@@ -182,7 +211,7 @@ fn median_distance(x: &[Vec<f64>]) -> f64 {
 #[derive(Debug, Clone)]
 struct GpDrive {
     /// The place's regressor and variance threshold.
-    gp: GpRegression<SquaredExponential>,
+    gp: SparseGp<SquaredExponential>,
     tau: f64,
     place: String,
     /// Edge index at the start: a new one means its goal was reached.
@@ -224,8 +253,12 @@ impl GpDrive {
         let Some(f) = world.scan_window(p.window) else {
             return Some(GpEnd::Unsure("no feature window".to_string()));
         };
-        let Ok((mean, var)) = self.gp.predict_one(&f) else {
+        let Ok((mean, latent)) = self.gp.predict_one(&f) else {
             return Some(GpEnd::Unsure("prediction failed".to_string()));
+        };
+        let var = match p.gate {
+            VarianceGate::Paper => latent + self.gp.noise_std().powi(2),
+            VarianceGate::Calibrated => latent,
         };
         if var >= self.tau {
             let tau = self.tau;
@@ -276,16 +309,14 @@ impl NavGpRecovery {
     }
 
     /// Training rows of a set of demonstrations: the last `window` scans of each
-    /// recorded window, every `stride`-th step, thinned evenly to `max_points`.
+    /// recorded window, every `stride`-th step (all of them).
     pub fn training_set(
         demos: &[NavDemonstration],
         window: usize,
         stride: usize,
-        max_points: usize,
         n_rays: usize,
     ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
-        let mut x = Vec::new();
-        let mut y = Vec::new();
+        let (mut x, mut y) = (Vec::new(), Vec::new());
         let take = window * n_rays;
         for d in demos {
             for (f, c) in d.features.iter().zip(&d.commands).step_by(stride.max(1)) {
@@ -295,38 +326,39 @@ impl NavGpRecovery {
                 }
             }
         }
-        if max_points > 0 && x.len() > max_points {
-            let n = x.len();
-            let keep: Vec<usize> = (0..max_points).map(|i| i * n / max_points).collect();
-            x = keep.iter().map(|&i| x[i].clone()).collect();
-            y = keep.iter().map(|&i| y[i].clone()).collect();
-        }
         (x, y)
     }
 
-    /// Fit a regressor on demonstrations (ML-II from the median-distance
-    /// length-scale, σ_f = 1, σ_n = 0.1 on normalised outputs); returns it with
-    /// its [`effective_tau`].
+    /// Fit a sparse regressor on demonstrations (the bound maximised from the
+    /// median-distance length-scale, σ_f = 1, σ_n = 0.1 on normalised outputs;
+    /// `n_inducing` inducing inputs by k-means++, seed 0); returns it with its
+    /// [`effective_tau`].
     pub fn fit_demonstrations(
         &self,
         demos: &[NavDemonstration],
         n_rays: usize,
-    ) -> Result<(GpRegression<SquaredExponential>, f64), GpError> {
+    ) -> Result<(SparseGp<SquaredExponential>, f64), GpError> {
         let p = &self.params;
-        let (x, y) = Self::training_set(demos, p.window, p.stride, p.max_points, n_rays);
+        let (x, y) = Self::training_set(demos, p.window, p.stride, n_rays);
         if x.len() < 2 {
             return Err(GpError::InvalidData(
                 "fewer than two demonstration samples".into(),
             ));
         }
-        let gp = GpRegressionParams::squared_exponential()
+        let gp = SparseGpParams::squared_exponential()
+            .n_inducing(self.params.n_inducing)
             .length_scale(median_distance(&x))
             .signal_std(1.0)
             .noise_std(0.1)
             .variance_threshold(self.params.tau)
             .max_iters(self.params.max_iters)
             .fit(&x, &y)?;
-        let tau = effective_tau(&gp, self.params.tau, self.params.tau_quantile);
+        let tau = match self.params.gate {
+            VarianceGate::Paper => self.params.tau,
+            VarianceGate::Calibrated => {
+                effective_tau(&gp, self.params.tau, self.params.tau_quantile)
+            }
+        };
         Ok((gp, tau))
     }
 
@@ -360,7 +392,7 @@ impl NavGpRecovery {
         &mut self,
         place: &str,
         demos: Vec<NavDemonstration>,
-        gp: GpRegression<SquaredExponential>,
+        gp: SparseGp<SquaredExponential>,
         tau: f64,
     ) {
         self.places.insert(

@@ -1,5 +1,6 @@
 //! The scenarios and the configuration of the navigation experiments.
 
+use crate::recovery::nav_gp::VarianceGate;
 use serde::{Deserialize, Serialize};
 
 /// The paper's two situations.
@@ -42,6 +43,17 @@ pub struct ExperimentConfig {
     pub seed: u64,
     /// Detector training sizes (failure observations).
     pub train_sizes: Vec<usize>,
+    /// Observations of the paper's on-the-job detection protocol at which its
+    /// curve is measured (empty: not run).
+    #[serde(default)]
+    pub observation_sizes: Vec<usize>,
+    /// Variance gate of the recovery regressor.
+    #[serde(default)]
+    pub gate: VarianceGate,
+    /// Inducing inputs of the sparse recovery regressor (`None`: the
+    /// policy's default, [`crate::recovery::nav_gp::NavGpParams::n_inducing`]).
+    #[serde(default)]
+    pub n_inducing: Option<usize>,
     /// Recovery training sizes (demonstrations).
     pub demo_sizes: Vec<usize>,
     /// Cap on runs drawn per failure wanted.
@@ -51,13 +63,17 @@ pub struct ExperimentConfig {
 }
 
 impl ExperimentConfig {
-    /// The paper's configuration: 20 runs, sizes 5, 10, 20, 30, 40 and 5…35.
+    /// The paper's configuration: 20 runs, sizes 5, 10, 20, 30, 40 and 5…35,
+    /// observations 5, 10, …, 50, the calibrated variance gate.
     pub fn paper(scenario: Scenario, seed: u64) -> Self {
         Self {
             scenario,
             runs: 20,
             seed,
             train_sizes: vec![5, 10, 20, 30, 40],
+            observation_sizes: (1..=10).map(|k| 5 * k).collect(),
+            gate: VarianceGate::Calibrated,
+            n_inducing: None,
             demo_sizes: vec![5, 10, 15, 20, 25, 30, 35],
             max_run_factor: 8,
             baseline: true,

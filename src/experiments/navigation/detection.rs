@@ -4,7 +4,7 @@
 use super::report::DetectionPoint;
 use super::runs::RunRecord;
 use super::NavExperimentError;
-use crate::anomaly::{Detector, Observation};
+use crate::anomaly::{Anomaly, Detector, Observation};
 use crate::recovery::nav_gp::{DetectorParams, GpFailureDetector};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -130,4 +130,103 @@ pub fn detection_curve(
         ));
     }
     Ok(out)
+}
+
+/// Observations learned so far and the curve points taken at `sizes`.
+struct OnTheJob<'a> {
+    det: GpFailureDetector,
+    observations: usize,
+    sizes: std::iter::Peekable<std::vec::IntoIter<usize>>,
+    test: &'a [RunRecord],
+    test_failures: usize,
+    out: Vec<DetectionPoint>,
+}
+
+impl OnTheJob<'_> {
+    /// Learn one observation; at a size of the curve, replay the test runs.
+    fn learn(&mut self, anomaly: &Anomaly, real: bool) {
+        let t0 = Instant::now();
+        self.det.learn(anomaly, real);
+        let fit_seconds = t0.elapsed().as_secs_f64();
+        self.observations += 1;
+        if self.sizes.peek() == Some(&self.observations) {
+            self.sizes.next();
+            self.out.push(evaluate_detection(
+                &self.det,
+                self.test,
+                self.test_failures,
+                self.observations,
+                fit_seconds,
+            ));
+        }
+    }
+
+    /// One training run driven with the detector on: a detection at or after
+    /// the onset of a failure is confirmed (positive) and ends the run, an
+    /// earlier one or one on a nominal run is rejected (negative); a failure
+    /// without a confirmed detection is signalled by the operator (positive).
+    fn drive(&mut self, run: &RunRecord) {
+        self.det.reset();
+        for (t, skill, scan) in &run.scans {
+            if run.notice.is_some_and(|n| *t > n + 1e-9) {
+                break;
+            }
+            let obs = Observation {
+                time: *t,
+                skill,
+                values: scan,
+            };
+            if let Some(a) = self.det.observe(obs) {
+                let real = run.notice.is_some() && run.onset.is_some_and(|o| *t >= o - 1e-9);
+                self.learn(&a, real);
+                if real {
+                    return;
+                }
+            }
+        }
+        if let (Some(n), Some((_, skill, _))) = (run.notice, run.scans.last()) {
+            let a = Anomaly::noticed_by_human(n, skill.clone(), 0.0, Vec::new());
+            self.learn(&a, true);
+        }
+    }
+}
+
+/// The paper's detection protocol (Del Duchetto et al., RA-L 2018, § V-A):
+/// the detector starts empty and learns on the job over the training runs,
+/// from *observations* only — failures the operator signals and detections
+/// the operator confirms are positives, detections the operator rejects are
+/// negatives (no harvested nominal windows, positives at the signal only).
+/// After `sizes[k]` observations it is replayed on the test runs as
+/// [`evaluate_detection`]; the points' `train_failures` count observations.
+pub fn paper_detection_curve(
+    train: &[RunRecord],
+    test: &[RunRecord],
+    sizes: &[usize],
+    window: usize,
+) -> Result<Vec<DetectionPoint>, NavExperimentError> {
+    let det = GpFailureDetector::new(DetectorParams {
+        window,
+        positive_span: 0.0,
+        harvest_negatives: false,
+        ..DetectorParams::default()
+    })
+    .map_err(NavExperimentError::Detector)?;
+    let mut sorted: Vec<usize> = sizes.iter().copied().filter(|&s| s > 0).collect();
+    sorted.sort_unstable();
+    sorted.dedup();
+    let mut job = OnTheJob {
+        det,
+        observations: 0,
+        sizes: sorted.into_iter().peekable(),
+        test,
+        test_failures: test.iter().filter(|r| r.notice.is_some()).count(),
+        out: Vec::new(),
+    };
+    for run in train {
+        if job.sizes.peek().is_none() {
+            break;
+        }
+        job.drive(run);
+    }
+    Ok(job.out)
 }

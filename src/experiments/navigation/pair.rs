@@ -3,7 +3,7 @@
 //! and the baseline.
 
 use super::config::ExperimentConfig;
-use super::detection::detection_curve;
+use super::detection::{detection_curve, paper_detection_curve};
 use super::recovery::{baseline_success, demonstrate, nav2_success, recovery_curve};
 use super::report::{Frequency, PairReport};
 use super::runs::{collect_runs, RunRecord};
@@ -99,11 +99,17 @@ pub fn run_pair(
     let train_fail: Vec<&RunRecord> = c.train.iter().filter(|r| r.notice.is_some()).collect();
     let test_fail: Vec<&RunRecord> = c.test.iter().filter(|r| r.notice.is_some()).collect();
     let detection = detection_curve(&c.train, &c.test, &cfg.train_sizes, window)?;
+    let paper_detection = paper_detection_curve(&c.train, &c.test, &cfg.observation_sizes, window)?;
     let max_demos = cfg.demo_sizes.iter().copied().max().unwrap_or(0);
     let demos = demonstrate(&train_fail, max_demos);
     let n_rays = env.cfg.virtual_laser.n_rays;
-    let (recovery, recovered_paths) =
-        recovery_curve(&demos, &test_fail, &cfg.demo_sizes, window, n_rays)?;
+    let (recovery, recovered_paths) = recovery_curve(
+        &demos,
+        &test_fail,
+        &cfg.demo_sizes,
+        (window, cfg.gate, cfg.n_inducing),
+        n_rays,
+    )?;
     let baseline_success = cfg.baseline.then(|| baseline_success(&test_fail));
     let nav2_baseline_success = cfg.baseline.then(|| nav2_success(&test_fail));
     Ok(PairReport {
@@ -114,6 +120,7 @@ pub fn run_pair(
         test_failures: test_fail.len(),
         test_nominal: c.test.len() - test_fail.len(),
         detection,
+        paper_detection,
         demonstrations_reached: demos.iter().filter(|d| d.reached).count(),
         demonstrations_given: demos.len(),
         recovery,

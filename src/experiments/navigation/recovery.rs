@@ -8,11 +8,15 @@ use super::NavExperimentError;
 use crate::anomaly::{Anomaly, Detector, Observation, Supervisor, World};
 use crate::recovery::nav2::Nav2Recovery;
 use crate::recovery::nav_gp::{
-    place_of, NavDemonstration, NavGpParams, NavGpRecovery, PlaceDiagnoser,
+    place_of, NavDemonstration, NavGpParams, NavGpRecovery, PlaceDiagnoser, VarianceGate,
 };
 use crate::sim::scitos::{Driver, OperatorParams, ScitosOperator, ScitosWorld};
 use rayon::prelude::*;
 use std::time::Instant;
+
+/// The regressor's scan window, variance gate and inducing inputs (`None`:
+/// the policy's default).
+pub type RegressorChoice = (usize, VarianceGate, Option<usize>);
 
 /// A driven path: positions `(x, y)`, m.
 pub type Path = Vec<(f64, f64)>;
@@ -50,16 +54,19 @@ pub struct FittedRecovery {
 }
 
 /// Fit the GP recovery of the demonstrations' place (non-empty `demos`), with
-/// demonstrations on request disabled.
+/// demonstrations on request disabled, for a scan window and variance gate.
 pub fn train_regressor(
     demos: &[NavDemonstration],
-    window: usize,
+    (window, gate, n_inducing): RegressorChoice,
     n_rays: usize,
 ) -> Result<FittedRecovery, NavExperimentError> {
+    let defaults = NavGpParams::default();
     let mut policy = NavGpRecovery::new(NavGpParams {
         window,
+        gate,
+        n_inducing: n_inducing.unwrap_or(defaults.n_inducing),
         ask_human: false,
-        ..NavGpParams::default()
+        ..defaults
     });
     let t0 = Instant::now();
     let (gp, tau) = policy
@@ -135,7 +142,7 @@ pub fn evaluate_recovery(
     demos: &[NavDemonstration],
     m: usize,
     test_fail: &[&RunRecord],
-    window: usize,
+    window: RegressorChoice,
     n_rays: usize,
 ) -> Result<(RecoveryPoint, Vec<Path>), NavExperimentError> {
     let fitted = train_regressor(&demos[..m], window, n_rays)?;
@@ -164,7 +171,7 @@ pub fn recovery_curve(
     demos: &[NavDemonstration],
     test_fail: &[&RunRecord],
     sizes: &[usize],
-    window: usize,
+    window: RegressorChoice,
     n_rays: usize,
 ) -> Result<(Vec<RecoveryPoint>, Vec<Path>), NavExperimentError> {
     let largest = sizes.iter().filter(|&&k| k <= demos.len()).max();

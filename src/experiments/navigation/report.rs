@@ -80,6 +80,10 @@ pub struct PairReport {
     pub test_nominal: usize,
     /// Detection curve.
     pub detection: Vec<DetectionPoint>,
+    /// Detection curve of the paper's protocol (on the job, observations only;
+    /// `train_failures` counts observations).
+    #[serde(default)]
+    pub paper_detection: Vec<DetectionPoint>,
     /// Demonstrations that reached the goal / given.
     pub demonstrations_reached: usize,
     /// Demonstrations given.

@@ -23,6 +23,12 @@ pub struct DetectorParams {
     pub negative_every: f64,
     /// Minimum time between two alarms, s (1).
     pub cooldown: f64,
+    /// Add negative windows from the nominal part of every signalled
+    /// execution (true, spair's protocol). Off, the detector learns from the
+    /// operator's observations only (the paper's protocol): a signalled or
+    /// confirmed failure adds positives, a rejected detection a negative, and
+    /// the classifier is fitted as soon as it has one positive.
+    pub harvest_negatives: bool,
 }
 
 impl Default for DetectorParams {
@@ -35,6 +41,7 @@ impl Default for DetectorParams {
             negative_gap: 4.5,
             negative_every: 0.5,
             cooldown: 1.0,
+            harvest_negatives: true,
         }
     }
 }
@@ -143,7 +150,7 @@ impl GpFailureDetector {
         let neg_end = failure_time.map_or(f64::INFINITY, |t| t - p.negative_gap);
         for i in 0..hist.len() {
             let t = hist[i].0;
-            if t <= neg_end && t >= next_neg {
+            if p.harvest_negatives && t <= neg_end && t >= next_neg {
                 if let Some(f) = Self::window_at(hist, i, w) {
                     self.negatives.push(f);
                     next_neg = t + p.negative_every - 1e-9;
@@ -174,9 +181,11 @@ impl GpFailureDetector {
         }
     }
 
-    /// Refit the classifier on every window learned (needs both classes).
+    /// Refit the classifier on every window learned (needs both classes, or a
+    /// positive when negatives are not harvested).
     pub fn fit(&mut self) -> Result<bool, GpError> {
-        if self.positives.is_empty() || self.negatives.is_empty() {
+        let one_class_ok = !self.params.harvest_negatives;
+        if self.positives.is_empty() || (self.negatives.is_empty() && !one_class_ok) {
             self.model = None;
             return Ok(false);
         }
