@@ -230,6 +230,32 @@ fn bench_sparse(c: &mut Criterion) {
         rmse(0),
         rmse(1),
     );
+    // The approximation alone: the sparse posterior at the exact GP's
+    // hyper-parameters.
+    let at_exact = SparseGpParams::new(*exact.kernel())
+        .noise_std(exact.noise_std())
+        .optimize(false)
+        .fit(&x, &y);
+    if let (Ok(m), Ok(pe)) = (at_exact, exact.predict(&xt)) {
+        if let Ok(pa) = m.predict(&xt) {
+            let r = (pe
+                .mean
+                .iter()
+                .zip(&pa.mean)
+                .map(|(a, b)| (a[0] - b[0]).powi(2))
+                .sum::<f64>()
+                / k)
+                .sqrt();
+            let dv = pe
+                .variance
+                .iter()
+                .zip(&pa.variance)
+                .map(|(a, b)| (a - b).abs())
+                .sum::<f64>()
+                / k;
+            eprintln!("sparse at the exact hyper-parameters: RMSE v {r:.2e}, mean |Δvar| {dv:.2e}");
+        }
+    }
     g.measurement_time(Duration::from_secs(5));
     g.bench_function(BenchmarkId::new("predict_one", N), |b| {
         b.iter(|| black_box(sm.predict_one(&xt[0]).map(|p| p.1)))

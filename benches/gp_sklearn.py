@@ -15,12 +15,7 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
 
-def main(path):
-    data = np.loadtxt(path, delimiter=",")
-    y, x = data[:, :2], data[:, 2:]
-    d = np.sqrt(((x[:200, None, :] - x[None, :200, :]) ** 2).sum(-1))
-    l0 = float(np.median(d[np.triu_indices(200, 1)]))
-    kernel = ConstantKernel(1.0) * RBF(l0) + WhiteKernel(0.01)
+def fit_and_time(x, y, kernel):
     gp = GaussianProcessRegressor(kernel, normalize_y=True, n_restarts_optimizer=0)
     t0 = time.perf_counter()
     gp.fit(x, y)
@@ -31,7 +26,19 @@ def main(path):
         gp.predict(x[:1], return_std=True)
     pred = (time.perf_counter() - t0) / reps
     print(f"n = {len(x)}, d = {x.shape[1]}: fit {fit:.2f} s, predict_one {pred * 1e6:.0f} µs")
-    print(f"kernel {gp.kernel_}")
+    print(f"  kernel {gp.kernel_}, log marginal likelihood {gp.log_marginal_likelihood_value_:.2f}")
+
+
+def main(path):
+    data = np.loadtxt(path, delimiter=",")
+    y, x = data[:, :2], data[:, 2:]
+    d = np.sqrt(((x[:200, None, :] - x[None, :200, :]) ** 2).sum(-1))
+    l0 = float(np.median(d[np.triu_indices(200, 1)]))
+    # scikit-learn's default bounds, then the length-scale kept >= 1 (from the
+    # median-distance start the default bounds can run to the 1e-5 corner).
+    for bounds in [(1e-5, 1e5), (1.0, 1e5)]:
+        kernel = ConstantKernel(1.0) * RBF(l0, length_scale_bounds=bounds) + WhiteKernel(0.01)
+        fit_and_time(x, y, kernel)
 
 
 if __name__ == "__main__":

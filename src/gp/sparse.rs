@@ -144,6 +144,8 @@ pub fn collapsed_bound<K: Kernel, R: AsRef<[f64]>, S: AsRef<[f64]>, T: AsRef<[f6
 pub struct SparseGp<K: Kernel> {
     params: SparseGpValidParams<K>,
     z: Mat<f64>,
+    /// `Z` row-major (for single predictions).
+    z_rows: Vec<f64>,
     z_sq: Vec<f64>,
     /// `K_mn K_nm` and `K_mn Y` (normalised Y): the training data's summary.
     psi_raw: Mat<f64>,
@@ -250,6 +252,18 @@ struct Summary {
     kmm_added: f64,
 }
 
+/// `v ← L⁻¹ v` for a lower-triangular `L` (column-oriented forward substitution).
+fn forward_substitute(l: MatRef<'_, f64>, v: &mut [f64]) {
+    for j in 0..v.len() {
+        let col = l.col(j);
+        let vj = v[j] / col[j];
+        v[j] = vj;
+        for i in j + 1..v.len() {
+            v[i] -= col[i] * vj;
+        }
+    }
+}
+
 /// `L⁻¹ M L⁻ᵀ` for a symmetric `M`.
 fn whiten(l: &Cholesky, mut m: Mat<f64>) -> Mat<f64> {
     l.solve_l_in_place(&mut m);
@@ -283,6 +297,7 @@ impl<K: Kernel> SparseGp<K> {
         }
         Ok(Self {
             z_sq: row_sq_norms(sm.z.as_ref()),
+            z_rows: mat_to_rows(&sm.z).concat(),
             z: sm.z,
             psi_raw: sm.psi_raw,
             b_raw: sm.b_raw,
@@ -527,12 +542,48 @@ impl<K: Kernel> SparseGp<K> {
     }
 
     /// Prediction at one input: means (original units) and the normalised
-    /// latent variance.
+    /// latent variance (as [`SparseGp::predict`], without matrix temporaries:
+    /// `O(m d + m²)`).
     pub fn predict_one(&self, x: &[f64]) -> Result<(Vec<f64>, f64), GpError> {
-        let mut p = self.predict(&[x])?;
-        let mean = p.mean.pop().unwrap_or_default();
-        let var = p.variance.pop().unwrap_or(f64::NAN);
-        Ok((mean, var))
+        let d = self.z.ncols();
+        if x.len() != d {
+            return Err(GpError::InvalidData(format!(
+                "test input has {} features, the model expects {d}",
+                x.len()
+            )));
+        }
+        if let Some(j) = x.iter().position(|v| !v.is_finite()) {
+            return Err(GpError::InvalidData(format!(
+                "test input column {j} is not finite ({})",
+                x[j]
+            )));
+        }
+        let kernel = self.params.kernel();
+        let sx: f64 = x.iter().map(|v| v * v).sum();
+        let mut a: Vec<f64> = self
+            .z_rows
+            .chunks_exact(d)
+            .zip(&self.z_sq)
+            .map(|(z, zs)| {
+                let dot: f64 = z.iter().zip(x).map(|(p, q)| p * q).sum();
+                kernel.eval_products(dot, sx, *zs)
+            })
+            .collect();
+        let mean = (0..self.y_mean.len())
+            .map(|c| {
+                let mu: f64 = a
+                    .iter()
+                    .zip(self.w.col_as_slice(c))
+                    .map(|(k, w)| k * w)
+                    .sum();
+                mu * self.y_std[c] + self.y_mean[c]
+            })
+            .collect();
+        forward_substitute(self.l.l(), &mut a);
+        let q: f64 = a.iter().map(|v| v * v).sum();
+        forward_substitute(self.lb.l(), &mut a);
+        let r: f64 = a.iter().map(|v| v * v).sum();
+        Ok((mean, (kernel.eval_products(sx, sx, sx) - q + r).max(0.0)))
     }
 
     fn predict_mat(&self, xs: MatRef<'_, f64>) -> Prediction {

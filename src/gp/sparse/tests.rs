@@ -150,6 +150,9 @@ fn model_round_trips_through_json() -> Result<(), Box<dyn std::error::Error>> {
         assert!((a.variance[i] - b.variance[i]).abs() < 1e-9);
     }
     assert_eq!(model.loo_variances(), back.loo_variances());
+    let (mean, var) = model.predict_one(&x[3])?;
+    assert!((mean[0] - a.mean[3][0]).abs() < 1e-9 && (var - a.variance[3]).abs() < 1e-9);
+    assert!(model.predict_one(&[1.0]).is_err());
     let bad = text.replace("squared_exponential\"", "linear\"");
     assert!(serde_json::from_str::<SparseGp<SquaredExponential>>(&bad).is_err());
     Ok(())
