@@ -81,7 +81,7 @@ pub enum NavigateCommand {
         #[arg(long, default_value = "calibrated")]
         gate: VarianceGate,
         /// Inducing inputs of the sparse recovery regressor (default: the
-        /// policy's, 100).
+        /// policy's, 300).
         #[arg(long)]
         inducing: Option<usize>,
         /// Recovery training sizes (demonstrations).

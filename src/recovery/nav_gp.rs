@@ -92,8 +92,9 @@ pub struct NavGpParams {
     pub tau: f64,
     /// Keep every `stride`-th step of a demonstration for training (3).
     pub stride: usize,
-    /// Inducing inputs of the sparse regressor (100; every training sample
-    /// is used, the fit costs O(n m²)).
+    /// Inducing inputs of the sparse regressor (300; every training sample
+    /// is used, the fit costs O(n m²); with 100 the corner recovery fell from
+    /// 0.55 to 0.35 at 35 demonstrations, see docs/results-navigation.md).
     pub n_inducing: usize,
     /// Longest autonomous recovery, steps (400 = 40 s).
     pub max_steps: usize,
@@ -117,7 +118,7 @@ impl Default for NavGpParams {
             window: 10,
             tau: 0.03,
             stride: 3,
-            n_inducing: 100,
+            n_inducing: 300,
             max_steps: 400,
             settle_steps: 10,
             min_progress: 0.3,
