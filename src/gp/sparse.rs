@@ -71,7 +71,7 @@ pub fn kmeans_pp_indices(x: MatRef<'_, f64>, m: usize, seed: u64) -> Vec<usize> 
             d2[i] = d2[i].min((sq[i] + sq[c] - 2.0 * dot[(i, 0)]).max(0.0));
         }
         let total: f64 = d2.iter().sum();
-        if !(total > 0.0) {
+        if total.is_nan() || total <= 0.0 {
             break;
         }
         let mut u = rng.random::<f64>() * total;

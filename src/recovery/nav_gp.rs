@@ -17,8 +17,10 @@
 //!   [`crate::gp::SparseGp`], m inducing inputs) with a squared-exponential
 //!   kernel from the window to `(v, ω)` on every demonstration sample,
 //!   length-scale, signal and noise by maximising the bound. It drives step by step
-//!   while the normalised predictive variance stays below τ (0.03); when it rises
-//!   above τ before the robot made progress, it asks the operator for a
+//!   while the normalised predictive variance passes the [`VarianceGate`] (the
+//!   paper's Eq. 3, latent + σ_n² below τ = 0.03, or the latent variance below
+//!   the calibrated [`effective_tau`]); when it fails the gate before the robot
+//!   made progress, it asks the operator for a
 //!   demonstration ([`Human::demonstrate`]), which joins the training set (or
 //!   escalates when asking is off). After progress it hands control back to the
 //!   navigation stack.

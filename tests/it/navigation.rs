@@ -252,6 +252,7 @@ fn smoke_experiment_and_online_learning() {
     let cfg = ExperimentConfig {
         runs: 2,
         train_sizes: vec![2],
+        observation_sizes: vec![1, 2],
         demo_sizes: vec![2],
         baseline: false,
         max_run_factor: 4,
@@ -264,7 +265,18 @@ fn smoke_experiment_and_online_learning() {
     let d = &rep.detection[0];
     assert!((0.0..=1.0).contains(&d.sensitivity) && (0.0..=1.0).contains(&d.precision));
     assert_eq!(d.tp + d.missed, 2);
+    // The paper's protocol: two training failures are at least two
+    // observations, each one window; the first is the operator's signal.
+    assert_eq!(rep.paper_detection.len(), 2, "{:?}", rep.paper_detection);
+    let first = &rep.paper_detection[0];
+    assert_eq!(
+        (first.train_failures, first.positives, first.negatives),
+        (1, 1, 0)
+    );
+    let second = &rep.paper_detection[1];
+    assert_eq!(second.positives + second.negatives, 2);
     assert_eq!(rep.recovery.len(), 1);
+    assert!(rep.recovery[0].tau >= 0.03);
     assert!(rep.demonstrations_reached >= 1);
     // The whole loop through the supervisor: the operator signals, the policy
     // asks for a demonstration, the route completes.
@@ -369,4 +381,26 @@ fn nav2_parameters_are_checked_naming_the_bad_field() {
     let e = Nav2Params::default().wait(f64::NAN).check().unwrap_err();
     assert_eq!(e.field, "wait");
     assert!(Nav2Params::default().wait(0.0).check().is_ok());
+}
+
+#[test]
+fn variance_gate_parses_and_the_paper_gate_keeps_tau() {
+    use spair::experiments::navigation::recovery::train_regressor;
+    use spair::recovery::nav_gp::VarianceGate;
+    assert_eq!("paper".parse::<VarianceGate>(), Ok(VarianceGate::Paper));
+    assert!("loose".parse::<VarianceGate>().is_err());
+    let env = lab_env();
+    let pair = ("w3".to_string(), "w4".to_string());
+    let train =
+        spair::experiments::navigation::collect_runs(&env, &pair, 3_000_000, None, Some(2), 8)
+            .unwrap();
+    let fails: Vec<_> = train.iter().filter(|r| r.notice.is_some()).collect();
+    let demos = spair::experiments::navigation::recovery::demonstrate(&fails, 2);
+    assert!(!demos.is_empty());
+    let n_rays = env.cfg.virtual_laser.n_rays;
+    let paper = train_regressor(&demos, (10, VarianceGate::Paper, Some(50)), n_rays).unwrap();
+    assert_eq!(paper.tau, 0.03);
+    let calibrated =
+        train_regressor(&demos, (10, VarianceGate::Calibrated, Some(50)), n_rays).unwrap();
+    assert!(calibrated.tau >= 0.03);
 }

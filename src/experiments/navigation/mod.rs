@@ -25,6 +25,11 @@
 //!    of a failure run is a true positive (the run ends there); any other alarm
 //!    is a false positive (the operator rejects it and the run goes on); a
 //!    failure run without a true positive before the operator's signal is a miss.
+//!    Beside it, the paper's protocol
+//!    ([`paper_detection_curve`](detection::paper_detection_curve)): the detector
+//!    learns on the job over the training runs from observations only (signalled
+//!    or confirmed failures positive, rejected detections negative) and is
+//!    replayed the same way after 5, 10, …, 50 observations.
 //! 4. **Recovery** ([`recovery`]). The operator demonstrates from the failure
 //!    state of every training failure run (privileged teleoperation). For each
 //!    number of demonstrations `m`, a
