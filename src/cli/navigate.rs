@@ -184,6 +184,8 @@ fn print_pair(p: &PairReport) {
             r.length_scale,
             r.noise_std
         );
+        let ends: Vec<String> = r.ends.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        println!("         ends: {}", ends.join(", "));
     }
     if let Some(b) = p.baseline_success {
         println!("  baseline (nominal stack left alone from the failure states): success {b:.3}");

@@ -5,7 +5,7 @@
 use super::report::RecoveryPoint;
 use super::runs::RunRecord;
 use super::NavExperimentError;
-use crate::anomaly::{Anomaly, Detector, Observation, Supervisor, World};
+use crate::anomaly::{Anomaly, Attempt, Detector, Observation, Outcome, Supervisor, World};
 use crate::recovery::nav2::Nav2Recovery;
 use crate::recovery::nav_gp::{
     place_of, NavDemonstration, NavGpParams, NavGpRecovery, PlaceDiagnoser, VarianceGate,
@@ -105,11 +105,32 @@ fn noticed_anomaly(world: &ScitosWorld) -> Anomaly {
     Anomaly::noticed_by_human(world.time(), world.skill(), world.leg_time(), Vec::new())
 }
 
+/// How a learned recovery from a test failure ended (the report counts them).
+pub fn recovery_end(outcome: &Outcome, ok: bool) -> &'static str {
+    let first = outcome.attempts.first().map(|(_, a)| a);
+    match (first, ok) {
+        (Some(Attempt::Escalate { reason }), _) if reason.contains("after 0 steps") => {
+            "unsure_at_once"
+        }
+        (Some(Attempt::Escalate { .. }), _) => "unsure_before_progress",
+        (Some(Attempt::Resolved { action }), true) if action.contains("reached the goal") => {
+            "gp_reached_goal"
+        }
+        (Some(Attempt::Resolved { .. }), true) => "stack_finished_after_hand_back",
+        (Some(Attempt::Resolved { .. }), false) => "stack_failed_after_hand_back",
+        _ => "other",
+    }
+}
+
+/// A recovered test failure: success, the path driven, how it ended
+/// ([`recovery_end`]).
+pub type Recovered = (bool, Vec<(f64, f64)>, &'static str);
+
 /// Recover one test failure from its failure state with `policy` through the
 /// [`Supervisor`] (demonstrations disabled), then let the stack finish the
-/// route: whether the goal was reached, and the path the recovery drove.
-/// `None` for a run without a failure state.
-pub fn recover_failure(policy: &NavGpRecovery, run: &RunRecord) -> Option<(bool, Vec<(f64, f64)>)> {
+/// route: whether the goal was reached, the path the recovery drove and how it
+/// ended. `None` for a run without a failure state.
+pub fn recover_failure(policy: &NavGpRecovery, run: &RunRecord) -> Option<Recovered> {
     let mut world = run.snapshot.clone()?;
     let start = world.trace.len();
     let mut op = ScitosOperator::new(
@@ -133,7 +154,7 @@ pub fn recover_failure(policy: &NavGpRecovery, run: &RunRecord) -> Option<(bool,
         .filter(|t| t.driver == Driver::Recovery)
         .map(|t| (t.x, t.y))
         .collect();
-    Some((ok, path))
+    Some((ok, path, recovery_end(&outcome, ok)))
 }
 
 /// One point of the recovery curve, and the recovered paths: the first `m`
@@ -146,11 +167,15 @@ pub fn evaluate_recovery(
     n_rays: usize,
 ) -> Result<(RecoveryPoint, Vec<Path>), NavExperimentError> {
     let fitted = train_regressor(&demos[..m], window, n_rays)?;
-    let results: Vec<(bool, Vec<(f64, f64)>)> = test_fail
+    let results: Vec<Recovered> = test_fail
         .par_iter()
         .filter_map(|r| recover_failure(&fitted.policy, r))
         .collect();
     let successes = results.iter().filter(|r| r.0).count();
+    let mut ends = std::collections::BTreeMap::new();
+    for r in &results {
+        *ends.entry(r.2.to_string()).or_insert(0) += 1;
+    }
     let point = RecoveryPoint {
         demonstrations: m,
         training_points: fitted.training_points,
@@ -161,6 +186,7 @@ pub fn evaluate_recovery(
         length_scale: fitted.length_scale,
         noise_std: fitted.noise_std,
         tau: fitted.tau,
+        ends,
     };
     Ok((point, results.into_iter().map(|r| r.1).collect()))
 }

@@ -61,6 +61,11 @@ pub struct RecoveryPoint {
     pub noise_std: f64,
     /// Variance threshold in force.
     pub tau: f64,
+    /// How the recoveries ended, counted ([`recovery_end`](super::recovery::recovery_end)):
+    /// unsure at once / before 0.3 m of progress (escalated), the GP reached the
+    /// goal, the stack finished or failed after the hand-back.
+    #[serde(default)]
+    pub ends: std::collections::BTreeMap<String, usize>,
 }
 
 /// Everything measured for one pair.
