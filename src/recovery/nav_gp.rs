@@ -132,6 +132,53 @@ impl Default for NavGpParams {
     }
 }
 
+impl NavGpParams {
+    /// Validate (window, stride, inducing inputs and steps ≥ 1; τ finite and
+    /// > 0; the quantile in [0, 1]; the progress distance finite and ≥ 0).
+    pub fn check(&self) -> Result<(), GpError> {
+        let bad = |name, value: usize, reason| {
+            Err(GpError::InvalidParam {
+                name,
+                value: value as f64,
+                reason,
+            })
+        };
+        for (name, v) in [
+            ("window", self.window),
+            ("stride", self.stride),
+            ("n_inducing", self.n_inducing),
+            ("max_steps", self.max_steps),
+        ] {
+            if v == 0 {
+                return bad(name, v, "must be >= 1");
+            }
+        }
+        let checks = [
+            ("tau", self.tau, self.tau.is_finite() && self.tau > 0.0),
+            (
+                "tau_quantile",
+                self.tau_quantile,
+                (0.0..=1.0).contains(&self.tau_quantile),
+            ),
+            (
+                "min_progress",
+                self.min_progress,
+                self.min_progress.is_finite() && self.min_progress >= 0.0,
+            ),
+        ];
+        for (name, value, ok) in checks {
+            if !ok {
+                return Err(GpError::InvalidParam {
+                    name,
+                    value,
+                    reason: "out of range (see NavGpParams::check)",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Demonstrations and the fitted regressor of one place.
 #[derive(Debug, Clone, Default)]
 pub struct PlaceModel {
@@ -342,6 +389,7 @@ impl NavGpRecovery {
         n_rays: usize,
     ) -> Result<(SparseGp<SquaredExponential>, f64), GpError> {
         let p = &self.params;
+        p.check()?;
         let (x, y) = Self::training_set(demos, p.window, p.stride, n_rays);
         if x.len() < 2 {
             return Err(GpError::InvalidData(

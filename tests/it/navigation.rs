@@ -403,4 +403,6 @@ fn variance_gate_parses_and_the_paper_gate_keeps_tau() {
     let calibrated =
         train_regressor(&demos, (10, VarianceGate::Calibrated, Some(50)), n_rays).unwrap();
     assert!(calibrated.tau >= 0.03);
+    assert!(train_regressor(&demos, (0, VarianceGate::Calibrated, None), n_rays).is_err());
+    assert!(train_regressor(&demos, (10, VarianceGate::Paper, Some(0)), n_rays).is_err());
 }
