@@ -14,6 +14,7 @@ use crate::nav::{MapMeta, MapMode, OccupancyGrid};
 use crate::robot::RobotModel;
 use crate::signal::bag::export::{export, Interp, TopicSelection};
 use crate::signal::bag::Bag;
+use crate::signal::ros2::McapRecording;
 use crate::signal::StreamParser;
 use crate::signal::{CsvSpec, Recording};
 use std::path::{Path, PathBuf};
@@ -187,5 +188,30 @@ pub fn bag(data: &[u8]) {
     // A fixed rate only over short spans (a long span is a valid, large export).
     if info.iter().all(|t| t.last - t.first < 100.0) {
         let _ = export(&bag, &sel, Some(7.0), Interp::Nearest);
+    }
+}
+
+/// Fuzz the MCAP reader, the `ros2msg` schema parser, the CDR decoder and the
+/// export of every topic onto one clock.
+pub fn mcap(data: &[u8]) {
+    let Ok(rec) = McapRecording::from_bytes(Path::new("fuzz.mcap"), data) else {
+        return;
+    };
+    let info = rec.info();
+    for t in &info {
+        let _ = rec.decode_topic(&t.topic);
+    }
+    let sel: Vec<TopicSelection> = info
+        .iter()
+        .map(|t| TopicSelection {
+            topic: t.topic.clone(),
+            fields: vec![],
+        })
+        .collect();
+    if let Ok(table) = export(&rec, &sel, None, Interp::Linear) {
+        let _ = table.to_csv();
+    }
+    if info.iter().all(|t| t.last - t.first < 100.0) {
+        let _ = export(&rec, &sel, Some(7.0), Interp::Nearest);
     }
 }

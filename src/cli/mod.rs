@@ -51,7 +51,7 @@ pub enum Command {
     Navigate(navigate::NavigateArgs),
     /// MS2L self-supervised navigation: DAgger with a sensor policy and a recording policy.
     Ms2l(ms2l::Ms2lArgs),
-    /// ROS1 bags: list topics, export topics to spair's CSV layout.
+    /// ROS 1 bags and ROS 2 MCAP files: list topics, export topics to spair's CSV layout.
     Bag(bag::BagArgs),
     /// Render a spair JSON report (and the SVG plots beside it) as one HTML page.
     Report(report::ReportArgs),

@@ -1,9 +1,10 @@
-//! The one loader of recordings: a CSV file, or a ROS 1 `.bag` through topic
-//! mappings (exported as `spair bag export` does, then read by the same strict CSV
-//! reader), so that a bag works wherever a CSV file does.
+//! The one loader of recordings: a CSV file, or a ROS 1 `.bag` or ROS 2 `.mcap`
+//! through topic mappings (exported as `spair bag export` does, then read by the
+//! same strict CSV reader), so that a bag works wherever a CSV file does.
 
 use super::bag::export::{export, Interp, TopicSelection};
 use super::bag::{Bag, BagError};
+use super::ros2::{is_mcap, McapRecording, Ros2Error};
 use super::{read_csv, read_csv_from, CsvSpec, Recording, SignalError};
 use std::path::{Path, PathBuf};
 
@@ -19,6 +20,9 @@ pub enum LoadError {
     /// Reading or exporting the bag failed.
     #[error(transparent)]
     Bag(#[from] BagError),
+    /// Reading or exporting the MCAP file failed.
+    #[error(transparent)]
+    Mcap(#[from] Ros2Error),
     /// Writing the exported table as CSV failed.
     #[error("{}: writing CSV: {reason}", path.display())]
     Csv {
@@ -32,7 +36,7 @@ pub enum LoadError {
     Signal(#[from] SignalError),
 }
 
-/// How a `.bag` input becomes a table (ignored for CSV files).
+/// How a `.bag` or `.mcap` input becomes a table (ignored for CSV files).
 #[derive(Debug, Clone, Default)]
 pub struct BagOptions {
     /// TOPIC[:FIELD[=NAME],...] selections; the columns are named as given.
@@ -43,15 +47,18 @@ pub struct BagOptions {
     pub interp: Interp,
 }
 
-/// Whether `path` names a ROS bag (by its extension).
+/// Whether `path` names a recording read through topic mappings, a ROS 1 bag
+/// (`.bag`) or an MCAP file (`.mcap`), by its extension.
 pub fn is_bag(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("bag"))
+    is_mcap(path)
+        || path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("bag"))
 }
 
-/// A bag's selected topics as CSV text (`time` first). Each problem met reading
-/// the bag that does not stop the export is passed to `warn` as it is found,
-/// prefixed by the bag's path.
+/// A bag's (or MCAP file's) selected topics as CSV text (`time` first). Each
+/// problem met reading the file that does not stop the export is passed to
+/// `warn` as it is found, prefixed by the file's path.
 pub fn bag_to_csv(
     path: &Path,
     options: &BagOptions,
@@ -62,18 +69,27 @@ pub fn bag_to_csv(
             path: path.to_path_buf(),
         });
     }
-    let bag = Bag::open(path)?;
-    for p in &bag.problems {
-        warn(&format!("{}: {p}", path.display()));
-    }
-    let table = export(&bag, &options.topics, options.rate, options.interp)?;
+    let (topics, rate, interp) = (&options.topics, options.rate, options.interp);
+    let table = if is_mcap(path) {
+        let rec = McapRecording::open(path)?;
+        rec.problems
+            .iter()
+            .for_each(|p| warn(&format!("{}: {p}", path.display())));
+        export(&rec, topics, rate, interp)?
+    } else {
+        let bag = Bag::open(path)?;
+        bag.problems
+            .iter()
+            .for_each(|p| warn(&format!("{}: {p}", path.display())));
+        export(&bag, topics, rate, interp)?
+    };
     table.to_csv().map_err(|e| LoadError::Csv {
         path: path.to_path_buf(),
         reason: e.to_string(),
     })
 }
 
-/// Read one recording: a CSV file, or a `.bag` through `bag`'s topic mappings
+/// Read one recording: a CSV file, or a `.bag`/`.mcap` through `bag`'s topic mappings
 /// (line numbers in the errors of a bag are those of the exported table); `warn`
 /// as in [`bag_to_csv`].
 pub fn read_input(

@@ -1,5 +1,6 @@
 //! Signals: multivariate time series, their strict CSV reader, the IMP feature map
-//! per-column standardisation, and the loader of recordings (CSV or ROS 1 bag).
+//! per-column standardisation, and the loader of recordings (CSV, ROS 1 bag or
+//! ROS 2 MCAP file).
 //!
 //! A [`TimeSeries`] is the unit every later stage consumes: one demonstration or one
 //! live run, a strictly increasing time axis and named columns stored row-major.
@@ -8,6 +9,7 @@ pub mod bag;
 mod csv_reader;
 mod features;
 pub mod load;
+pub mod ros2;
 mod standardize;
 mod stream;
 

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 type Harness = fn(&[u8]);
 
-const TARGETS: [(&str, Harness); 7] = [
+const TARGETS: [(&str, Harness); 8] = [
     ("csv", spair::fuzz_harness::csv),
     ("stream", spair::fuzz_harness::stream),
     ("urdf", spair::fuzz_harness::urdf),
@@ -18,6 +18,7 @@ const TARGETS: [(&str, Harness); 7] = [
     ("topo", spair::fuzz_harness::topo),
     ("model", spair::fuzz_harness::model),
     ("bag", spair::fuzz_harness::bag),
+    ("mcap", spair::fuzz_harness::mcap),
 ];
 
 fn files(kind: &str, target: &str) -> Vec<PathBuf> {

@@ -10,7 +10,7 @@
 //! hold the latest value at or before the tick.
 
 use super::msgdef::Leaf;
-use super::{Bag, BagError};
+use super::{Bag, BagError, Decoded};
 
 /// Most cells (rows × columns) an export with `--rate` may produce: the table
 /// is built in memory (about 32 bytes a cell, so at most ~640 MB). Found by
@@ -147,17 +147,39 @@ impl Track {
     }
 }
 
+/// A recording whose topics decode into stamped leaves: a ROS 1 bag, an MCAP file.
+pub trait Topics {
+    /// Its error type.
+    type Error;
+    /// Every message of `topic`: its stamp (s) and leaves.
+    fn decode_topic(&self, topic: &str) -> Result<Vec<Decoded>, Self::Error>;
+    /// An error for a request that does not match the recording.
+    fn request_error(&self, problem: String) -> Self::Error;
+}
+
+impl Topics for Bag {
+    type Error = BagError;
+
+    fn decode_topic(&self, topic: &str) -> Result<Vec<Decoded>, BagError> {
+        Bag::decode_topic(self, topic)
+    }
+
+    fn request_error(&self, problem: String) -> BagError {
+        BagError::Request {
+            path: self.path.clone(),
+            problem,
+        }
+    }
+}
+
 /// Align the selected topics of `bag` on one clock (see the module docs).
-pub fn export(
-    bag: &Bag,
+pub fn export<T: Topics + ?Sized>(
+    bag: &T,
     selections: &[TopicSelection],
     rate: Option<f64>,
     interp: Interp,
-) -> Result<Exported, BagError> {
-    let request = |problem: String| BagError::Request {
-        path: bag.path.clone(),
-        problem,
-    };
+) -> Result<Exported, T::Error> {
+    let request = |problem: String| bag.request_error(problem);
     if selections.is_empty() {
         return Err(request(
             "no topic selected (--topic TOPIC[:FIELD,...])".into(),

@@ -70,8 +70,8 @@ impl Prim {
         })
     }
 
-    /// Bytes on the wire (strings: the smallest, an empty one).
-    fn min_size(self) -> usize {
+    /// Bytes on the ROS 1 wire (strings: the smallest, an empty one).
+    pub(crate) fn min_size(self) -> usize {
         match self {
             Prim::Bool | Prim::I8 | Prim::U8 => 1,
             Prim::I16 | Prim::U16 => 2,
@@ -133,7 +133,7 @@ pub enum Leaf {
 pub const MAX_FLATTENED_ARRAY: usize = 64;
 /// Nesting depth beyond which a definition is refused (ROS types are shallow; a
 /// cyclic definition would otherwise recurse forever).
-const MAX_DEPTH: usize = 32;
+pub(crate) const MAX_DEPTH: usize = 32;
 
 fn package_of(full: &str) -> &str {
     full.split_once('/').map(|(p, _)| p).unwrap_or("")
@@ -506,7 +506,7 @@ impl MsgDefs {
 }
 
 /// `X.k` → also `X.<name.k>` for top-level arrays beside a `name` string array.
-fn add_name_aliases(out: &mut Vec<(String, Leaf)>) {
+pub(crate) fn add_name_aliases(out: &mut Vec<(String, Leaf)>) {
     let names: HashMap<String, String> = out
         .iter()
         .filter_map(|(p, l)| match (p.strip_prefix("name."), l) {
