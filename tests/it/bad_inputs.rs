@@ -12,6 +12,7 @@ use spair::nav::map::Pgm;
 use spair::nav::{OccupancyGrid, TopoMap};
 use spair::robot::RobotModel;
 use spair::signal::bag::Bag;
+use spair::signal::ros2::McapRecording;
 use spair::signal::{read_csv, CsvSpec, StreamParser};
 use std::path::{Path, PathBuf};
 
@@ -44,6 +45,17 @@ fn bag(path: &Path) -> Result<(), String> {
     Ok(())
 }
 
+fn mcap(path: &Path) -> Result<(), String> {
+    let rec = McapRecording::open(path).map_err(|e| e.to_string())?;
+    if !rec.problems.is_empty() {
+        return Err(format!("{}: {}", path.display(), rec.problems.join("; ")));
+    }
+    for t in rec.info() {
+        rec.decode_topic(&t.topic).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 /// Run `reader` on `path`; `Ok` means it (wrongly) accepted the file.
 fn read(reader: &str, path: &Path) -> Result<(), String> {
     let s = |e: &dyn std::fmt::Display| e.to_string();
@@ -70,6 +82,7 @@ fn read(reader: &str, path: &Path) -> Result<(), String> {
             .map(drop)
             .map_err(|e| s(&e)),
         "bag" => bag(path),
+        "mcap" => mcap(path),
         other => panic!("MANIFEST.tsv: unknown reader `{other}`"),
     }
 }

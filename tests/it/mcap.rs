@@ -247,21 +247,25 @@ fn truncated_chunk_keeps_the_chunks_before_it() {
         .starts_with("cut.mcap: offset 0: not an MCAP file"));
 }
 
+/// `full` with a float of its third chunk's last message changed (the framing
+/// stays sound, the chunk's CRC does not match).
+fn bad_crc(full: &[u8]) -> Vec<u8> {
+    let at = chunk_offsets(full)[2];
+    let len = u64::from_le_bytes(full[at + 1..at + 9].try_into().unwrap()) as usize;
+    let mut bad = full.to_vec();
+    bad[at + 9 + len - 3] ^= 0x55;
+    bad
+}
+
 #[test]
 fn wrong_crc_skips_that_chunk_only() {
     let full = sample(Layout::Chunked, true);
     let n = open(&full).messages.len();
     let chunks = chunk_offsets(&full);
-    let mut bad = full.clone();
-    // A float of the chunk's last message: the framing stays sound.
-    let end = chunks[2]
-        + 9
-        + u64::from_le_bytes(bad[chunks[2] + 1..chunks[2] + 9].try_into().unwrap()) as usize;
-    bad[end - 3] ^= 0x55;
-    let rec = open(&bad);
+    let rec = open(&bad_crc(&full));
     let all = rec.problems.join("\n");
     assert!(
-        all.contains(&format!("offset {}: chunk record", chunks[2])) && all.contains("CRC"),
+        all.contains(&format!("offset {}: chunk: Chunk CRC failed", chunks[2])),
         "{all}"
     );
     let lost = n - rec.messages.len();
@@ -275,23 +279,22 @@ fn wrong_crc_skips_that_chunk_only() {
     assert_eq!(num(&ft[ft.len() - 1].1, "wrench.force.x"), 99.0);
 }
 
-#[test]
-fn unknown_schema_encoding_is_a_clear_error_for_its_topic_only() {
+/// One WrenchStamped whose schema encoding reads `ros2idl`.
+fn unknown_encoding() -> Vec<u8> {
     let mut w = McapWriter::new(Layout::Flat, 1024).unwrap();
-    let ft = w
-        .channel(
-            "/ft",
-            "geometry_msgs/msg/WrenchStamped",
-            &writer::wrench_stamped(),
-        )
-        .unwrap();
+    let ty = "geometry_msgs/msg/WrenchStamped";
+    let ft = w.channel("/ft", ty, &writer::wrench_stamped()).unwrap();
     w.message(ft, T0, &wrench(1, T0, true)).unwrap();
-    let bytes = w.finish().unwrap();
+    let mut bytes = w.finish().unwrap();
     // Rename the schema encoding in place (same length).
     let at = bytes.windows(7).position(|s| s == b"ros2msg").unwrap();
-    let mut bad = bytes.clone();
-    bad[at..at + 7].copy_from_slice(b"ros2idl");
-    let rec = open(&bad);
+    bytes[at..at + 7].copy_from_slice(b"ros2idl");
+    bytes
+}
+
+#[test]
+fn unknown_schema_encoding_is_a_clear_error_for_its_topic_only() {
+    let rec = open(&unknown_encoding());
     let info = rec.info();
     let e = info[0].undecodable.as_deref().unwrap();
     assert!(
@@ -305,16 +308,11 @@ fn unknown_schema_encoding_is_a_clear_error_for_its_topic_only() {
     );
 }
 
-#[test]
-fn short_message_names_its_record_and_offset() {
+/// Six WrenchStamped in one chunk, the last cut to 30 bytes.
+fn short_message() -> Vec<u8> {
     let mut w = McapWriter::new(Layout::Chunked, 1 << 20).unwrap();
-    let ft = w
-        .channel(
-            "/ft",
-            "geometry_msgs/msg/WrenchStamped",
-            &writer::wrench_stamped(),
-        )
-        .unwrap();
+    let ty = "geometry_msgs/msg/WrenchStamped";
+    let ft = w.channel("/ft", ty, &writer::wrench_stamped()).unwrap();
     for k in 0..6 {
         let t = T0 + k as f64;
         let mut m = wrench(k, t, true);
@@ -323,7 +321,12 @@ fn short_message_names_its_record_and_offset() {
         }
         w.message(ft, t, &m).unwrap();
     }
-    let rec = open(&w.finish().unwrap());
+    w.finish().unwrap()
+}
+
+#[test]
+fn short_message_names_its_record_and_offset() {
+    let rec = open(&short_message());
     assert_eq!(rec.messages.len(), 6);
     let e = rec.decode_topic("/ft").unwrap_err().to_string();
     // Records 0 and 1 of the chunk are the schema and the channel.
@@ -477,5 +480,26 @@ fn write_fuzz_seeds() {
             w.message(js, t, &joints(k, t, little)).unwrap();
         }
         std::fs::write(dir.join(format!("seed_{name}")), w.finish().unwrap()).unwrap();
+    }
+}
+
+/// Writes the MCAP files of the bad-input corpus (`tests/bad_inputs/mcap_*`, listed
+/// in its MANIFEST.tsv; run by hand:
+/// `cargo test --test it mcap::write_bad_inputs -- --ignored`).
+#[test]
+#[ignore]
+fn write_bad_inputs() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_inputs");
+    let full = sample(Layout::Chunked, true);
+    let cut = chunk_offsets(&full)[3] + 100;
+    let files: [(&str, Vec<u8>); 5] = [
+        ("mcap_truncated_chunk.mcap", full[..cut].to_vec()),
+        ("mcap_bad_crc.mcap", bad_crc(&full)),
+        ("mcap_unknown_schema_encoding.mcap", unknown_encoding()),
+        ("mcap_short_message.mcap", short_message()),
+        ("mcap_not_mcap.mcap", b"#ROSBAG V2.0\n".to_vec()),
+    ];
+    for (name, bytes) in files {
+        std::fs::write(dir.join(name), bytes).unwrap();
     }
 }

@@ -31,110 +31,187 @@ pub enum CdrError {
     Decode(#[from] DecodeError),
 }
 
-/// Decode one CDR message into `(path, leaf)` pairs, named as
-/// [`MsgDefs::decode`] names them (dotted paths, array indices, `name` aliases).
-pub fn decode(defs: &MsgDefs, data: &[u8]) -> Result<Vec<(String, Leaf)>, CdrError> {
-    let Some(head) = data.get(..4) else {
-        return Err(CdrError::NoHeader(data.len()));
-    };
-    let little = match (head[0], head[1]) {
-        (0, 0) => false,
-        (0, 1) => true,
-        (a, b) => return Err(CdrError::Encapsulation(a, b)),
-    };
-    let mut r = Reader {
-        data,
-        pos: 4,
-        little,
-    };
-    let mut out = Vec::new();
-    let mut path = String::new();
-    decode_type(defs, &defs.root, &mut r, &mut path, &mut out, 0)?;
-    if r.left() > 3 {
-        return Err(DecodeError::LeftOver {
-            left: r.left(),
-            decoded: r.pos,
-            len: data.len(),
-        }
-        .into());
-    }
-    add_name_aliases(&mut out);
-    Ok(out)
+/// A message type resolved for decoding: every nested type by index (looked up
+/// once, not per message).
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// `(type name, fields)`; the root is 0.
+    types: Vec<(String, Vec<PlanField>)>,
 }
 
-fn decode_type(
-    defs: &MsgDefs,
-    ty: &str,
-    r: &mut Reader<'_>,
-    path: &mut String,
-    out: &mut Vec<(String, Leaf)>,
-    depth: usize,
-) -> Result<(), DecodeError> {
-    if depth > MAX_DEPTH {
-        return Err(DecodeError::TooDeep { ty: ty.to_string() });
+#[derive(Debug, Clone)]
+struct PlanField {
+    name: String,
+    kind: Kind,
+    array: Array,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Kind {
+    Prim(Prim),
+    Msg(usize),
+}
+
+impl Plan {
+    /// Resolve the types of `defs` reachable from its root.
+    pub fn new(defs: &MsgDefs) -> Result<Self, DecodeError> {
+        let mut plan = Plan { types: Vec::new() };
+        let mut index = std::collections::HashMap::new();
+        plan.resolve(defs, &defs.root, &mut index, 0)?;
+        Ok(plan)
     }
-    let fields = defs
-        .fields(ty)
-        .ok_or_else(|| DecodeError::Undefined(ty.to_string()))?;
-    if fields.is_empty() {
-        r.take(1)?;
-    }
-    for f in fields {
-        let len = path.len();
-        if !path.is_empty() {
-            path.push('.');
+
+    fn resolve(
+        &mut self,
+        defs: &MsgDefs,
+        ty: &str,
+        index: &mut std::collections::HashMap<String, usize>,
+        depth: usize,
+    ) -> Result<usize, DecodeError> {
+        if let Some(&i) = index.get(ty) {
+            return Ok(i);
         }
-        path.push_str(&f.name);
-        let count = match f.array {
-            Array::No => None,
-            Array::Fixed(n) => Some(n),
-            Array::Var => Some(r.u32()? as usize),
+        if depth > MAX_DEPTH {
+            return Err(DecodeError::TooDeep { ty: ty.to_string() });
+        }
+        let fields = defs
+            .fields(ty)
+            .ok_or_else(|| DecodeError::Undefined(ty.to_string()))?;
+        let at = self.types.len();
+        index.insert(ty.to_string(), at);
+        self.types.push((ty.to_string(), Vec::new()));
+        let mut out = Vec::with_capacity(fields.len());
+        for f in fields {
+            let kind = match &f.ty {
+                FieldType::Prim(p) => Kind::Prim(*p),
+                FieldType::Msg(m) => Kind::Msg(self.resolve(defs, m, index, depth + 1)?),
+            };
+            out.push(PlanField {
+                name: f.name.clone(),
+                kind,
+                array: f.array,
+            });
+        }
+        self.types[at].1 = out;
+        Ok(at)
+    }
+
+    /// Decode one CDR message into `(path, leaf)` pairs, named as
+    /// [`MsgDefs::decode`] names them (dotted paths, array indices, `name` aliases).
+    pub fn decode(&self, data: &[u8]) -> Result<Vec<(String, Leaf)>, CdrError> {
+        let Some(head) = data.get(..4) else {
+            return Err(CdrError::NoHeader(data.len()));
         };
-        match count {
-            None => decode_value(defs, &f.ty, r, path, out, depth, true)?,
-            Some(n) => {
-                let min = match &f.ty {
-                    FieldType::Prim(p) => p.min_size(),
-                    FieldType::Msg(_) => 0,
-                };
-                if n.saturating_mul(min) > r.left() {
-                    return Err(DecodeError::ArrayTooLong {
-                        offset: r.pos,
-                        path: path.clone(),
-                        n,
-                        left: r.left(),
-                    });
-                }
-                let keep = n <= MAX_FLATTENED_ARRAY;
-                for k in 0..n {
-                    let l2 = path.len();
-                    path.push('.');
-                    path.push_str(&k.to_string());
-                    decode_value(defs, &f.ty, r, path, out, depth, keep)?;
-                    path.truncate(l2);
-                }
+        let little = match (head[0], head[1]) {
+            (0, 0) => false,
+            (0, 1) => true,
+            (a, b) => return Err(CdrError::Encapsulation(a, b)),
+        };
+        let mut r = Reader {
+            data,
+            pos: 4,
+            little,
+        };
+        let mut out = Vec::with_capacity(16);
+        let mut path = String::new();
+        self.decode_type(0, &mut r, &mut path, &mut out, 0)?;
+        if r.left() > 3 {
+            return Err(DecodeError::LeftOver {
+                left: r.left(),
+                decoded: r.pos,
+                len: data.len(),
             }
+            .into());
         }
-        path.truncate(len);
+        add_name_aliases(&mut out);
+        Ok(out)
     }
-    Ok(())
+
+    fn decode_type(
+        &self,
+        ty: usize,
+        r: &mut Reader<'_>,
+        path: &mut String,
+        out: &mut Vec<(String, Leaf)>,
+        depth: usize,
+    ) -> Result<(), DecodeError> {
+        let (name, fields) = &self.types[ty];
+        if depth > MAX_DEPTH {
+            return Err(DecodeError::TooDeep { ty: name.clone() });
+        }
+        if fields.is_empty() {
+            r.take(1)?;
+        }
+        for f in fields {
+            let len = path.len();
+            if !path.is_empty() {
+                path.push('.');
+            }
+            path.push_str(&f.name);
+            let n = match f.array {
+                Array::No => {
+                    self.decode_value(f.kind, r, path, out, depth, true)?;
+                    path.truncate(len);
+                    continue;
+                }
+                Array::Fixed(n) => n,
+                Array::Var => r.u32()? as usize,
+            };
+            let min = match f.kind {
+                Kind::Prim(p) => p.min_size(),
+                Kind::Msg(_) => 0,
+            };
+            if n.saturating_mul(min) > r.left() {
+                return Err(DecodeError::ArrayTooLong {
+                    offset: r.pos,
+                    path: path.clone(),
+                    n,
+                    left: r.left(),
+                });
+            }
+            let keep = n <= MAX_FLATTENED_ARRAY;
+            for k in 0..n {
+                let l2 = path.len();
+                path.push('.');
+                path.push_str(&k.to_string());
+                self.decode_value(f.kind, r, path, out, depth, keep)?;
+                path.truncate(l2);
+            }
+            path.truncate(len);
+        }
+        Ok(())
+    }
+
+    fn decode_value(
+        &self,
+        kind: Kind,
+        r: &mut Reader<'_>,
+        path: &mut String,
+        out: &mut Vec<(String, Leaf)>,
+        depth: usize,
+        keep: bool,
+    ) -> Result<(), DecodeError> {
+        let p = match kind {
+            Kind::Msg(m) if keep => return self.decode_type(m, r, path, out, depth + 1),
+            Kind::Msg(m) => return self.decode_type(m, r, path, &mut Vec::new(), depth + 1),
+            Kind::Prim(p) => p,
+        };
+        let leaf = prim(p, r, path)?;
+        if keep {
+            out.push((path.clone(), leaf));
+        }
+        Ok(())
+    }
 }
 
-fn decode_value(
-    defs: &MsgDefs,
-    ty: &FieldType,
-    r: &mut Reader<'_>,
-    path: &mut String,
-    out: &mut Vec<(String, Leaf)>,
-    depth: usize,
-    keep: bool,
-) -> Result<(), DecodeError> {
-    let p = match ty {
-        FieldType::Msg(m) if keep => return decode_type(defs, m, r, path, out, depth + 1),
-        FieldType::Msg(m) => return decode_type(defs, m, r, path, &mut Vec::new(), depth + 1),
-        FieldType::Prim(p) => *p,
-    };
-    let leaf = match p {
+/// Decode one CDR message with the types of `defs` ([`Plan::decode`]; resolve a
+/// [`Plan`] once to decode many).
+pub fn decode(defs: &MsgDefs, data: &[u8]) -> Result<Vec<(String, Leaf)>, CdrError> {
+    Plan::new(defs)?.decode(data)
+}
+
+fn prim(p: Prim, r: &mut Reader<'_>, path: &str) -> Result<Leaf, DecodeError> {
+    Ok(match p {
         Prim::Bool | Prim::U8 => Leaf::Num(r.take(1)?[0] as f64),
         Prim::I8 => Leaf::Num(r.take(1)?[0] as i8 as f64),
         Prim::I16 => Leaf::Num(r.word::<2>()? as u16 as i16 as f64),
@@ -156,15 +233,11 @@ fn decode_value(
             let bytes = bytes.strip_suffix(&[0]).unwrap_or(bytes);
             let s = std::str::from_utf8(bytes).map_err(|_| DecodeError::NotUtf8 {
                 offset: at,
-                path: path.clone(),
+                path: path.to_string(),
             })?;
             Leaf::Text(s.to_string())
         }
-    };
-    if keep {
-        out.push((path.clone(), leaf));
-    }
-    Ok(())
+    })
 }
 
 struct Reader<'a> {

@@ -249,15 +249,20 @@ impl McapRecording {
                 let place = format!("schema of the channel record at offset {}", c.offset);
                 decode_error(c, place, e.to_string())
             })?;
-            defs.insert(c.id, (d, c));
+            let plan = cdr::Plan::new(&d).map_err(|e| {
+                let place = format!("schema of the channel record at offset {}", c.offset);
+                decode_error(c, place, e.to_string())
+            })?;
+            defs.insert(c.id, (plan, c));
         }
         let mut out = Vec::new();
         for m in &self.messages {
             let Some((d, c)) = defs.get(&m.channel) else {
                 continue;
             };
-            let leaves =
-                cdr::decode(d, &m.data).map_err(|e| decode_error(c, m.place(), e.to_string()))?;
+            let leaves = d
+                .decode(&m.data)
+                .map_err(|e| decode_error(c, m.place(), e.to_string()))?;
             let stamp = leaves
                 .iter()
                 .find(|(p, _)| p == "header.stamp")

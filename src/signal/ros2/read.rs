@@ -40,7 +40,10 @@ pub(super) fn read(path: &Path, bytes: &[u8]) -> Result<McapRecording, Ros2Error
         });
     }
     let mut r = Reading::default();
+    // Without the end magic there is no footer to find the summary by; the
+    // linear read reports where the file ends.
     let summary = match mcap::Summary::read(bytes) {
+        _ if !bytes.ends_with(mcap::MAGIC) => None,
         Ok(s) => s,
         Err(e) => {
             r.problems.push(format!(
@@ -132,6 +135,12 @@ impl Reading {
         for (k, rec) in reader.enumerate() {
             match rec {
                 Ok(rec) => records.push((k, rec)),
+                Err(e @ mcap::McapError::BadChunkCrc { .. }) => {
+                    self.problems.push(format!(
+                        "offset {at}: chunk: {e}; its {k} record(s) are skipped"
+                    ));
+                    return;
+                }
                 Err(e) => {
                     self.problems.push(format!(
                         "offset {at}: chunk record {k}: {e}; the chunk's {k} record(s) read are skipped with it"

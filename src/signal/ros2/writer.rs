@@ -74,6 +74,22 @@ pub enum Layout {
     Lz4,
 }
 
+impl Layout {
+    #[cfg(feature = "compression")]
+    fn compression(self) -> Option<mcap::Compression> {
+        match self {
+            Layout::Zstd => Some(mcap::Compression::Zstd),
+            Layout::Lz4 => Some(mcap::Compression::Lz4),
+            Layout::Flat | Layout::Chunked => None,
+        }
+    }
+
+    #[cfg(not(feature = "compression"))]
+    fn compression(self) -> Option<mcap::Compression> {
+        None
+    }
+}
+
 /// Errors of the writer (the `mcap` crate's).
 #[derive(Debug, thiserror::Error)]
 #[error("writing MCAP: {0}")]
@@ -88,13 +104,7 @@ pub struct McapWriter {
 impl McapWriter {
     /// A new file with `layout`; chunks close after about `chunk_size` bytes.
     pub fn new(layout: Layout, chunk_size: u64) -> Result<Self, WriteError> {
-        let compression = match layout {
-            #[cfg(feature = "compression")]
-            Layout::Zstd => Some(mcap::Compression::Zstd),
-            #[cfg(feature = "compression")]
-            Layout::Lz4 => Some(mcap::Compression::Lz4),
-            _ => None,
-        };
+        let compression = layout.compression();
         let flat = layout == Layout::Flat;
         let inner = mcap::WriteOptions::new()
             .profile("ros2")
