@@ -4,7 +4,7 @@
 //! and `spair monitor`).
 
 use spair::signal::bag::export::{export, Cell, Interp, TopicSelection};
-use spair::signal::bag::msgdef::Leaf;
+use spair::signal::bag::msgdef::{FieldPath, Leaf};
 use spair::signal::bag::writer::{self, BagWriter, MsgBuf};
 use spair::signal::bag::{Bag, BagError};
 use std::path::Path;
@@ -129,10 +129,10 @@ fn every_supported_type_decodes_from_its_definition() {
     let ep = bag
         .decode_topic("/robot/limb/right/endpoint_state")
         .unwrap();
-    let get = |leaves: &[(String, Leaf)], p: &str| {
+    let get = |leaves: &[(FieldPath, Leaf)], p: &str| {
         leaves
             .iter()
-            .find(|(k, _)| k == p)
+            .find(|(k, _)| &**k == p)
             .map(|(_, l)| l.clone())
             .unwrap()
     };

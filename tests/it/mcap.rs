@@ -6,7 +6,7 @@
 //! and the good messages kept; and the CLI on `.mcap` inputs.
 
 use spair::signal::bag::export::{export, Cell, Interp, TopicSelection};
-use spair::signal::bag::msgdef::Leaf;
+use spair::signal::bag::msgdef::{FieldPath, Leaf};
 use spair::signal::bag::writer::{self as ros1, BagWriter, MsgBuf};
 use spair::signal::bag::Bag;
 use spair::signal::ros2::cdr::CdrBuf;
@@ -96,8 +96,8 @@ fn sel(s: &str) -> TopicSelection {
     s.parse().unwrap()
 }
 
-fn num(leaves: &[(String, Leaf)], path: &str) -> f64 {
-    match leaves.iter().find(|(p, _)| p == path) {
+fn num(leaves: &[(FieldPath, Leaf)], path: &str) -> f64 {
+    match leaves.iter().find(|(p, _)| &**p == path) {
         Some((_, Leaf::Num(v))) => *v,
         other => panic!("{path}: {other:?}"),
     }

@@ -211,7 +211,7 @@ pub fn export<T: Topics + ?Sized>(
                 .1
                 .iter()
                 .filter(|(p, l)| matches!(l, Leaf::Num(_)) && !p.starts_with("header."))
-                .map(|(p, _)| (p.clone(), p.clone()))
+                .map(|(p, _)| (p.to_string(), p.to_string()))
                 .collect()
         } else {
             sel.fields.clone()
@@ -231,10 +231,9 @@ pub fn export<T: Topics + ?Sized>(
             }
             let mut values = Vec::with_capacity(msgs.len());
             for (k, (_, leaves)) in msgs.iter().enumerate() {
-                let found = leaves.iter().find(|(p, _)| p == path);
+                let found = leaves.iter().find(|(p, _)| **p == **path);
                 let Some((_, leaf)) = found else {
-                    let avail: Vec<&str> =
-                        leaves.iter().take(40).map(|(p, _)| p.as_str()).collect();
+                    let avail: Vec<&str> = leaves.iter().take(40).map(|(p, _)| &**p).collect();
                     return Err(request(format!(
                         "topic `{}`: message {k} has no field `{path}` (fields: {})",
                         sel.topic,

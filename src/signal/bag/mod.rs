@@ -13,7 +13,7 @@ pub mod export;
 pub mod msgdef;
 pub mod writer;
 
-use msgdef::{Leaf, MsgDefs};
+use msgdef::{FieldPath, Leaf, MsgDefs};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -142,7 +142,7 @@ pub struct Bag {
 }
 
 /// One decoded message: its stamp (s) and its `(path, leaf)` pairs.
-pub type Decoded = (f64, Vec<(String, Leaf)>);
+pub type Decoded = (f64, Vec<(FieldPath, Leaf)>);
 
 /// Per-topic summary for `spair bag info`.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -455,7 +455,7 @@ impl Bag {
             })?;
             let stamp = leaves
                 .iter()
-                .find(|(p, _)| p == "header.stamp")
+                .find(|(p, _)| &**p == "header.stamp")
                 .and_then(|(_, l)| match l {
                     Leaf::Num(v) if *v > 0.0 => Some(*v),
                     _ => None,

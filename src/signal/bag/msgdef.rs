@@ -120,6 +120,10 @@ pub struct MsgDefs {
     types: HashMap<String, Vec<Field>>,
 }
 
+/// A decoded field's path (`wrench.force.x`), shared: a decoder may hand out
+/// the same allocation for the same field of every message.
+pub type FieldPath = std::sync::Arc<str>;
+
 /// A decoded leaf value.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Leaf {
@@ -378,7 +382,7 @@ impl MsgDefs {
     /// under a top-level field there is also a path by the name in a `name`
     /// string array of the same index (`position.right_s0` for
     /// `sensor_msgs/JointState`). Errors give the byte offset in the message.
-    pub fn decode(&self, data: &[u8]) -> Result<Vec<(String, Leaf)>, DecodeError> {
+    pub fn decode(&self, data: &[u8]) -> Result<Vec<(FieldPath, Leaf)>, DecodeError> {
         let mut r = Reader { data, pos: 0 };
         let mut out = Vec::new();
         let mut path = String::new();
@@ -399,7 +403,7 @@ impl MsgDefs {
         ty: &str,
         r: &mut Reader<'_>,
         path: &mut String,
-        out: &mut Vec<(String, Leaf)>,
+        out: &mut Vec<(FieldPath, Leaf)>,
         depth: usize,
     ) -> Result<(), DecodeError> {
         if depth > MAX_DEPTH {
@@ -455,7 +459,7 @@ impl MsgDefs {
         ty: &FieldType,
         r: &mut Reader<'_>,
         path: &mut String,
-        out: &mut Vec<(String, Leaf)>,
+        out: &mut Vec<(FieldPath, Leaf)>,
         depth: usize,
         keep: bool,
     ) -> Result<(), DecodeError> {
@@ -499,14 +503,14 @@ impl MsgDefs {
             },
         };
         if keep {
-            out.push((path.clone(), leaf));
+            out.push((FieldPath::from(path.as_str()), leaf));
         }
         Ok(())
     }
 }
 
 /// `X.k` → also `X.<name.k>` for top-level arrays beside a `name` string array.
-pub(crate) fn add_name_aliases(out: &mut Vec<(String, Leaf)>) {
+pub(crate) fn add_name_aliases(out: &mut Vec<(FieldPath, Leaf)>) {
     let names: HashMap<String, String> = out
         .iter()
         .filter_map(|(p, l)| match (p.strip_prefix("name."), l) {
@@ -524,7 +528,7 @@ pub(crate) fn add_name_aliases(out: &mut Vec<(String, Leaf)>) {
         if let (Some((field, k)), Leaf::Num(_)) = (p.split_once('.'), l) {
             if field != "name" && !k.contains('.') {
                 if let Some(n) = names.get(k) {
-                    extra.push((format!("{field}.{n}"), l.clone()));
+                    extra.push((FieldPath::from(format!("{field}.{n}")), l.clone()));
                 }
             }
         }

@@ -13,7 +13,7 @@
 //! field are alignment padding; more are an error.
 
 use crate::signal::bag::msgdef::{
-    add_name_aliases, Array, DecodeError, FieldType, Leaf, MsgDefs, Prim, MAX_DEPTH,
+    add_name_aliases, Array, DecodeError, FieldPath, FieldType, Leaf, MsgDefs, Prim, MAX_DEPTH,
     MAX_FLATTENED_ARRAY,
 };
 
@@ -98,7 +98,18 @@ impl Plan {
 
     /// Decode one CDR message into `(path, leaf)` pairs, named as
     /// [`MsgDefs::decode`] names them (dotted paths, array indices, `name` aliases).
-    pub fn decode(&self, data: &[u8]) -> Result<Vec<(String, Leaf)>, CdrError> {
+    pub fn decode(&self, data: &[u8]) -> Result<Vec<(FieldPath, Leaf)>, CdrError> {
+        self.decode_cached(data, &mut PathCache::default())
+    }
+
+    /// [`decode`](Self::decode), handing out the paths of `cache` where they
+    /// repeat those of the previous message (one allocation per path, not per
+    /// message).
+    pub fn decode_cached(
+        &self,
+        data: &[u8],
+        cache: &mut PathCache,
+    ) -> Result<Vec<(FieldPath, Leaf)>, CdrError> {
         let Some(head) = data.get(..4) else {
             return Err(CdrError::NoHeader(data.len()));
         };
@@ -112,9 +123,16 @@ impl Plan {
             pos: 4,
             little,
         };
-        let mut out = Vec::with_capacity(16);
-        let mut path = String::new();
-        self.decode_type(0, &mut r, &mut path, &mut out, 0)?;
+        let mut out = Vec::with_capacity(cache.paths.len());
+        let mut path = std::mem::take(&mut cache.buf);
+        path.clear();
+        let mut sink = Sink {
+            out: &mut out,
+            paths: &mut cache.paths,
+        };
+        let done = self.decode_type(0, &mut r, &mut path, &mut sink, 0, true);
+        cache.buf = path;
+        done?;
         if r.left() > 3 {
             return Err(DecodeError::LeftOver {
                 left: r.left(),
@@ -132,8 +150,9 @@ impl Plan {
         ty: usize,
         r: &mut Reader<'_>,
         path: &mut String,
-        out: &mut Vec<(String, Leaf)>,
+        out: &mut Sink<'_>,
         depth: usize,
+        keep: bool,
     ) -> Result<(), DecodeError> {
         let (name, fields) = &self.types[ty];
         if depth > MAX_DEPTH {
@@ -150,7 +169,7 @@ impl Plan {
             path.push_str(&f.name);
             let n = match f.array {
                 Array::No => {
-                    self.decode_value(f.kind, r, path, out, depth, true)?;
+                    self.decode_value(f.kind, r, path, out, depth, keep)?;
                     path.truncate(len);
                     continue;
                 }
@@ -169,12 +188,14 @@ impl Plan {
                     left: r.left(),
                 });
             }
-            let keep = n <= MAX_FLATTENED_ARRAY;
+            let keep_all = keep && n <= MAX_FLATTENED_ARRAY;
             for k in 0..n {
                 let l2 = path.len();
-                path.push('.');
-                path.push_str(&k.to_string());
-                self.decode_value(f.kind, r, path, out, depth, keep)?;
+                if keep_all {
+                    path.push('.');
+                    path.push_str(&k.to_string());
+                }
+                self.decode_value(f.kind, r, path, out, depth, keep_all)?;
                 path.truncate(l2);
             }
             path.truncate(len);
@@ -187,26 +208,56 @@ impl Plan {
         kind: Kind,
         r: &mut Reader<'_>,
         path: &mut String,
-        out: &mut Vec<(String, Leaf)>,
+        out: &mut Sink<'_>,
         depth: usize,
         keep: bool,
     ) -> Result<(), DecodeError> {
         let p = match kind {
-            Kind::Msg(m) if keep => return self.decode_type(m, r, path, out, depth + 1),
-            Kind::Msg(m) => return self.decode_type(m, r, path, &mut Vec::new(), depth + 1),
+            Kind::Msg(m) => return self.decode_type(m, r, path, out, depth + 1, keep),
             Kind::Prim(p) => p,
         };
         let leaf = prim(p, r, path)?;
         if keep {
-            out.push((path.clone(), leaf));
+            out.push(path, leaf);
         }
         Ok(())
     }
 }
 
+/// The paths of the last message decoded, by position, and the buffer paths
+/// are built in.
+#[derive(Debug, Clone, Default)]
+pub struct PathCache {
+    paths: Vec<FieldPath>,
+    buf: String,
+}
+
+/// Where leaves go: the message's list, paths from the previous message's.
+struct Sink<'a> {
+    out: &'a mut Vec<(FieldPath, Leaf)>,
+    paths: &'a mut Vec<FieldPath>,
+}
+
+impl Sink<'_> {
+    /// Add leaf `leaf` at `path`, with the cached path if it is the same.
+    fn push(&mut self, path: &str, leaf: Leaf) {
+        let i = self.out.len();
+        let p = match self.paths.get(i).filter(|p| &***p == path) {
+            Some(p) => p.clone(),
+            None => {
+                let p = FieldPath::from(path);
+                self.paths.truncate(i);
+                self.paths.push(p.clone());
+                p
+            }
+        };
+        self.out.push((p, leaf));
+    }
+}
+
 /// Decode one CDR message with the types of `defs` ([`Plan::decode`]; resolve a
 /// [`Plan`] once to decode many).
-pub fn decode(defs: &MsgDefs, data: &[u8]) -> Result<Vec<(String, Leaf)>, CdrError> {
+pub fn decode(defs: &MsgDefs, data: &[u8]) -> Result<Vec<(FieldPath, Leaf)>, CdrError> {
     Plan::new(defs)?.decode(data)
 }
 

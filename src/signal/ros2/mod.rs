@@ -256,16 +256,17 @@ impl McapRecording {
             defs.insert(c.id, (plan, c));
         }
         let mut out = Vec::new();
+        let mut cache = cdr::PathCache::default();
         for m in &self.messages {
             let Some((d, c)) = defs.get(&m.channel) else {
                 continue;
             };
             let leaves = d
-                .decode(&m.data)
+                .decode_cached(&m.data, &mut cache)
                 .map_err(|e| decode_error(c, m.place(), e.to_string()))?;
             let stamp = leaves
                 .iter()
-                .find(|(p, _)| p == "header.stamp")
+                .find(|(p, _)| &**p == "header.stamp")
                 .and_then(|(_, l)| match l {
                     Leaf::Num(v) if *v > 0.0 => Some(*v),
                     _ => None,
