@@ -5,8 +5,8 @@
 The model is the one of benches/monitor.rs (d = 6, L = 5, VAR order 1, one
 skill, 4 training runs of 400 samples of a 3-mode switching VAR(1), 10 Gibbs
 iterations); the stream is 10,000 samples of another switching VAR(1), seed 99.
-Each figure is the median of 7 repeats of the whole stream; the stream is
-replayed after a `reset` every repeat. `observe_many` runs the same per-sample
+Each figure is the best and the median of 7 repeats of the whole stream (the
+stream is replayed after a `reset` every repeat). `observe_many` runs the same per-sample
 loop inside Rust, so `observe − observe_many` is the cost of crossing into
 Python and back per call.
 """
@@ -41,7 +41,7 @@ def per_sample(fn, repeats=7):
         t0 = time.perf_counter()
         fn()
         runs.append((time.perf_counter() - t0) / N * 1e9)
-    return statistics.median(runs)
+    return min(runs), statistics.median(runs)
 
 
 def main():
@@ -70,10 +70,11 @@ def main():
     a = per_sample(loop_index)
     b = per_sample(loop_rows)
     c = per_sample(batch)
-    print(f"observe(x[i], t[i], skill), indexing in the loop: {a:7.0f} ns/sample")
-    print(f"observe(row, t, skill), rows prepared:            {b:7.0f} ns/sample")
-    print(f"observe_many(x, t, skill):                        {c:7.0f} ns/sample")
-    print(f"binding overhead per observe call (rows prepared − batch): {b - c:.0f} ns")
+    print("ns per sample (best / median of 7)")
+    print(f"observe(x[i], t[i], skill), indexing in the loop: {a[0]:5.0f} / {a[1]:5.0f}")
+    print(f"observe(row, t, skill), rows prepared:            {b[0]:5.0f} / {b[1]:5.0f}")
+    print(f"observe_many(x, t, skill):                        {c[0]:5.0f} / {c[1]:5.0f}")
+    print(f"crossing per observe call (rows prepared − batch, best): {b[0] - c[0]:.0f} ns")
 
 
 if __name__ == "__main__":
