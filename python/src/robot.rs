@@ -107,6 +107,9 @@ pub struct Chain {
     chain: spair::robot::Chain,
 }
 
+/// A position and a quaternion as numpy arrays.
+type PoseArrays<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 fn fixed<const N: usize>(v: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; N]> {
     let v = convert::values(v, what)?;
     v.try_into().map_err(|v: Vec<f64>| {
@@ -146,11 +149,7 @@ impl Chain {
 
     /// Forward kinematics: the tip's pose in the base frame as
     /// `(position [x, y, z], quaternion [x, y, z, w])`.
-    fn fk<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<PoseArrays<'py>> {
         let q = convert::values(q, "q")?;
         let (p, r) = pose_to_xyz_xyzw(&self.chain.pose(&q).or_raise()?);
         Ok((p.to_vec().into_pyarray(py), r.to_vec().into_pyarray(py)))
