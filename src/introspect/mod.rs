@@ -6,12 +6,14 @@
 //! - [`threshold`]: the `μ − c·σ` threshold curve over skill time;
 //! - [`latent`]: the latent-state variant (thresholds per most likely hidden state);
 //! - [`monitor`]: training (cross-validated calibration); [`runner`]: the online monitor;
+//! - [`evaluation`]: a trained monitor scored on recorded runs (run level);
 //! - [`select`]: run-level cross-validation and model selection over a grid;
 //! - [`diagnoser`]: one sticky HDP-VAR-HMM per anomaly type, calibrated
 //!   confidence and an `unknown` answer for types never seen;
 //! - [`stream`]: the deployable stream monitor (CSV on stdin, a file or loopback TCP);
 //! - [`baselines`]: linfa classifiers on per-window summary features, and
-//!   [`compare`]: the diagnoser's cross-validation beside them (feature `baselines`);
+//!   [`compare`]: the diagnoser's cross-validation beside them, [`repeats`]: its
+//!   spread over fold seeds (feature `baselines`);
 //! - [`cv`]: stratified k-fold splits and the confusion-matrix report.
 
 #[cfg(feature = "baselines")]
@@ -20,10 +22,13 @@ pub mod baselines;
 pub mod compare;
 pub mod cv;
 pub mod diagnoser;
+pub mod evaluation;
 pub mod filter;
 pub mod latent;
 pub mod monitor;
 pub mod outcome;
+#[cfg(feature = "baselines")]
+pub mod repeats;
 pub mod runner;
 pub mod select;
 pub mod stream;
@@ -34,7 +39,7 @@ pub use monitor::{
     train, Detection, MonitorModel, MonitorParams, MonitorRunner, MonitorValidParams, Run,
     SkillMonitor, ThresholdKind,
 };
-pub use outcome::{train_outcome, OutcomeChecker, OutcomeModel, OutcomeParams};
+pub use outcome::{train_outcome, OutcomeChecker, OutcomeModel, OutcomeParams, OutcomeValidParams};
 pub use threshold::{Band, Spread};
 
 /// Errors of the threshold rules: fitting them, and parsing their names.
@@ -75,6 +80,22 @@ pub enum ThresholdError {
     UnknownKind(String),
 }
 
+/// Relative difference of sampling periods beyond which a trained monitor or
+/// diagnoser refuses data (5 %). Both model the dynamics per sample (a VAR over
+/// samples, a downsampling factor, a threshold over skill time), so data at
+/// another rate would be scored against the wrong model: an error, never a
+/// silent default.
+pub const SAMPLE_PERIOD_TOLERANCE: f64 = 0.05;
+
+/// Whether sampling period `found` (s) is within [`SAMPLE_PERIOD_TOLERANCE`] of
+/// `expected`; a period that is unknown (0, or a series shorter than two
+/// samples) cannot be checked and passes.
+pub fn same_sample_period(expected: f64, found: f64) -> bool {
+    expected <= 0.0
+        || found <= 0.0
+        || ((found - expected) / expected).abs() <= SAMPLE_PERIOD_TOLERANCE
+}
+
 /// Errors of the introspection monitor.
 #[derive(Debug, thiserror::Error)]
 pub enum IntrospectError {
@@ -93,4 +114,30 @@ pub enum IntrospectError {
     /// Model fitting failed.
     #[error(transparent)]
     Hmm(#[from] crate::hmm::HmmError),
+    /// Data sampled at another rate than the model was trained on.
+    #[error("{what}: sampling period {found:.6} s ({:.3} Hz) differs from the training data's {expected:.6} s ({:.3} Hz) by more than 5 %; resample the data (for a bag: --bag-rate) or retrain", 1.0 / .found, 1.0 / .expected)]
+    SamplePeriod {
+        /// The run or stream.
+        what: String,
+        /// Training period (s).
+        expected: f64,
+        /// This data's period (s).
+        found: f64,
+    },
+    /// Columns asked for that are not the model's.
+    #[error("the model was trained on columns {expected:?}, not {asked:?}; leave out --columns to use the model's")]
+    Columns {
+        /// The model's columns.
+        expected: Vec<String>,
+        /// The columns asked for.
+        asked: Vec<String>,
+    },
+    /// A time column asked for that is not the model's.
+    #[error("the model was trained with time column `{expected}`, not `{asked}`")]
+    TimeColumn {
+        /// The model's.
+        expected: String,
+        /// The one asked for.
+        asked: String,
+    },
 }

@@ -48,8 +48,8 @@ pub mod trials;
 
 use crate::hmm::HdpVarHmmValidParams;
 use crate::introspect::diagnoser::HmmDiagnoser;
-use crate::introspect::{MonitorModel, MonitorParams, OutcomeModel, OutcomeParams, Spread};
-use crate::primitive::DmpParams;
+use crate::introspect::{MonitorModel, MonitorParams, OutcomeModel, OutcomeValidParams, Spread};
+use crate::primitive::DmpValidParams;
 use crate::recovery::{HumanInteraction, ReverseExecution};
 use crate::robot::RobotModel;
 use crate::sim::baxter::{AnomalyKind, AnomalyRates, RunParams};
@@ -116,7 +116,7 @@ pub struct KittingRunParams {
     /// ([`diagnose::SkillLikelihood`]); `false`: signals only.
     pub diagnose_with_skill: bool,
     /// Skill-outcome check parameters.
-    pub outcome: OutcomeParams,
+    pub outcome: OutcomeValidParams,
 }
 
 impl KittingRunParams {
@@ -158,7 +158,7 @@ impl KittingRunParams {
             monitor,
             diagnoser_truncation: 10,
             diagnose_with_skill: true,
-            outcome: OutcomeParams::default(),
+            outcome: OutcomeValidParams::default(),
         }
     }
 
@@ -269,7 +269,7 @@ pub fn run_pipeline(
         .and_then(|m| m.chain("base", "right_gripper"))
         .map_err(stage("robot model"))?;
     let dmps = Arc::new(primitives::SkillPrimitives {
-        primitives: primitives::learn_skill_primitives(&demo_files, &DmpParams::default())?,
+        primitives: primitives::learn_skill_primitives(&demo_files, &DmpValidParams::default())?,
         chain,
     });
     lap("primitives");
