@@ -7,7 +7,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use spair::primitive::learn::fit_dmp;
-use spair::primitive::{Demo, DmpParams, FitMethod, PrimitiveError as Error};
+use spair::primitive::{Demo, DmpParams, DmpValidParams, FitMethod, PrimitiveError as Error};
 
 /// A fitted joint-space DMP (`spair::primitive::Dmp`).
 #[pyclass(module = "spair", frozen)]
@@ -15,7 +15,7 @@ pub struct Dmp {
     dmp: spair::primitive::Dmp,
 }
 
-/// The DMP hyper-parameters: the defaults with the options given.
+/// The DMP hyper-parameters: the defaults with the options given, checked.
 fn params(
     n_basis: Option<usize>,
     alpha_z: Option<f64>,
@@ -23,15 +23,15 @@ fn params(
     alpha_x: Option<f64>,
     fit: Option<&str>,
     ridge_lambda: Option<f64>,
-) -> PyResult<DmpParams> {
-    let d = DmpParams::default();
-    let alpha_z = alpha_z.unwrap_or(d.alpha_z);
-    let default_lambda = match d.fit {
+) -> PyResult<DmpValidParams> {
+    let d = DmpValidParams::default();
+    let alpha_z = alpha_z.unwrap_or(d.alpha_z());
+    let default_lambda = match d.fit() {
         FitMethod::Ridge { lambda } => lambda,
         FitMethod::Lwr => 1e-6,
     };
     let fit = match fit {
-        None => match (d.fit, ridge_lambda) {
+        None => match (d.fit(), ridge_lambda) {
             (FitMethod::Ridge { .. }, Some(lambda)) => FitMethod::Ridge { lambda },
             (f, _) => f,
         },
@@ -45,16 +45,15 @@ fn params(
             )))
         }
     };
-    let p = DmpParams {
-        n_basis: n_basis.unwrap_or(d.n_basis),
-        alpha_z,
+    DmpParams::from(d.clone())
+        .n_basis(n_basis.unwrap_or(d.n_basis()))
+        .alpha_z(alpha_z)
         // Critical damping for the α_z given, as the default.
-        beta_z: beta_z.unwrap_or(alpha_z / 4.0),
-        alpha_x: alpha_x.unwrap_or(d.alpha_x),
-        fit,
-    };
-    p.validate().or_raise()?;
-    Ok(p)
+        .beta_z(beta_z.unwrap_or(alpha_z / 4.0))
+        .alpha_x(alpha_x.unwrap_or(d.alpha_x()))
+        .fit(fit)
+        .check()
+        .or_raise()
 }
 
 fn vector(v: Option<&Bound<'_, PyAny>>, default: &[f64], what: &str) -> PyResult<Vec<f64>> {
@@ -148,12 +147,11 @@ impl Dmp {
         serde_json::to_string(&self.dmp).map_err(|e| PrimitiveError::new_err(e.to_string()))
     }
 
-    /// A DMP from `to_json`'s text (its hyper-parameters checked).
+    /// A DMP from `to_json`'s text (its hyper-parameters checked as read).
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
         let dmp: spair::primitive::Dmp =
             serde_json::from_str(text).map_err(|e| PrimitiveError::new_err(e.to_string()))?;
-        dmp.params.validate().or_raise()?;
         let d = dmp.weights.len();
         if dmp.start.len() != d || dmp.goal.len() != d || dmp.goal_scaled.len() != d {
             return Err(PrimitiveError::new_err(format!(

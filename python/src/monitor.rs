@@ -294,6 +294,7 @@ impl Monitor {
         )?;
         let runs = self::runs(&runs, skills.as_ref(), times.as_ref(), columns.as_deref())?;
         let mut model = py.detach(|| train(&runs, &params)).or_raise()?;
+        model.time_column = Some(spair::signal::DEFAULT_TIME_COLUMN.to_string());
         let per_skill = model.per_skill();
         model.skill_column = skill_column.filter(|_| per_skill).map(str::to_string);
         let detection = model.params.detection();
