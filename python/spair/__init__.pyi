@@ -92,7 +92,9 @@ class Monitor:
         time stamps in s (default 0, 1, 2, ...); ``columns`` names the columns
         (default ``x0, x1, ...``; a model for ``spair monitor run`` needs the
         CSV's names). ``skill_column`` is recorded in the model as the CSV
-        column naming each row's skill (dropped for a model without skills).
+        column naming each row's skill (dropped for a model without skills);
+        the model also records the time column ``time`` and the runs' median
+        sampling period, which ``spair monitor run`` checks its input against.
         Unset options take ``spair monitor train``'s defaults (c = 3, 3 folds,
         L = 5, r = 1, 100 iterations, burn-in a third of them, seed 0,
         cumulative threshold, Student band, no persistence).
