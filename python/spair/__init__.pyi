@@ -117,8 +117,10 @@ class Monitor:
         self, sample: ArrayLike, time: float | None = None, skill: str = ""
     ) -> Alarm | None:
         """Feed one sample (one value per column); ``time`` in s defaults to
-        the number of samples observed so far (refused when the rule has a
-        persistence); ``skill`` names the running skill. Returns an ``Alarm`` on
+        the number of samples observed so far times the model's sampling period
+        (refused when the rule has a persistence); given times must be at the
+        model's rate (the median of the first 20 intervals within 5 %, else
+        ``MonitorError``); ``skill`` names the running skill. Returns an ``Alarm`` on
         the first threshold crossing of a skill execution, else ``None``."""
     def observe_many(
         self,

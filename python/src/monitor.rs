@@ -13,7 +13,7 @@ use spair::anomaly::{Anomaly, Detector, Observation};
 use spair::hmm::HdpVarHmmParams;
 use spair::introspect::{
     train, Band, Detection, MonitorModel, MonitorParams, MonitorRunner, MonitorValidParams, Run,
-    ThresholdKind,
+    SamplePeriodWatch, ThresholdKind,
 };
 use spair::model_file;
 use spair::signal::SeriesError;
@@ -101,6 +101,8 @@ pub struct Monitor {
     live: Live,
     /// Samples observed since creation or `reset` (the default time).
     count: u64,
+    /// The check of given times against the model's sampling period.
+    period: SamplePeriodWatch,
 }
 
 fn band_name(b: Band) -> &'static str {
@@ -114,7 +116,11 @@ impl Monitor {
     fn with(model: MonitorModel, detection: Detection) -> PyResult<Self> {
         let live =
             Live::try_new(model, |m| MonitorRunner::with_detection(m, detection)).or_raise()?;
-        Ok(Self { live, count: 0 })
+        Ok(Self {
+            live,
+            count: 0,
+            period: SamplePeriodWatch::default(),
+        })
     }
 
     fn model(&self) -> &MonitorModel {
@@ -133,9 +139,20 @@ impl Monitor {
                          give each sample's time (seconds)"
                     )));
                 }
-                Ok(self.count as f64)
+                let dt = self.model().sample_period_s;
+                Ok(self.count as f64 * if dt > 0.0 { dt } else { 1.0 })
             }
         }
+    }
+
+    /// A given time stamp: its stream's sampling period must be the model's
+    /// (checked once, on the median of the first intervals, as `spair monitor run`).
+    fn check_time(&mut self, time: Option<f64>) -> PyResult<()> {
+        if let Some(t) = time {
+            let model = self.live.borrow_owner();
+            self.period.push(model, "", t).or_raise()?;
+        }
+        Ok(())
     }
 
     /// One sample through the runner, checking its length and values.
@@ -338,7 +355,9 @@ impl Monitor {
     }
 
     /// Feed one sample (one value per column). `time` (s) defaults to the
-    /// number of samples observed so far; `skill` names the running skill
+    /// number of samples observed so far times the model's sampling period;
+    /// given times must be at the model's rate (the median of the first 20
+    /// intervals within 5 %, else `MonitorError`); `skill` names the running skill
     /// (empty for a model trained without skills). Returns an `Alarm` on the
     /// first threshold crossing of a skill execution, else `None`.
     #[pyo3(signature = (sample, time=None, skill=""))]
@@ -349,6 +368,7 @@ impl Monitor {
         skill: &str,
     ) -> PyResult<Option<Alarm>> {
         let t = self.time(time)?;
+        self.check_time(time)?;
         let alarm = match sample.cast::<PyArray1<f64>>() {
             Ok(a) if a.is_c_contiguous() => self.step(a.readonly().as_slice()?, t, skill)?,
             _ => {
@@ -385,7 +405,9 @@ impl Monitor {
         let one: String = one.map(|s| s.extract()).transpose()?.unwrap_or_default();
         let mut out = Vec::new();
         for i in 0..n {
-            let t = self.time(times.as_ref().map(|t| t[i]))?;
+            let given = times.as_ref().map(|t| t[i]);
+            let t = self.time(given)?;
+            self.check_time(given)?;
             let skill = labels.get(i).unwrap_or(&one);
             if let Some(a) = self.step(&values[i * d..(i + 1) * d], t, skill)? {
                 out.push(Alarm::new(a, Some(i)));
@@ -398,6 +420,7 @@ impl Monitor {
     /// restarts at 0.
     fn reset(&mut self) {
         self.count = 0;
+        self.period = SamplePeriodWatch::default();
         self.live.with_dependent_mut(|_, r| r.reset());
     }
 

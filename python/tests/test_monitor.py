@@ -149,6 +149,15 @@ def test_wrong_samples_raise_the_library_errors(monitor):
         monitor.observe_many(np.zeros((3, 6)), times=[0.0, 1.0])
 
 
+def test_times_at_another_rate_are_refused(monitor, kitting):
+    t, x, s = kitting[2]
+    monitor.reset()
+    with pytest.raises(spair.MonitorError, match=r"sampling period .* differs from the training data's"):
+        monitor.observe_many(x[:40], 2.0 * t[:40], s[:40])
+    monitor.reset()
+    monitor.observe_many(x[:40], t[:40], s[:40])
+
+
 def test_a_persistence_rule_needs_time(monitor):
     m = monitor.with_detection(persistence=0.1)
     with pytest.raises(spair.MonitorError, match=r"give each sample's time"):

@@ -37,7 +37,7 @@ pub mod threshold;
 pub use filter::ForwardFilter;
 pub use monitor::{
     train, Detection, MonitorModel, MonitorParams, MonitorRunner, MonitorValidParams, Run,
-    SkillMonitor, ThresholdKind,
+    SamplePeriodWatch, SkillMonitor, ThresholdKind,
 };
 pub use outcome::{train_outcome, OutcomeChecker, OutcomeModel, OutcomeParams, OutcomeValidParams};
 pub use threshold::{Band, Spread};

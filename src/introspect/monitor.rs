@@ -785,3 +785,54 @@ fn median_sample_period(series: &[TimeSeries]) -> f64 {
     periods.sort_by(f64::total_cmp);
     periods.get(periods.len() / 2).copied().unwrap_or(0.0)
 }
+
+/// Intervals of a stream whose median is compared with the model's sampling
+/// period ([`MonitorModel::check_sample_period`]): the median of 20 is robust
+/// to jitter and to a dropped or corrupt row.
+pub const PERIOD_INTERVALS: usize = 20;
+
+/// The sampling-period check of a live stream ([`MonitorModel::check_sample_period`]): once [`PERIOD_INTERVALS`] intervals
+/// between processed rows have arrived, or at the end of a shorter stream.
+#[derive(Debug, Default)]
+pub struct SamplePeriodWatch {
+    last: Option<f64>,
+    intervals: Vec<f64>,
+    checked: bool,
+}
+
+impl SamplePeriodWatch {
+    /// A sample at time `t` (s) of the stream `client` (empty: a file or stdin).
+    pub fn push(
+        &mut self,
+        model: &MonitorModel,
+        client: &str,
+        t: f64,
+    ) -> Result<(), IntrospectError> {
+        if self.checked {
+            return Ok(());
+        }
+        if let Some(last) = self.last.replace(t) {
+            self.intervals.push(t - last);
+        }
+        if self.intervals.len() < PERIOD_INTERVALS {
+            return Ok(());
+        }
+        self.finish(model, client)
+    }
+
+    /// The check of a stream that ended before [`PERIOD_INTERVALS`] intervals.
+    pub fn finish(&mut self, model: &MonitorModel, client: &str) -> Result<(), IntrospectError> {
+        if self.checked || self.intervals.is_empty() {
+            return Ok(());
+        }
+        self.checked = true;
+        self.intervals.sort_by(f64::total_cmp);
+        let median = self.intervals[self.intervals.len() / 2];
+        let what = if client.is_empty() {
+            "stream".to_string()
+        } else {
+            format!("client {client}")
+        };
+        model.check_sample_period(&what, median)
+    }
+}

@@ -10,7 +10,7 @@
 //! dropped nothing it already sent is lost: its partial last row is reported as an
 //! `error` line and its `summary` line counts what was processed.
 
-use super::{Detection, IntrospectError, MonitorModel, MonitorRunner};
+use super::{Detection, IntrospectError, MonitorModel, MonitorRunner, SamplePeriodWatch};
 use crate::anomaly::{Detector, Observation};
 use crate::signal::StreamParser;
 use serde_json::json;
@@ -157,7 +157,7 @@ pub fn monitor_stream<R: BufRead>(
     let mut m = ClientMonitor {
         model,
         runner: MonitorRunner::with_detection(model, det)?,
-        period: PeriodWatch::default(),
+        period: SamplePeriodWatch::default(),
         s: StreamSummary::default(),
         client,
         sinks,
@@ -223,7 +223,7 @@ fn read_header<R: BufRead>(
 struct ClientMonitor<'a> {
     model: &'a MonitorModel,
     runner: MonitorRunner<'a>,
-    period: PeriodWatch,
+    period: SamplePeriodWatch,
     s: StreamSummary,
     client: &'a str,
     sinks: &'a Sinks,
@@ -284,50 +284,6 @@ impl ClientMonitor<'_> {
 
 fn emit_summary(sinks: &Sinks, client: &str, s: &StreamSummary) {
     emit(&sinks.out, &json!({"type": "summary", "client": client, "rows": s.rows, "processed": s.processed, "errors": s.errors, "alarms": s.alarms}).to_string());
-}
-
-/// Intervals of a stream whose median is compared with the model's sampling
-/// period ([`MonitorModel::check_sample_period`]): the median of 20 is robust
-/// to jitter and to a dropped or corrupt row.
-const PERIOD_INTERVALS: usize = 20;
-
-/// The sampling-period check of a stream: once [`PERIOD_INTERVALS`] intervals
-/// between processed rows have arrived, or at the end of a shorter stream.
-#[derive(Debug, Default)]
-struct PeriodWatch {
-    last: Option<f64>,
-    intervals: Vec<f64>,
-    checked: bool,
-}
-
-impl PeriodWatch {
-    fn push(&mut self, model: &MonitorModel, client: &str, t: f64) -> Result<(), IntrospectError> {
-        if self.checked {
-            return Ok(());
-        }
-        if let Some(last) = self.last.replace(t) {
-            self.intervals.push(t - last);
-        }
-        if self.intervals.len() < PERIOD_INTERVALS {
-            return Ok(());
-        }
-        self.finish(model, client)
-    }
-
-    fn finish(&mut self, model: &MonitorModel, client: &str) -> Result<(), IntrospectError> {
-        if self.checked || self.intervals.is_empty() {
-            return Ok(());
-        }
-        self.checked = true;
-        self.intervals.sort_by(f64::total_cmp);
-        let median = self.intervals[self.intervals.len() / 2];
-        let what = if client.is_empty() {
-            "stream".to_string()
-        } else {
-            format!("client {client}")
-        };
-        model.check_sample_period(&what, median)
-    }
 }
 
 /// Serve monitors on a loopback TCP address: every client sends one CSV stream

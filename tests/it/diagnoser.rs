@@ -203,6 +203,29 @@ fn mismatched_columns_are_a_clear_error() {
 }
 
 #[test]
+fn a_window_at_another_sampling_rate_is_refused() {
+    let model = trained();
+    let w = window("slow", 1);
+    let slow = TimeSeries::new(
+        w.time.iter().map(|t| 2.0 * t).collect(),
+        w.columns.clone(),
+        w.data.clone(),
+    )
+    .unwrap();
+    let e = model.diagnose("half-rate.csv", &slow).unwrap_err();
+    assert!(matches!(e, DiagnoserError::SamplePeriod { .. }), "{e}");
+    assert!(e.to_string().contains("half-rate.csv"), "{e}");
+    // Within 5 % is the same rate.
+    let close = TimeSeries::new(
+        w.time.iter().map(|t| 1.03 * t).collect(),
+        w.columns.clone(),
+        w.data.clone(),
+    )
+    .unwrap();
+    assert!(model.diagnose("close.csv", &close).is_ok());
+}
+
+#[test]
 fn model_file_round_trip_and_wrong_version() {
     let model = trained();
     let dir = tempfile::tempdir().unwrap();

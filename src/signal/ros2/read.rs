@@ -40,24 +40,21 @@ pub(super) fn read(path: &Path, bytes: &[u8]) -> Result<McapRecording, Ros2Error
         });
     }
     let mut r = Reading::default();
-    // Without the end magic there is no footer to find the summary by; the
-    // linear read reports where the file ends.
-    let summary = match mcap::Summary::read(bytes) {
-        _ if !bytes.ends_with(mcap::MAGIC) => None,
+    let summary = match read_summary(bytes) {
         Ok(s) => s,
-        Err(e) => {
+        Err(problem) => {
             r.problems.push(format!(
-                "summary section: {e}; reading the data section without it"
+                "summary section: {problem}; reading the data section without it"
             ));
             None
         }
     };
     let resume: Vec<u64> = summary
         .iter()
-        .flat_map(|s| s.chunk_indexes.iter().map(|c| c.chunk_start_offset))
+        .flat_map(|s| s.chunk_starts.clone())
         .collect();
     r.read_data(bytes, &resume);
-    if let Some(s) = &summary {
+    if let Some(s) = summary {
         r.add_summary(s);
     }
     Ok(r.finish(path))
@@ -122,6 +119,22 @@ impl Reading {
             return;
         }
         let compression = header.compression.clone();
+        if compression.is_empty() {
+            if header.compressed_size != data.len() as u64 {
+                self.problems.push(format!(
+                    "offset {at}: chunk declares {} record bytes but holds {}; the chunk is skipped",
+                    header.compressed_size,
+                    data.len()
+                ));
+                return;
+            }
+            if let Some((k, p, len)) = broken_framing(data) {
+                self.problems.push(format!(
+                    "offset {at}: chunk record {k} (byte {p} of the chunk) claims {len} bytes, past the chunk's end; the chunk is skipped"
+                ));
+                return;
+            }
+        }
         let reader = match mcap::read::ChunkReader::new(header, data) {
             Ok(r) => r,
             Err(e) => {
@@ -177,27 +190,18 @@ impl Reading {
     }
 
     /// Schemas and channels the data section lacks, and a check of the count.
-    fn add_summary(&mut self, s: &mcap::Summary) {
-        for (id, sc) in &s.schemas {
-            let v = (sc.name.clone(), sc.encoding.clone(), sc.data.to_vec());
-            self.schemas.entry(*id).or_insert(v);
+    fn add_summary(&mut self, s: SummaryRecords) {
+        for (rec, at) in s.records {
+            match rec {
+                Record::Schema { .. } | Record::Channel(_) => self.add(rec, at, None),
+                _ => {}
+            }
         }
-        for (id, c) in &s.channels {
-            let rec = mcap::records::Channel {
-                id: *id,
-                schema_id: c.schema.as_ref().map(|s| s.id).unwrap_or(0),
-                topic: c.topic.clone(),
-                message_encoding: c.message_encoding.clone(),
-                metadata: c.metadata.clone(),
-            };
-            self.channels.entry(*id).or_insert((rec, 0));
-        }
-        if let Some(st) = &s.stats {
+        if let Some(count) = s.message_count {
             let read = self.messages.len() as u64;
-            if read < st.message_count {
+            if read < count {
                 self.problems.push(format!(
-                    "the summary counts {} messages, {read} were readable",
-                    st.message_count
+                    "the summary counts {count} messages, {read} were readable"
                 ));
             }
         }
@@ -228,4 +232,104 @@ impl Reading {
             problems: self.problems,
         }
     }
+}
+
+/// The first record of an uncompressed chunk's records `data` whose length
+/// runs past the chunk: its index, its byte in the chunk and its length. The
+/// `mcap` crate adds the 9-byte record header to a record's length and
+/// subtracts it from the chunk's declared size unchecked (overflow panics in
+/// debug builds), so the framing and the declared size are checked here first.
+fn broken_framing(data: &[u8]) -> Option<(usize, usize, u64)> {
+    let (mut pos, mut k) = (0usize, 0usize);
+    while data.len() - pos >= 9 {
+        let mut len_bytes = [0u8; 8];
+        len_bytes.copy_from_slice(&data[pos + 1..pos + 9]);
+        let len = u64::from_le_bytes(len_bytes);
+        let room = (data.len() - pos - 9) as u64;
+        if len > room {
+            return Some((k, pos, len));
+        }
+        pos += 9 + len as usize;
+        k += 1;
+    }
+    None
+}
+
+/// What the summary section holds that the reader uses: its schema and channel
+/// records (with their offsets), the chunk indexes' chunk starts and the
+/// statistics' message count.
+struct SummaryRecords {
+    records: Vec<(Record<'static>, u64)>,
+    chunk_starts: Vec<u64>,
+    message_count: Option<u64>,
+}
+
+/// The summary section found through the footer (`None`: the file has none,
+/// or no end magic to find the footer by). Read with the same record framing
+/// as the data section, each record parsed on its own (the `mcap` crate's
+/// summary reader overflows on some malformed lengths).
+fn read_summary(bytes: &[u8]) -> Result<Option<SummaryRecords>, String> {
+    const FOOTER: usize = 1 + 8 + 20;
+    let tail = mcap::MAGIC.len() + FOOTER;
+    if !bytes.ends_with(mcap::MAGIC) || bytes.len() < mcap::MAGIC.len() + tail {
+        return Ok(None);
+    }
+    let at = bytes.len() - tail;
+    let footer = match mcap::read::parse_record(bytes[at], &bytes[at + 9..at + FOOTER]) {
+        Ok(Record::Footer(f)) => f,
+        Ok(_) => {
+            return Err(format!(
+                "offset {at}: no footer record before the end magic"
+            ))
+        }
+        Err(e) => return Err(format!("offset {at}: footer: {e}")),
+    };
+    if footer.summary_start == 0 {
+        return Ok(None);
+    }
+    let start = usize::try_from(footer.summary_start)
+        .ok()
+        .filter(|&s| s >= mcap::MAGIC.len() && s <= at)
+        .ok_or_else(|| {
+            format!(
+                "offset {at}: footer: summary start {} is outside the file",
+                footer.summary_start
+            )
+        })?;
+    let mut s = SummaryRecords {
+        records: Vec::new(),
+        chunk_starts: Vec::new(),
+        message_count: None,
+    };
+    let mut pos = start;
+    while pos < at {
+        let head = bytes
+            .get(pos..pos + 9)
+            .ok_or(format!("offset {pos}: record header runs past the footer"))?;
+        let mut len = [0u8; 8];
+        len.copy_from_slice(&head[1..]);
+        let len = u64::from_le_bytes(len);
+        let end = (pos as u64 + 9)
+            .checked_add(len)
+            .filter(|&e| e <= at as u64)
+            .ok_or(format!(
+                "offset {pos}: record of {len} bytes runs past the footer"
+            ))? as usize;
+        match mcap::read::parse_record(head[0], &bytes[pos + 9..end]) {
+            Ok(Record::ChunkIndex(c)) => s.chunk_starts.push(c.chunk_start_offset),
+            Ok(Record::Statistics(st)) => s.message_count = Some(st.message_count),
+            Ok(rec @ (Record::Schema { .. } | Record::Channel(_))) => {
+                s.records.push((rec.into_owned(), pos as u64));
+            }
+            Ok(_) => {}
+            Err(e) => {
+                return Err(format!(
+                    "offset {pos}: record (opcode {:#04x}): {e}",
+                    head[0]
+                ))
+            }
+        }
+        pos = end;
+    }
+    Ok(Some(s))
 }
