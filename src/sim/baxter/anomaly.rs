@@ -163,6 +163,25 @@ pub struct AnomalyEvent {
     pub nature: &'static str,
 }
 
+impl AnomalyEvent {
+    /// The log entry of `kind` injected during `skill` of object `object`,
+    /// active from `start` to `end` s (`end` infinite: until the end of the run).
+    pub fn injected(kind: AnomalyKind, skill: Skill, object: usize, start: f64, end: f64) -> Self {
+        Self {
+            kind,
+            skill,
+            object,
+            start_time: start,
+            duration: end.is_finite().then_some(end - start),
+            nature: if kind.persistent() {
+                "persistent"
+            } else {
+                "accidental"
+            },
+        }
+    }
+}
+
 /// Ground truth of a failure nobody injected: at the end of Pick, Lift or
 /// Pre-place the gripper should hold the object. If it does not (`holding` is
 /// false) and no event is logged for this object yet, the failure is a

@@ -508,18 +508,8 @@ impl KittingWorld {
         if kind == AnomalyKind::WallCollision {
             self.wall = a.body;
         }
-        self.events.push(AnomalyEvent {
-            kind,
-            skill,
-            object: self.cycle,
-            start_time: self.t,
-            duration: a.end.is_finite().then_some(a.end - a.start),
-            nature: if kind.persistent() {
-                "persistent"
-            } else {
-                "accidental"
-            },
-        });
+        let event = AnomalyEvent::injected(kind, skill, self.cycle, a.start, a.end);
+        self.events.push(event);
         self.active.push(a);
     }
 

@@ -328,18 +328,8 @@ impl<'a> Recorder<'a> {
             self.t,
             &mut self.rng,
         );
-        self.out.anomalies.push(AnomalyEvent {
-            kind,
-            skill: sp.skill,
-            object: i,
-            start_time: self.t,
-            duration: ev.end.is_finite().then_some(ev.end - ev.start),
-            nature: if kind.persistent() {
-                "persistent"
-            } else {
-                "accidental"
-            },
-        });
+        let event = AnomalyEvent::injected(kind, sp.skill, i, ev.start, ev.end);
+        self.out.anomalies.push(event);
         self.active.push(ev);
     }
 
