@@ -1,6 +1,7 @@
 //! The soak's clients: each streams its rows over `reconnects + 1` connections
 //! at full speed, a seeded fraction of them corrupt.
 
+use crate::error::{io, SoakError};
 use crate::{Opts, PERIOD_S};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -74,7 +75,7 @@ pub fn client(
     o: &Opts,
     start: Instant,
     deadline: Instant,
-) -> Result<Sent, String> {
+) -> Result<Sent, SoakError> {
     let mut rng = StdRng::seed_from_u64(o.seed.wrapping_mul(1000).wrapping_add(c as u64 + 1));
     let mut cuts: Vec<u64> = (0..o.reconnects)
         .map(|_| rng.random_range(0..=o.rows))
@@ -101,26 +102,28 @@ pub fn client(
 impl Client<'_> {
     /// One connection: rows up to `end`, then a clean disconnect at a row
     /// boundary (everything sent must be read and counted).
-    fn connection(&mut self, end: u64) -> Result<Connection, String> {
+    fn connection(&mut self, end: u64) -> Result<Connection, SoakError> {
         let c = self.c;
-        let stream =
-            TcpStream::connect(self.addr).map_err(|e| format!("client {c}: connect: {e}"))?;
+        let stream = TcpStream::connect(self.addr).map_err(io(format!("client {c}: connect")))?;
         let mut conn = Connection {
-            local: stream.local_addr().map_err(|e| e.to_string())?.to_string(),
+            local: stream
+                .local_addr()
+                .map_err(io(format!("client {c}: local address")))?
+                .to_string(),
             send_s: Vec::new(),
         };
         let mut w = BufWriter::with_capacity(1 << 16, &stream);
         w.write_all(b"time,a,b,skill\n")
-            .map_err(|e| e.to_string())?;
+            .map_err(io(format!("client {c}: send")))?;
         let mut line = String::with_capacity(128);
         while self.rows < end && Instant::now() < self.deadline {
             self.row(conn.send_s.len(), &mut line);
             conn.send_s.push(self.start.elapsed().as_secs_f64());
             w.write_all(line.as_bytes())
-                .map_err(|e| format!("client {c}: send: {e}"))?;
+                .map_err(io(format!("client {c}: send")))?;
             self.rows += 1;
         }
-        w.flush().map_err(|e| format!("client {c}: flush: {e}"))?;
+        w.flush().map_err(io(format!("client {c}: flush")))?;
         drop(w);
         let _ = stream.shutdown(std::net::Shutdown::Write);
         let mut sink = [0u8; 64];

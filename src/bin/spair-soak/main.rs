@@ -15,8 +15,11 @@
 //!  [--seed 0] [--max-seconds 600] [--spair target/debug/spair] [--work DIR] [--out FILE.json]`
 
 mod client;
+mod error;
 mod report;
 mod server;
+
+use error::{io, SoakError};
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -43,8 +46,8 @@ pub struct Opts {
     pub out: Option<PathBuf>,
 }
 
-fn parse_opts() -> Result<Opts, String> {
-    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+fn parse_opts() -> Result<Opts, SoakError> {
+    let exe = std::env::current_exe().map_err(io("locating spair-soak"))?;
     let mut o = Opts {
         clients: 8,
         rows: 1_000_000,
@@ -62,10 +65,10 @@ fn parse_opts() -> Result<Opts, String> {
         let v = args
             .get(i + 1)
             .cloned()
-            .ok_or(format!("{}: missing value", args[i]))?;
+            .ok_or_else(|| SoakError::Usage(format!("{}: missing value", args[i])))?;
         let num = |s: &str| {
             s.parse::<f64>()
-                .map_err(|_| format!("{}: `{s}` is not a number", args[i]))
+                .map_err(|_| SoakError::Usage(format!("{}: `{s}` is not a number", args[i])))
         };
         match args[i].as_str() {
             "--clients" => o.clients = num(&v)? as usize,
@@ -77,19 +80,21 @@ fn parse_opts() -> Result<Opts, String> {
             "--spair" => o.spair = v.into(),
             "--work" => o.work = v.into(),
             "--out" => o.out = Some(v.into()),
-            other => return Err(format!("unknown option `{other}`")),
+            other => return Err(SoakError::Usage(format!("unknown option `{other}`"))),
         }
         i += 2;
     }
     if o.clients == 0 || !(0.0..1.0).contains(&o.corrupt) {
-        return Err("--clients must be ≥ 1 and --corrupt in [0, 1)".into());
+        return Err(SoakError::Usage(
+            "--clients must be ≥ 1 and --corrupt in [0, 1)".into(),
+        ));
     }
     Ok(o)
 }
 
 /// Synthetic nominal runs: two channels following a slow sine plus noise.
-fn train_monitor(o: &Opts) -> Result<PathBuf, String> {
-    std::fs::create_dir_all(&o.work).map_err(|e| e.to_string())?;
+fn train_monitor(o: &Opts) -> Result<PathBuf, SoakError> {
+    std::fs::create_dir_all(&o.work).map_err(io(format!("creating {}", o.work.display())))?;
     let mut rng = StdRng::seed_from_u64(o.seed);
     let mut files = Vec::new();
     for r in 0..4 {
@@ -101,7 +106,7 @@ fn train_monitor(o: &Opts) -> Result<PathBuf, String> {
             let b = (t * 2.0).cos() + 0.05 * (rng.random::<f64>() - 0.5);
             s.push_str(&format!("{t:.3},{a:.5},{b:.5},reach\n"));
         }
-        std::fs::write(&p, s).map_err(|e| e.to_string())?;
+        std::fs::write(&p, s).map_err(io(format!("writing {}", p.display())))?;
         files.push(p);
     }
     let model = o.work.join("monitor.json");
@@ -122,9 +127,9 @@ fn train_monitor(o: &Opts) -> Result<PathBuf, String> {
         .arg(&model)
         .stdout(Stdio::null())
         .status()
-        .map_err(|e| format!("{}: {e}", o.spair.display()))?;
+        .map_err(io(format!("running {}", o.spair.display())))?;
     if !st.success() {
-        return Err("spair monitor train failed".into());
+        return Err(SoakError::Run("spair monitor train failed".into()));
     }
     Ok(model)
 }
@@ -148,7 +153,7 @@ fn main() -> std::process::ExitCode {
 
 /// Train, serve, stream, then judge: `Ok(true)` when every valid row was
 /// processed, every corrupt row refused and memory stayed flat.
-fn run() -> Result<bool, String> {
+fn run() -> Result<bool, SoakError> {
     let o = parse_opts()?;
     let model = train_monitor(&o)?;
     let start = Instant::now();
@@ -156,9 +161,11 @@ fn run() -> Result<bool, String> {
     let addr = srv
         .address
         .recv_timeout(Duration::from_secs(30))
-        .map_err(|_| "the server did not report its address")?;
+        .map_err(|_| SoakError::Run("the server did not report its address".into()))?;
     if !addr.starts_with("127.") {
-        return Err(format!("server address {addr} is not loopback"));
+        return Err(SoakError::Run(format!(
+            "server address {addr} is not loopback"
+        )));
     }
     let memory = RssSampler::start(srv.child.id(), start);
     let deadline = start + Duration::from_secs_f64(o.max_seconds);
@@ -172,16 +179,22 @@ fn run() -> Result<bool, String> {
         hs.into_iter()
             .map(|h| {
                 h.join()
-                    .unwrap_or_else(|_| Err("client thread panicked".into()))
+                    .unwrap_or_else(|_| Err(SoakError::Run("client thread panicked".into())))
             })
-            .collect::<Result<Vec<_>, String>>()
+            .collect::<Result<Vec<_>, SoakError>>()
     })?;
     let clients_done = start.elapsed().as_secs_f64();
     let status = server::wait(&mut srv.child, Duration::from_secs(120));
     let elapsed = start.elapsed().as_secs_f64();
     let rss = memory.stop();
-    let out = srv.out.join().map_err(|_| "stdout reader panicked")?;
-    let error_lines = srv.err.join().map_err(|_| "stderr reader panicked")?;
+    let out = srv
+        .out
+        .join()
+        .map_err(|_| SoakError::Run("stdout reader panicked".into()))?;
+    let error_lines = srv
+        .err
+        .join()
+        .map_err(|_| SoakError::Run("stderr reader panicked".into()))?;
     let (counted, per_client) = report::clients_table(&sent, &out);
     let m = report::Measured {
         lat: report::latencies_us(&sent, &out),
@@ -243,7 +256,7 @@ impl RssSampler {
     }
 }
 
-fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), String> {
-    let bytes = serde_json::to_vec_pretty(v).map_err(|e| e.to_string())?;
-    spair::model_file::write_atomic(path, &bytes).map_err(|e| e.to_string())
+fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), SoakError> {
+    let bytes = serde_json::to_vec_pretty(v)?;
+    Ok(spair::model_file::write_atomic(path, &bytes)?)
 }

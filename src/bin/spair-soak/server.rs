@@ -1,6 +1,7 @@
 //! The server under test: `spair monitor run --listen --trace` as a child
 //! process, and the threads that read its JSON lines.
 
+use crate::error::{io, SoakError};
 use std::collections::HashMap;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -72,7 +73,7 @@ pub fn start(
     model: &Path,
     connections: usize,
     start: Instant,
-) -> Result<Server, String> {
+) -> Result<Server, SoakError> {
     let mut child = Command::new(spair)
         .args(["monitor", "run", "--model"])
         .arg(model)
@@ -88,9 +89,9 @@ pub fn start(
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .map_err(|e| format!("{}: {e}", spair.display()))?;
-    let stderr = child.stderr.take().ok_or("no stderr")?;
-    let stdout = child.stdout.take().ok_or("no stdout")?;
+        .map_err(io(format!("running {}", spair.display())))?;
+    let stderr = (child.stderr.take()).ok_or_else(|| SoakError::Run("no stderr".into()))?;
+    let stdout = (child.stdout.take()).ok_or_else(|| SoakError::Run("no stdout".into()))?;
     let (tx, address) = std::sync::mpsc::channel();
     // stderr: the listening address first, then one `error` line per refused row.
     let err = std::thread::spawn(move || {
