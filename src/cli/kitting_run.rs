@@ -3,6 +3,7 @@
 
 use anyhow::Context;
 use clap::Args;
+use spair::anomaly::Outcome;
 use spair::experiments::kitting::evaluate::TrialRecord;
 use spair::experiments::kitting::report::{write_trial_csvs, KittingReport};
 use spair::experiments::kitting::summary::{Summary, TypeSummary};
@@ -12,6 +13,7 @@ use spair::model_file::write_atomic;
 use spair::plot::{
     plot_alarms, plot_trajectories, AlarmPanel, Marker, SeriesKind, TrajectorySeries,
 };
+use spair::sim::baxter::kitting::LogRow;
 use spair::sim::baxter::AnomalyRates;
 use std::path::{Path, PathBuf};
 
@@ -240,66 +242,15 @@ fn write_trajectories(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> 
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     for tr in trials {
         for cycle in 0..tr.placed.len() {
-            let alarms: Vec<_> = tr
-                .outcomes
-                .iter()
-                .filter(|o| {
-                    tr.log
-                        .iter()
-                        .rev()
-                        .find(|r| r.t <= o.anomaly.time + 1e-9)
-                        .is_some_and(|r| r.cycle == cycle)
-                })
+            let alarms: Vec<&Outcome> = (tr.outcomes.iter())
+                .filter(|o| row_at(tr.log.iter(), o).is_some_and(|r| r.cycle == cycle))
                 .collect();
             if alarms.is_empty() {
                 continue;
             }
-            let rows: Vec<_> = tr.log.iter().filter(|r| r.cycle == cycle).collect();
-            let mut series: Vec<TrajectorySeries> = Vec::new();
-            for r in &rows {
-                let (name, kind) = if r.label == spair::sim::baxter::kitting::REVERSE_LABEL {
-                    ("reverse execution".to_string(), SeriesKind::Recovery)
-                } else if r.label.contains('~') {
-                    (format!("branch {}", r.label), SeriesKind::Recovery)
-                } else if r.anomaly {
-                    (
-                        "during an injected anomaly".to_string(),
-                        SeriesKind::Anomaly,
-                    )
-                } else {
-                    ("nominal".to_string(), SeriesKind::Nominal)
-                };
-                match series.last_mut() {
-                    Some(s) if s.name == name => s.points.push(r.ee),
-                    _ => {
-                        // Start each piece where the previous one ended, so the path is unbroken.
-                        let mut points: Vec<[f64; 3]> = series
-                            .last()
-                            .and_then(|s| s.points.last().copied())
-                            .into_iter()
-                            .collect();
-                        points.push(r.ee);
-                        series.push(TrajectorySeries { name, points, kind });
-                    }
-                }
-            }
-            let markers: Vec<Marker> = alarms
-                .iter()
-                .filter_map(|o| {
-                    let r = rows.iter().rev().find(|r| r.t <= o.anomaly.time + 1e-9)?;
-                    Some(Marker {
-                        at: r.ee,
-                        label: format!(
-                            "{} → {}",
-                            o.diagnosis.label,
-                            if o.resolved {
-                                "recovered"
-                            } else {
-                                "not recovered"
-                            }
-                        ),
-                    })
-                })
+            let rows: Vec<&LogRow> = tr.log.iter().filter(|r| r.cycle == cycle).collect();
+            let markers: Vec<Marker> = (alarms.iter())
+                .filter_map(|o| Some(alarm_marker(row_at(rows.iter().copied(), o)?, o)))
                 .collect();
             let title = format!(
                 "trial {} object {}: end-effector path with recoveries",
@@ -308,12 +259,72 @@ fn write_trajectories(dir: &Path, trials: &[TrialRecord]) -> anyhow::Result<()> 
             plot_trajectories(
                 &dir.join(format!("trial_{:02}_object_{cycle}.svg", tr.index)),
                 &title,
-                &series,
+                &cycle_series(&rows),
                 &markers,
             )?;
         }
     }
     Ok(())
+}
+
+/// The last log row at or before an alarm's time.
+fn row_at<'a>(
+    rows: impl DoubleEndedIterator<Item = &'a LogRow>,
+    alarm: &Outcome,
+) -> Option<&'a LogRow> {
+    rows.rev().find(|r| r.t <= alarm.anomaly.time + 1e-9)
+}
+
+/// An alarm's marker at the tool's position then: the diagnosis and whether the
+/// recovery resolved it.
+fn alarm_marker(row: &LogRow, alarm: &Outcome) -> Marker {
+    let result = if alarm.resolved {
+        "recovered"
+    } else {
+        "not recovered"
+    };
+    Marker {
+        at: row.ee,
+        label: format!("{} → {result}", alarm.diagnosis.label),
+    }
+}
+
+/// What a log row's motion was: a reversal, a learned branch, during an injected
+/// anomaly, or nominal.
+fn motion_kind(r: &LogRow) -> (String, SeriesKind) {
+    if r.label == spair::sim::baxter::kitting::REVERSE_LABEL {
+        ("reverse execution".to_string(), SeriesKind::Recovery)
+    } else if r.label.contains('~') {
+        (format!("branch {}", r.label), SeriesKind::Recovery)
+    } else if r.anomaly {
+        (
+            "during an injected anomaly".to_string(),
+            SeriesKind::Anomaly,
+        )
+    } else {
+        ("nominal".to_string(), SeriesKind::Nominal)
+    }
+}
+
+/// A cycle's tool path cut into pieces of one motion kind, each piece starting
+/// where the previous one ended so that the path is unbroken.
+fn cycle_series(rows: &[&LogRow]) -> Vec<TrajectorySeries> {
+    let mut series: Vec<TrajectorySeries> = Vec::new();
+    for r in rows {
+        let (name, kind) = motion_kind(r);
+        match series.last_mut() {
+            Some(s) if s.name == name => s.points.push(r.ee),
+            _ => {
+                let mut points: Vec<[f64; 3]> = (series.last())
+                    .and_then(|s| s.points.last().copied())
+                    .into_iter()
+                    .collect();
+                points.push(r.ee);
+                series.push(TrajectorySeries { name, points, kind });
+            }
+        }
+    }
+    series
 }
 
 /// `report.html`: one self-contained page with the summary, the plots and the

@@ -32,6 +32,9 @@ impl PlotError {
     }
 }
 
+/// The result of drawing into a chart or area of an SVG figure.
+pub(crate) type DrawResult = Result<(), plotters::drawing::DrawingAreaErrorKind<std::io::Error>>;
+
 /// A panel's chart: f64 axes on an SVG backend.
 pub(crate) type Chart<'a, 'b> = plotters::chart::ChartContext<
     'a,

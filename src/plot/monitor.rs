@@ -1,7 +1,7 @@
 //! Cumulative log-likelihood `L_t` of nominal and anomalous executions against the
 //! monitor's threshold band `μ(t) − c·σ(t)`, one panel per skill.
 
-use super::PlotError;
+use super::{DrawResult, PlotError};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -36,8 +36,6 @@ pub fn plot_monitor(path: &Path, panels: &[MonitorPanel]) -> Result<(), PlotErro
     }
     root.present().map_err(PlotError::drawing(path))
 }
-
-type DrawResult = Result<(), DrawingAreaErrorKind<std::io::Error>>;
 
 impl MonitorPanel {
     /// The range of every finite value drawn, if it is not a single value.

@@ -8,7 +8,7 @@
 //! [`SeriesKind`] that sets its style) and [`Marker`] (a labelled point, e.g.
 //! where an anomaly was detected).
 
-use super::{Chart, PlotError, PALETTE};
+use super::{Chart, DrawResult, PlotError, PALETTE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -138,8 +138,6 @@ pub fn plot_trajectories(
     panel(&right, 2, "z (m)", ranges, series, markers, false).map_err(PlotError::drawing(path))?;
     root.present().map_err(|e| err(e.to_string()))
 }
-
-type DrawResult = Result<(), DrawingAreaErrorKind<std::io::Error>>;
 
 fn panel(
     area: &DrawingArea<SVGBackend<'_>, Shift>,

@@ -161,26 +161,22 @@ impl Reading {
             };
             (plain, &decompressed[..])
         };
-        if header.compressed_size != data.len() as u64 {
-            self.problems.push(format!(
-                "offset {at}: chunk declares {} record bytes but holds {}; the chunk is skipped",
-                header.compressed_size,
-                data.len()
-            ));
+        if let Some(problem) = framing_problem(&header, data) {
+            self.problems
+                .push(format!("offset {at}: {problem}; the chunk is skipped"));
             return;
         }
-        if let Some((k, p, len)) = broken_framing(data) {
-            self.problems.push(format!(
-                "offset {at}: chunk record {k} (byte {p} of the chunk) claims {len} bytes, past the chunk's end; the chunk is skipped"
-            ));
-            return;
-        }
-        if let Some((k, p, op)) = foreign_record(data) {
-            self.problems.push(format!(
-                "offset {at}: chunk record {k} (byte {p} of the chunk) has opcode {op:#04x}, which a chunk cannot hold (only schema, channel and message records); the chunk is skipped"
-            ));
-            return;
-        }
+        self.read_records(at, &compression, header, data);
+    }
+
+    /// The records of a chunk whose framing is checked, all or none of them.
+    fn read_records(
+        &mut self,
+        at: u64,
+        compression: &str,
+        header: mcap::records::ChunkHeader,
+        data: &[u8],
+    ) {
         let reader = match mcap::read::ChunkReader::new(header, data) {
             Ok(r) => r,
             Err(e) => {
@@ -278,6 +274,27 @@ impl Reading {
             problems: self.problems,
         }
     }
+}
+
+/// Why a chunk's (decompressed) records cannot be framed safely, if they cannot:
+/// a size other than declared, a record running past the end, or a record a chunk
+/// cannot hold.
+fn framing_problem(header: &mcap::records::ChunkHeader, data: &[u8]) -> Option<String> {
+    if header.compressed_size != data.len() as u64 {
+        return Some(format!(
+            "chunk declares {} record bytes but holds {}",
+            header.compressed_size,
+            data.len()
+        ));
+    }
+    if let Some((k, p, len)) = broken_framing(data) {
+        return Some(format!(
+            "chunk record {k} (byte {p} of the chunk) claims {len} bytes, past the chunk's end"
+        ));
+    }
+    foreign_record(data).map(|(k, p, op)| format!(
+        "chunk record {k} (byte {p} of the chunk) has opcode {op:#04x}, which a chunk cannot hold (only schema, channel and message records)"
+    ))
 }
 
 /// The first record of an uncompressed chunk's records `data` whose length

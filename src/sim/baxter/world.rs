@@ -204,24 +204,29 @@ fn strip_robot(mut robot: urdf_rs::Robot) -> urdf_rs::Robot {
     robot
 }
 
-fn find_joint(
-    urdf: &urdf_rs::Robot,
-    joint_idx: &[usize],
-    handles: &[Option<MultibodyJointHandle>],
-    name: &str,
-) -> Result<MultibodyJointHandle, SimError> {
-    joint_idx
-        .iter()
-        .zip(handles)
-        .find(|(i, _)| urdf.joints[**i].name == name)
-        .and_then(|(_, h)| *h)
-        .ok_or_else(|| SimError::Physics(format!("joint `{name}` is not in the multibody")))
+/// The stripped Baxter inserted into a physics world as a multibody: the URDF
+/// beside the rapier handles of its links and joints, looked up by URDF name.
+struct InsertedRobot {
+    urdf: urdf_rs::Robot,
+    /// (URDF link index, body, colliders) of each inserted link.
+    links: Vec<(usize, RigidBodyHandle, Vec<ColliderHandle>)>,
+    /// (URDF joint index, multibody joint) of each inserted joint.
+    joints: Vec<(usize, Option<MultibodyJointHandle>)>,
 }
 
-impl BaxterScene {
-    /// Load the robot from `urdf_path`, build the table and the container.
-    /// `dt` is the physics step (s).
-    pub fn new(urdf_path: &Path, dt: f32) -> Result<Self, SimError> {
+/// Links whose colliders make up the hand (the fingers' contacts are read from them).
+const DISTAL_LINKS: [&str; 6] = [
+    "right_hand",
+    "right_gripper_base",
+    "right_gripper_l_finger",
+    "right_gripper_r_finger",
+    "right_gripper_l_finger_tip_pad",
+    "right_gripper_r_finger_tip_pad",
+];
+
+impl InsertedRobot {
+    /// Read `urdf_path`, strip it to the right arm and insert it with a fixed root.
+    fn insert(urdf_path: &Path, pw: &mut PhysicsWorld) -> Result<Self, SimError> {
         let urdf = urdf_rs::read_file(urdf_path)
             .map_err(|e| SimError::Physics(format!("{}: {e}", urdf_path.display())))?;
         let urdf = strip_robot(urdf);
@@ -233,95 +238,134 @@ impl BaxterScene {
         let robot = UrdfRobot::from_robot(&urdf, options, Path::new("."));
         let link_idx: Vec<usize> = robot.links.iter().map(|l| l.urdf_link_index).collect();
         let joint_idx: Vec<usize> = robot.joints.iter().map(|j| j.urdf_joint_index).collect();
-        let mut pw = PhysicsWorld::new();
-        pw.gravity = Vector::new(0.0, 0.0, -9.81);
-        pw.integration_parameters.dt = dt;
-        // Contact recycling reuses stale contact normals on fast-moving multibody
-        // links (phantom finger contacts were seen with it): recompute every step.
-        pw.integration_parameters.contact_recycling = false;
         let handles = robot.insert_using_multibody_joints(
             &mut pw.bodies,
             &mut pw.colliders,
             &mut pw.multibody_joints,
             UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
         );
-        let link_body = |name: &str| -> Result<RigidBodyHandle, SimError> {
-            link_idx
-                .iter()
-                .zip(&handles.links)
-                .find(|(i, _)| urdf.links[**i].name == name)
-                .map(|(_, h)| h.body)
-                .ok_or_else(|| SimError::Physics(format!("link `{name}` is not in the multibody")))
-        };
-        let link_colliders = |name: &str| -> Vec<ColliderHandle> {
-            link_idx
-                .iter()
-                .zip(&handles.links)
-                .filter(|(i, _)| urdf.links[**i].name == name)
-                .flat_map(|(_, h)| h.colliders.iter().map(|c| c.handle))
-                .collect()
-        };
-        let jh: Vec<Option<MultibodyJointHandle>> =
-            handles.joints.iter().map(|j| j.joint).collect();
+        let links = link_idx
+            .into_iter()
+            .zip(&handles.links)
+            .map(|(i, h)| (i, h.body, h.colliders.iter().map(|c| c.handle).collect()))
+            .collect();
+        let joints = joint_idx
+            .into_iter()
+            .zip(&handles.joints)
+            .map(|(i, j)| (i, j.joint))
+            .collect();
+        Ok(Self {
+            urdf,
+            links,
+            joints,
+        })
+    }
+
+    fn body(&self, name: &str) -> Result<RigidBodyHandle, SimError> {
+        self.links
+            .iter()
+            .find(|(i, _, _)| self.urdf.links[*i].name == name)
+            .map(|(_, body, _)| *body)
+            .ok_or_else(|| SimError::Physics(format!("link `{name}` is not in the multibody")))
+    }
+
+    fn colliders(&self, name: &str) -> Vec<ColliderHandle> {
+        self.links
+            .iter()
+            .filter(|(i, _, _)| self.urdf.links[*i].name == name)
+            .flat_map(|(_, _, c)| c.iter().copied())
+            .collect()
+    }
+
+    fn joint(&self, name: &str) -> Result<MultibodyJointHandle, SimError> {
+        self.joints
+            .iter()
+            .find(|(i, _)| self.urdf.joints[*i].name == name)
+            .and_then(|(_, h)| *h)
+            .ok_or_else(|| SimError::Physics(format!("joint `{name}` is not in the multibody")))
+    }
+
+    /// The seven arm joints as angular motors, with their URDF effort limits (N·m).
+    fn arm(&self) -> Result<(Vec<MotorJoint>, [f32; 7]), SimError> {
         let mut arm = Vec::new();
         let mut effort = [0.0; 7];
         for (k, name) in ARM_JOINTS.iter().enumerate() {
-            let handle = find_joint(&urdf, &joint_idx, &jh, name)?;
-            effort[k] = urdf
-                .joints
-                .iter()
-                .find(|j| j.name == *name)
-                .map(|j| j.limit.effort as f32)
-                .unwrap_or(10.0);
             arm.push(MotorJoint {
-                handle,
+                handle: self.joint(name)?,
                 axis: JointAxis::AngX,
                 coord: 3,
             });
+            effort[k] = (self.urdf.joints.iter().find(|j| j.name == *name))
+                .map(|j| j.limit.effort as f32)
+                .unwrap_or(10.0);
         }
-        let fingers = [
-            MotorJoint {
-                handle: find_joint(&urdf, &joint_idx, &jh, "right_gripper_l_finger_joint")?,
+        Ok((arm, effort))
+    }
+
+    /// The two prismatic finger joints as linear motors.
+    fn fingers(&self) -> Result<[MotorJoint; 2], SimError> {
+        let finger = |name| -> Result<MotorJoint, SimError> {
+            Ok(MotorJoint {
+                handle: self.joint(name)?,
                 axis: JointAxis::LinX,
                 coord: 0,
-            },
-            MotorJoint {
-                handle: find_joint(&urdf, &joint_idx, &jh, "right_gripper_r_finger_joint")?,
-                axis: JointAxis::LinX,
-                coord: 0,
-            },
-        ];
-        let mut distal_colliders = Vec::new();
-        for l in [
-            "right_hand",
-            "right_gripper_base",
-            "right_gripper_l_finger",
-            "right_gripper_r_finger",
-            "right_gripper_l_finger_tip_pad",
-            "right_gripper_r_finger_tip_pad",
-        ] {
-            distal_colliders.extend(link_colliders(l));
-        }
-        let pad_l = link_colliders("right_gripper_l_finger_tip_pad");
-        let pad_r = link_colliders("right_gripper_r_finger_tip_pad");
-        let (Some(&pl), Some(&pr)) = (pad_l.first(), pad_r.first()) else {
-            return Err(SimError::Physics(
-                "the finger pads have no colliders".into(),
-            ));
+            })
         };
+        Ok([
+            finger("right_gripper_l_finger_joint")?,
+            finger("right_gripper_r_finger_joint")?,
+        ])
+    }
+
+    /// The first collider of each finger-tip pad.
+    fn pad_colliders(&self) -> Result<[ColliderHandle; 2], SimError> {
+        let first = |name| self.colliders(name).first().copied();
+        match (
+            first("right_gripper_l_finger_tip_pad"),
+            first("right_gripper_r_finger_tip_pad"),
+        ) {
+            (Some(l), Some(r)) => Ok([l, r]),
+            _ => Err(SimError::Physics(
+                "the finger pads have no colliders".into(),
+            )),
+        }
+    }
+}
+
+/// An empty physics world under gravity with step `dt` (s).
+fn physics_world(dt: f32) -> PhysicsWorld {
+    let mut pw = PhysicsWorld::new();
+    pw.gravity = Vector::new(0.0, 0.0, -9.81);
+    pw.integration_parameters.dt = dt;
+    // Contact recycling reuses stale contact normals on fast-moving multibody
+    // links (phantom finger contacts were seen with it): recompute every step.
+    pw.integration_parameters.contact_recycling = false;
+    pw
+}
+
+impl BaxterScene {
+    /// Load the robot from `urdf_path`, build the table and the container.
+    /// `dt` is the physics step (s).
+    pub fn new(urdf_path: &Path, dt: f32) -> Result<Self, SimError> {
+        let mut pw = physics_world(dt);
+        let robot = InsertedRobot::insert(urdf_path, &mut pw)?;
+        let (arm, effort) = robot.arm()?;
         let mut world = BaxterScene {
-            hand: link_body("right_hand")?,
-            gripper: link_body("right_gripper_base")?,
-            tool: link_body("right_gripper")?,
+            hand: robot.body("right_hand")?,
+            gripper: robot.body("right_gripper_base")?,
+            tool: robot.body("right_gripper")?,
             pads: [
-                link_body("right_gripper_l_finger_tip_pad")?,
-                link_body("right_gripper_r_finger_tip_pad")?,
+                robot.body("right_gripper_l_finger_tip_pad")?,
+                robot.body("right_gripper_r_finger_tip_pad")?,
             ],
-            pad_colliders: [pl, pr],
-            distal_colliders,
+            pad_colliders: robot.pad_colliders()?,
+            distal_colliders: DISTAL_LINKS
+                .iter()
+                .flat_map(|l| robot.colliders(l))
+                .collect(),
             pw,
             arm,
-            fingers,
+            fingers: robot.fingers()?,
             effort,
             target: [0.0; 7],
             integ: [0.0; 7],
