@@ -45,7 +45,7 @@ pub struct OccurrenceResult {
 }
 
 impl OccurrenceResult {
-    fn undetected(occurrence: Occurrence, object_placed: bool) -> Self {
+    pub(crate) fn undetected(occurrence: Occurrence, object_placed: bool) -> Self {
         Self {
             occurrence,
             latency: None,
@@ -115,7 +115,8 @@ pub struct TrialRecord {
     /// Retry alarms that nothing explains (times, s).
     pub false_alarms_in_retry: Vec<f64>,
     /// Chance baseline: the fraction of this trial's occurrences that its
-    /// alarms would detect at random onsets ([`chance_detection`]).
+    /// alarms detect at shuffled onsets ([`chance_detection`], seeded with
+    /// the trial's seed).
     pub chance_detection: f64,
     /// Primitives the robot could not execute (each abandoned its cycle).
     pub execution_failures: Vec<WorldEvent>,
@@ -200,7 +201,6 @@ impl TrialRecord {
                 (Verdict::False, None) => false_in_retry.push(a.time),
             }
         }
-        let times: Vec<f64> = list.iter().map(|a| a.time).collect();
         Self {
             index,
             seed,
@@ -209,7 +209,13 @@ impl TrialRecord {
             objects: world.params().objects,
             placed: world.placed.clone(),
             succeeded: crate::anomaly::World::succeeded(world),
-            chance_detection: chance_detection(&occ, &times, world.time()),
+            chance_detection: chance_detection(
+                &occ,
+                &list,
+                world.time(),
+                |t| cycle_at(&world.log, t),
+                seed,
+            ),
             occurrences: results,
             false_alarms,
             false_alarms_in_retry: false_in_retry,

@@ -143,3 +143,111 @@ pub fn replay_variants(
     }
     Ok(figures)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::anomaly::{Anomaly, Observation};
+    use crate::experiments::kitting::evaluate::OccurrenceResult;
+    use crate::experiments::kitting::scoring::occurrences;
+    use crate::sim::baxter::kitting::LogRow;
+    use crate::sim::baxter::{AnomalyEvent, AnomalyKind, Skill};
+
+    /// Alarms on the first sample with a value above 0.5 since its last reset.
+    struct Latch(bool);
+
+    impl Detector for Latch {
+        fn observe(&mut self, obs: Observation<'_>) -> Option<Anomaly> {
+            if self.0 || obs.values[0] <= 0.5 {
+                return None;
+            }
+            self.0 = true;
+            let mut a = Anomaly::noticed_by_human(obs.time, obs.skill.into(), 0.0, Vec::new());
+            a.source = crate::anomaly::AnomalySource::Detector;
+            Some(a)
+        }
+        fn reset(&mut self) {
+            self.0 = false;
+        }
+    }
+
+    /// One 10 s cycle at 10 Hz in Lift, with spikes of the first feature at
+    /// `spikes` s, a push at 3.2 s, the live detector reset at `resets`.
+    fn trial(spikes: &[f64], resets: Vec<f64>) -> TrialRecord {
+        let log: Vec<LogRow> = (0..100)
+            .map(|k| {
+                let t = k as f64 / 10.0;
+                let spike = spikes.iter().any(|s| (s - t).abs() < 1e-9);
+                LogRow {
+                    t,
+                    cycle: 0,
+                    label: "lift".into(),
+                    ee: [0.0; 3],
+                    features: [if spike { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    anomaly: false,
+                    holding: true,
+                    phase: Some(Skill::Lift),
+                }
+            })
+            .collect();
+        let push = AnomalyEvent::injected(AnomalyKind::HumanCollision, Skill::Lift, 0, 3.2, 3.4);
+        let occ = occurrences(&[push], &log);
+        let results = occ
+            .into_iter()
+            .map(|o| OccurrenceResult::undetected(o, true))
+            .collect();
+        TrialRecord {
+            index: 0,
+            seed: 0,
+            nominal: false,
+            sim_time: 10.0,
+            objects: 1,
+            placed: vec![true],
+            succeeded: true,
+            occurrences: results,
+            false_alarms: Vec::new(),
+            false_alarms_in_retry: Vec::new(),
+            chance_detection: 0.0,
+            execution_failures: Vec::new(),
+            interventions: Vec::new(),
+            aborted: false,
+            outcomes: Vec::new(),
+            trace: Vec::new(),
+            log,
+            detector_resets: resets,
+        }
+    }
+
+    fn replayed(tr: &TrialRecord) -> ReplayFigures {
+        let trials = std::slice::from_ref(tr);
+        replay("latch", trials, || Ok(Latch(false))).expect("replay")
+    }
+
+    #[test]
+    fn a_replay_is_scored_by_the_live_rule() {
+        // 3.4 s is within the push's 0.5 s budget: detected, no false alarm.
+        let f = replayed(&trial(&[3.4], Vec::new()));
+        assert_eq!((f.occurrences, f.detected, f.false_alarms), (1, 1, 0));
+        assert!(f.latency_median.is_some_and(|l| (l - 0.2).abs() < 1e-9));
+        // 3.8 s is past the budget but while the push lasts: a repeat, not
+        // a detection and not a false alarm.
+        let f = replayed(&trial(&[3.8], Vec::new()));
+        assert_eq!((f.detected, f.false_alarms), (0, 0));
+        // 6.0 s: a false alarm, counted over all trials and the anomaly-free ones.
+        let mut tr = trial(&[6.0], Vec::new());
+        tr.nominal = true;
+        let f = replayed(&tr);
+        assert_eq!((f.false_alarms, f.false_alarms_nominal_trials), (1, 1));
+        assert_eq!((f.cycles, f.nominal_cycles), (1, 1));
+    }
+
+    #[test]
+    fn a_replayed_detector_is_reset_where_the_live_one_was() {
+        // Latched after the detection at 3.4 s, it cannot alarm again ...
+        let f = replayed(&trial(&[3.4, 6.0], Vec::new()));
+        assert_eq!((f.detected, f.false_alarms), (1, 0));
+        // ... unless the live detector was reset in between (at 5 s).
+        let f = replayed(&trial(&[3.4, 6.0], vec![5.0]));
+        assert_eq!((f.detected, f.false_alarms), (1, 1));
+    }
+}

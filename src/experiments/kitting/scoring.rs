@@ -33,12 +33,15 @@
 //! gets no diagnosis and no recovery of its own) and are false alarms when
 //! nothing explains them.
 //!
-//! **Chance baseline.** The same alarms scored against the same budgets
-//! placed uniformly at random over the trial ([`chance_detection`]): what a
-//! detector whose alarms bear no relation to the anomalies would score.
+//! **Chance baseline.** The same alarms scored by the same rule against the
+//! same budgets at onsets shuffled uniformly over the trial, seeded
+//! ([`chance_detection`]): what a detector whose alarms bear no relation to
+//! the anomalies would score.
 
 use crate::sim::baxter::kitting::LogRow;
 use crate::sim::baxter::{AnomalyEvent, AnomalyKind, Skill};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 
 /// Detection budget of a contact (a push on the arm), s.
@@ -217,34 +220,49 @@ pub fn assign(occ: &[Occurrence], alarms: &[Alarm]) -> Vec<Verdict> {
     verdicts
 }
 
-/// Chance baseline of one trial: the expected fraction of `occ` that
-/// `alarm_times` would detect if each occurrence's budget window (same
-/// length) were placed uniformly at random in `[0, duration]` — the measure
-/// of window positions that contain an alarm, over all positions.
-pub fn chance_detection(occ: &[Occurrence], alarm_times: &[f64], duration: f64) -> f64 {
+/// Draws of shuffled onsets per trial for the chance baseline.
+pub const CHANCE_DRAWS: usize = 200;
+
+/// Chance baseline of one trial: the mean fraction of `occ` that the very
+/// same `alarms` detect, by [`assign`], when each occurrence is moved to an
+/// onset drawn uniformly in `[0, duration − budget]` (its budget length kept,
+/// its cycle the one running at the new onset, `cycle_at`), over
+/// [`CHANCE_DRAWS`] draws seeded with `seed`: what a detector whose alarms
+/// bear no relation to the anomalies would score.
+pub fn chance_detection(
+    occ: &[Occurrence],
+    alarms: &[Alarm],
+    duration: f64,
+    cycle_at: impl Fn(f64) -> usize,
+    seed: u64,
+) -> f64 {
     if occ.is_empty() {
         return f64::NAN;
     }
-    let mut times = alarm_times.to_vec();
-    times.sort_by(f64::total_cmp);
-    let hit = |w: f64| {
-        let span = (duration - w).max(1e-9);
-        // Start positions u ∈ [0, span] with an alarm in [u, u + w]: the
-        // union of [a − w, a] ∩ [0, span].
-        let (mut covered, mut reach) = (0.0, 0.0_f64);
-        for &a in &times {
-            let (lo, hi) = ((a - w).max(0.0).max(reach), a.min(span));
-            if hi > lo {
-                covered += hi - lo;
-            }
-            reach = reach.max(hi);
-        }
-        covered / span
-    };
-    occ.iter()
-        .map(|o| hit(o.deadline - o.start).min(1.0))
-        .sum::<f64>()
-        / occ.len() as f64
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut hits = 0;
+    for _ in 0..CHANCE_DRAWS {
+        let mut moved: Vec<Occurrence> = occ
+            .iter()
+            .map(|o| {
+                let budget = (o.deadline - o.start).max(0.0);
+                let start = rng.random_range(0.0..=(duration - budget).max(0.0));
+                Occurrence {
+                    cycle: cycle_at(start),
+                    start,
+                    deadline: start + budget,
+                    effect_end: start + budget,
+                    ..o.clone()
+                }
+            })
+            .collect();
+        moved.sort_by(|a, b| a.start.total_cmp(&b.start));
+        hits += assign(&moved, alarms)
+            .iter()
+            .filter(|v| matches!(v, Verdict::Detects(_)))
+            .count();
+    }
+    hits as f64 / (CHANCE_DRAWS * occ.len()) as f64
 }
 
 #[cfg(test)]
@@ -361,16 +379,27 @@ mod tests {
     }
 
     #[test]
-    fn chance_is_the_covered_fraction_of_window_positions() {
+    fn chance_scores_the_same_alarms_at_shuffled_onsets() {
         let l = log(&SPANS, 8.0, 9.0);
         let occ = occurrences(&[event(AnomalyKind::HumanCollision, 3.0, Some(0.2))], &l);
-        // Window 0.5 s in a 10 s trial: positions u ∈ [0, 9.5]; one alarm at 5 s
-        // is covered for u ∈ [4.5, 5] → 0.5 / 9.5.
-        let c = chance_detection(&occ, &[5.0], 10.0);
-        assert!((c - 0.5 / 9.5).abs() < 1e-12, "{c}");
-        // Overlapping alarms are not counted twice.
-        let c2 = chance_detection(&occ, &[5.0, 5.2], 10.0);
-        assert!((c2 - 0.7 / 9.5).abs() < 1e-12, "{c2}");
-        assert!(chance_detection(&[], &[5.0], 10.0).is_nan());
+        let in_cycle = |c: usize| {
+            move |t: f64| Alarm {
+                time: t,
+                cycle: c,
+                source: AlarmSource::Own,
+            }
+        };
+        // An alarm every 0.25 s: every 0.5 s budget contains one, wherever it lands.
+        let dense: Vec<Alarm> = (0..=40).map(|k| in_cycle(0)(k as f64 * 0.25)).collect();
+        assert_eq!(chance_detection(&occ, &dense, 10.0, |_| 0, 1), 1.0);
+        // The same alarms in another cycle detect nothing (the rule matches cycles).
+        let elsewhere: Vec<Alarm> = (0..=40).map(|k| in_cycle(1)(k as f64 * 0.25)).collect();
+        assert_eq!(chance_detection(&occ, &elsewhere, 10.0, |_| 0, 1), 0.0);
+        // One alarm at 5 s: covered for onsets in [4.5, 5] of [0, 9.5], ≈ 0.053.
+        let one = [in_cycle(0)(5.0)];
+        let c = chance_detection(&occ, &one, 10.0, |_| 0, 7);
+        assert!(c > 0.0 && c < 0.15, "{c}");
+        assert_eq!(c, chance_detection(&occ, &one, 10.0, |_| 0, 7), "seeded");
+        assert!(chance_detection(&[], &one, 10.0, |_| 0, 7).is_nan());
     }
 }
