@@ -174,3 +174,18 @@ fn the_teacher_demonstrates_over_a_standing_wall() {
     );
     assert_eq!(teacher.demonstrations, 1);
 }
+
+#[test]
+fn a_tool_stays_on_the_path_for_its_cycle_and_is_taken_back_after() {
+    let mut w = world(5, "tool_collision:1", Executor::Scripted);
+    assert!(step_until(&mut w, |w| w.tool().is_some()), "no tool");
+    let t_tool = w.time();
+    // Not a transient: still there 2 s later (the arm cannot push it away).
+    step_until(&mut w, |w| w.time() > t_tool + 2.0);
+    assert!(w.tool().is_some(), "the tool left the path");
+    assert_eq!(w.events[0].duration, None);
+    step_until(&mut w, |_| false);
+    assert!(w.tool().is_none());
+    let took_back = w.interventions.iter().any(|e| e.what.contains("tool"));
+    assert!(took_back, "{:?}", w.interventions);
+}

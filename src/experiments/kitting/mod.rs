@@ -179,7 +179,7 @@ impl KittingRunParams {
             anomalies: AnomalyRates(
                 AnomalyKind::ALL
                     .iter()
-                    .map(|&k| (k, if k.persistent() { 0.05 } else { 0.12 }))
+                    .map(|&k| (k, if k.recurs() { 0.05 } else { 0.12 }))
                     .collect(),
             ),
             monitor,

@@ -21,14 +21,15 @@
 //!
 //! **Effect.** An occurrence *explains* alarms (they are repeats, not false
 //! alarms) as long as its effect lasts in its cycle, though only one within
-//! the budget detects it: a push or a tool for its logged duration plus the
-//! contact budget; a slip or a missed grasp until the gripper holds an object
-//! again; a wall for the rest of its cycle (later cycles are recurrences).
+//! the budget detects it: a push for its logged duration plus the contact
+//! budget; a slip or a missed grasp until the gripper holds an object again;
+//! a tool left on the path or a wall for the rest of its cycle (the tool is
+//! taken back when the cycle ends; a wall's later cycles are recurrences).
 //!
 //! **Alarms.** In time order, an alarm is (1) a *detection* of the earliest
 //! undetected occurrence whose budget contains it, (2) a *repeat* if an
 //! occurrence explains it (inside a detected one's budget, or a standing
-//! wall), or (3) a *false alarm*. Alarms raised during a recovery retry are
+//! obstacle), or (3) a *false alarm*. Alarms raised during a recovery retry are
 //! kept apart: they can detect an occurrence (a retry-only detection, which
 //! gets no diagnosis and no recovery of its own) and are false alarms when
 //! nothing explains them.
@@ -123,15 +124,13 @@ fn deadline(kind: AnomalyKind, start: f64, log: &[LogRow]) -> f64 {
 /// When the effect of an occurrence of `kind` at `start` ends (module docs).
 fn effect_end(kind: AnomalyKind, start: f64, duration: Option<f64>, log: &[LogRow]) -> f64 {
     match kind {
-        AnomalyKind::HumanCollision | AnomalyKind::ToolCollision => {
-            start + duration.unwrap_or(0.0) + CONTACT_BUDGET_S
-        }
+        AnomalyKind::HumanCollision => start + duration.unwrap_or(0.0) + CONTACT_BUDGET_S,
         AnomalyKind::Slip | AnomalyKind::MissedGrasp => log
             .iter()
             .skip_while(|r| r.t < start + 1e-9)
             .find(|r| r.holding)
             .map_or(f64::INFINITY, |r| r.t),
-        AnomalyKind::WallCollision => f64::INFINITY,
+        AnomalyKind::ToolCollision | AnomalyKind::WallCollision => f64::INFINITY,
     }
 }
 
@@ -153,7 +152,7 @@ pub fn occurrences(events: &[AnomalyEvent], log: &[LogRow]) -> Vec<Occurrence> {
             occurrence(e.kind, e.object, e.start_time, e.duration, false, natural)
         })
         .collect();
-    if let Some(wall) = events.iter().find(|e| e.kind.persistent()) {
+    if let Some(wall) = events.iter().find(|e| e.kind.recurs()) {
         let mut seen = wall.object;
         for r in log {
             if r.cycle > seen && r.phase == Some(Skill::PrePlace) {
@@ -376,6 +375,28 @@ mod tests {
             source: AlarmSource::Retry,
         };
         assert_eq!(assign(&occ, &[late]), vec![Verdict::Repeat(0)]);
+    }
+
+    #[test]
+    fn a_tool_explains_the_rest_of_its_cycle_but_does_not_recur() {
+        let mut l = log(&SPANS, 8.0, 9.0);
+        l.extend(log(&SPANS, 8.0, 9.0).into_iter().map(|mut r| {
+            r.t += 8.0;
+            r.cycle = 1;
+            r
+        }));
+        let occ = occurrences(&[event(AnomalyKind::ToolCollision, 3.5, None)], &l);
+        assert_eq!(occ.len(), 1, "a tool is taken back when its cycle ends");
+        assert_eq!(
+            assign(&occ, &[own(4.0), own(7.5)]),
+            vec![Verdict::Detects(0), Verdict::Repeat(0)]
+        );
+        let next_cycle = Alarm {
+            time: 9.0,
+            cycle: 1,
+            source: AlarmSource::Own,
+        };
+        assert_eq!(assign(&occ, &[next_cycle]), vec![Verdict::False]);
     }
 
     #[test]

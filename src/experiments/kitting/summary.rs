@@ -160,6 +160,9 @@ pub struct Summary {
     pub accidental_object_placed: f64,
     /// Accidental occurrences resolved by reverse execution / own-detected ones.
     pub accidental_recovered_by_reverse: f64,
+    /// Persistent occurrences (a tool left on the path, a wall) whose object
+    /// ended in the container / all persistent occurrences.
+    pub persistent_object_placed: f64,
     /// Persistent occurrences met with a branch learned earlier: object placed / all such.
     pub persistent_passed_after_one_demo: Option<f64>,
     /// Objects in the container / objects the trials were given.
@@ -189,6 +192,8 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
     let acc_rev = count(&|r| {
         !r.occurrence.kind.persistent() && r.resolved_by.as_deref() == Some(ReverseExecution::NAME)
     });
+    let persistent = all.len() - accidental;
+    let pers_placed = count(&|r| r.occurrence.kind.persistent() && r.object_placed);
     let reused = count(&|r| r.occurrence.kind.persistent() && r.reused_branch);
     let reused_ok =
         count(&|r| r.occurrence.kind.persistent() && r.reused_branch && r.object_placed);
@@ -237,6 +242,7 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
         false_alarms_per_cycle: ratio(fa + fa_retry, cycles),
         accidental_object_placed: ratio(acc_placed, accidental),
         accidental_recovered_by_reverse: ratio(acc_rev, acc_own),
+        persistent_object_placed: ratio(pers_placed, persistent),
         persistent_passed_after_one_demo: (reused > 0).then(|| ratio(reused_ok, reused)),
         objects_placed: ratio(placed, objects),
         trials_successful: ratio(trials.iter().filter(|t| t.succeeded).count(), trials.len()),
@@ -320,6 +326,10 @@ impl Summary {
             (
                 "accidental: resolved by reverse",
                 pct(self.accidental_recovered_by_reverse),
+            ),
+            (
+                "persistent: object placed",
+                pct(self.persistent_object_placed),
             ),
             (
                 "persistent passed with a learned branch",

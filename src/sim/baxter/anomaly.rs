@@ -12,9 +12,13 @@ pub enum AnomalyKind {
     /// The grasp constraint is released mid-transport and the finger force drops
     /// to 0.5 N: the object slides out and falls.
     Slip,
-    /// A tool (a kinematic box) is moved into the arm's transport path for 1.2 s.
+    /// A tool (a 6 cm box) is left on the arm's free transport path and stays
+    /// there for the rest of the cycle (persistent, as in the IMP book: the
+    /// arm cannot pass it by retrying; a person shows a way round); the
+    /// co-worker takes it back when the cycle ends.
     ToolCollision,
-    /// A fixed wall appears in the transport path and stays (persistent).
+    /// A fixed wall appears in the transport path and stays for the rest of
+    /// the trial (persistent; every later transport meets it again).
     WallCollision,
     /// The object is displaced 7 cm just before the pick: the gripper closes on air.
     MissedGrasp,
@@ -46,8 +50,18 @@ impl AnomalyKind {
         AnomalyKind::ALL.into_iter().find(|k| k.name() == s)
     }
 
-    /// Whether the anomaly persists (a wall stays; the others are accidental).
+    /// Whether the anomaly persists (the cause stays until the motion
+    /// changes: a tool left on the path, a wall); the others are accidental.
     pub fn persistent(self) -> bool {
+        matches!(
+            self,
+            AnomalyKind::ToolCollision | AnomalyKind::WallCollision
+        )
+    }
+
+    /// Whether it stays for the rest of the trial, so that every later cycle
+    /// meets it again (a wall); a tool is taken back when its cycle ends.
+    pub fn recurs(self) -> bool {
         matches!(self, AnomalyKind::WallCollision)
     }
 
@@ -98,7 +112,7 @@ pub fn schedule(
     let mut scheduled = None;
     for &(kind, rate) in &rates.0 {
         let u: f64 = rng.random();
-        if scheduled.is_some() || u >= rate || (kind.persistent() && wall_standing) {
+        if scheduled.is_some() || u >= rate || (kind.recurs() && wall_standing) {
             continue;
         }
         let skills = kind.skills();

@@ -29,7 +29,8 @@
 use super::anomaly::{natural_failure, schedule, AnomalyEvent, AnomalyKind};
 use super::coworker::CoWorker;
 use super::record::{
-    draw_bias, inject, update_disturbances, warm_up, Active, RunParams, WALL_HALF,
+    draw_bias, inject, take_back_tools, update_disturbances, warm_up, Active, RunParams, TOOL_HALF,
+    WALL_HALF,
 };
 use super::sensors::{gauss, sense};
 use super::task::{down_pose, home_joints, ik, plan_object, tool_position, Perception, SkillPlan};
@@ -212,6 +213,8 @@ pub struct KittingWorld {
     scheduled: Option<(AnomalyKind, Skill, f64)>,
     active: Vec<Active>,
     wall: Option<RigidBodyHandle>,
+    /// The tool of a tool collision while it stands on the path (its cycle).
+    tool: Option<RigidBodyHandle>,
     /// Ground truth of the injected anomalies.
     pub events: Vec<AnomalyEvent>,
     /// Objects that ended in the container, per cycle.
@@ -299,6 +302,7 @@ impl KittingWorld {
             scheduled: None,
             active: Vec::new(),
             wall: None,
+            tool: None,
             events: Vec::new(),
             placed: Vec::new(),
             log: Vec::new(),
@@ -344,12 +348,18 @@ impl KittingWorld {
 
     /// The wall of a wall collision, if one stands: centre and half extents.
     pub fn wall(&self) -> Option<([f64; 3], [f64; 3])> {
-        let b = self.world.pw.bodies.get(self.wall?)?;
-        let p = b.translation();
-        Some((
-            [p.x as f64, p.y as f64, p.z as f64],
-            WALL_HALF.map(|v| v as f64),
-        ))
+        self.box_of(self.wall?, WALL_HALF)
+    }
+
+    /// The tool of a tool collision, if one stands on the path: centre and
+    /// half extents.
+    pub fn tool(&self) -> Option<([f64; 3], [f64; 3])> {
+        self.box_of(self.tool?, TOOL_HALF)
+    }
+
+    fn box_of(&self, body: RigidBodyHandle, half: [f32; 3]) -> Option<([f64; 3], [f64; 3])> {
+        let p = self.world.pw.bodies.get(body)?.translation();
+        Some(([p.x as f64, p.y as f64, p.z as f64], half.map(|v| v as f64)))
     }
 
     /// The co-worker (arrivals and the queue beside the pick region).
@@ -532,6 +542,15 @@ impl KittingWorld {
         if !ok {
             self.world.remove_object(self.obj);
         }
+        if take_back_tools(&mut self.active, self.t) {
+            self.interventions.push(WorldEvent {
+                time: self.t,
+                cycle: self.cycle,
+                what: "the co-worker took the tool off the path".into(),
+            });
+            update_disturbances(&mut self.world, &mut self.active, self.t);
+            self.tool = None;
+        }
         self.cycle += 1;
         if self.cycle >= self.params.objects {
             self.finished = true;
@@ -609,8 +628,10 @@ impl KittingWorld {
             self.t,
             &mut self.rng,
         );
-        if kind == AnomalyKind::WallCollision {
-            self.wall = a.body;
+        match kind {
+            AnomalyKind::WallCollision => self.wall = a.body,
+            AnomalyKind::ToolCollision => self.tool = a.body,
+            _ => {}
         }
         let event = AnomalyEvent::injected(kind, skill, self.cycle, a.start, a.end);
         self.events.push(event);

@@ -140,6 +140,25 @@ pub(super) fn update_disturbances(world: &mut BaxterScene, active: &mut Vec<Acti
 /// across the transport path, narrow enough (12 cm) that it blocks the
 /// transport (Pre-place) but not the return to home (Reset).
 pub const WALL_HALF: [f32; 3] = [0.06, 0.01, 0.12];
+/// Half extents of the tool of a tool collision, m: a box on the middle of
+/// the transport path.
+pub const TOOL_HALF: [f32; 3] = [0.03, 0.03, 0.03];
+
+/// The co-worker takes back the tools left on the path (at the end of their
+/// cycle): they are removed at the next [`update_disturbances`]. Whether there
+/// was one.
+pub(super) fn take_back_tools(active: &mut [Active], t: f64) -> bool {
+    let mut any = false;
+    for a in active
+        .iter_mut()
+        .filter(|a| a.kind == AnomalyKind::ToolCollision)
+    {
+        a.end = a.end.min(t);
+        any = true;
+    }
+    any
+}
+
 /// Height of the wall's centre above the middle of the transport path, m.
 pub const WALL_LIFT: f32 = 0.05;
 
@@ -292,6 +311,8 @@ impl<'a> Recorder<'a> {
         if !self.world.object_in_container(idx) {
             self.world.remove_object(idx);
         }
+        take_back_tools(&mut self.active, self.t);
+        update_disturbances(&mut self.world, &mut self.active, self.t);
         Ok(true)
     }
 
@@ -438,8 +459,9 @@ pub(super) fn inject(
             a.end = t + 0.01;
         }
         AnomalyKind::ToolCollision => {
-            a.body = Some(world.add_obstacle(mid, Vector::new(0.03, 0.03, 0.03), true));
-            a.end = t + 1.2;
+            // Stays until the end of its cycle ([`take_back_tools`]).
+            let half = Vector::new(TOOL_HALF[0], TOOL_HALF[1], TOOL_HALF[2]);
+            a.body = Some(world.add_obstacle(mid, half, false));
         }
         AnomalyKind::WallCollision => {
             // Stays: `end` is infinite, so the body is never removed.

@@ -8,8 +8,8 @@
 //!   nothing, or the robot says it lost or missed the object and the gripper
 //!   is empty, back to Pre-pick (the object must be grasped again); otherwise
 //!   (a push, an obstacle) re-do the current primitive.
-//! * **Demonstrating** (human interaction): for a wall in the transport path, a
-//!   movement from the start of the primitive up over the wall (8 cm clearance
+//! * **Demonstrating** (human interaction): for a wall or a tool in the path, a
+//!   movement from the start of the primitive up over the obstacle (8 cm clearance
 //!   ± 1 cm of human variability) and down to the primitive's goal, by IK
 //!   through four via points and minimum-jerk joint interpolation, like a
 //!   kinesthetic demonstration; anything else is demonstrated as the nominal
@@ -85,10 +85,12 @@ impl Human<KittingWorld> for ScriptedTeacher {
         let a = tool_position(chain, &q0);
         let b = tool_position(chain, &q1);
         let clearance = 0.08 + 0.01 * (2.0 * self.rng.random::<f64>() - 1.0);
-        let top = match world.wall() {
-            Some((c, h)) => c[2] + h[2] + clearance,
-            None => a.z.max(b.z) + clearance,
-        };
+        let top = [world.wall(), world.tool()]
+            .into_iter()
+            .flatten()
+            .map(|(c, h)| c[2] + h[2])
+            .fold(a.z.max(b.z), f64::max)
+            + clearance;
         let via = [
             [a.x, a.y, top],
             [0.5 * (a.x + b.x), 0.5 * (a.y + b.y), top],
