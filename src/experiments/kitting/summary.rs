@@ -186,31 +186,15 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
     let own = count(&|r| r.latency.is_some() && !r.detected_in_retry);
     let in_retry = count(&|r| r.detected_in_retry);
     let correct = count(&|r| r.diagnosis.as_deref() == Some(r.occurrence.kind.name()));
-    let accidental = count(&|r| !r.occurrence.kind.persistent());
-    let acc_placed = count(&|r| !r.occurrence.kind.persistent() && r.object_placed);
-    let acc_own = count(&|r| !r.occurrence.kind.persistent() && r.alarm.is_some());
-    let acc_rev = count(&|r| {
-        !r.occurrence.kind.persistent() && r.resolved_by.as_deref() == Some(ReverseExecution::NAME)
-    });
-    let persistent = all.len() - accidental;
-    let pers_placed = count(&|r| r.occurrence.kind.persistent() && r.object_placed);
-    let reused = count(&|r| r.occurrence.kind.persistent() && r.reused_branch);
-    let reused_ok =
-        count(&|r| r.occurrence.kind.persistent() && r.reused_branch && r.object_placed);
+    let (acc_placed, acc_rev, pers_placed, passed) = recovery_rates(&all);
     let fa: usize = trials.iter().map(|t| t.false_alarms.len()).sum();
     let fa_retry: usize = trials.iter().map(|t| t.false_alarms_in_retry.len()).sum();
     let minutes = trials.iter().map(|t| t.sim_time).sum::<f64>() / 60.0;
     let cycles: usize = trials.iter().map(|t| t.placed.len()).sum();
     let objects: usize = trials.iter().map(|t| t.objects).sum();
-    let placed = trials
+    let placed: usize = trials
         .iter()
-        .flat_map(|t| &t.placed)
-        .filter(|p| **p)
-        .count();
-    let chance: f64 = trials
-        .iter()
-        .filter(|t| !t.occurrences.is_empty())
-        .map(|t| t.chance_detection * t.occurrences.len() as f64)
+        .map(|t| t.placed.iter().filter(|p| **p).count())
         .sum();
     Summary {
         per_type: AnomalyKind::ALL
@@ -222,11 +206,7 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
         detection_rate: ratio(own, all.len()),
         detection_rate_with_retry: ratio(own + in_retry, all.len()),
         detected_in_retry: in_retry,
-        chance_detection_rate: if all.is_empty() {
-            f64::NAN
-        } else {
-            chance / all.len() as f64
-        },
+        chance_detection_rate: chance_rate(trials),
         diagnosis_accuracy: ratio(correct, own),
         diagnosis_end_to_end: ratio(correct, all.len()),
         diagnosis_accuracy_by_variant: by_variant(&all, own),
@@ -240,10 +220,10 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
             f64::NAN
         },
         false_alarms_per_cycle: ratio(fa + fa_retry, cycles),
-        accidental_object_placed: ratio(acc_placed, accidental),
-        accidental_recovered_by_reverse: ratio(acc_rev, acc_own),
-        persistent_object_placed: ratio(pers_placed, persistent),
-        persistent_passed_after_one_demo: (reused > 0).then(|| ratio(reused_ok, reused)),
+        accidental_object_placed: acc_placed,
+        accidental_recovered_by_reverse: acc_rev,
+        persistent_object_placed: pers_placed,
+        persistent_passed_after_one_demo: passed,
         objects_placed: ratio(placed, objects),
         trials_successful: ratio(trials.iter().filter(|t| t.succeeded).count(), trials.len()),
         execution_failures: trials.iter().map(|t| t.execution_failures.len()).sum(),
@@ -257,6 +237,44 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
             })
             .sum(),
     }
+}
+
+/// The trials' chance baselines weighted by their occurrences.
+fn chance_rate(trials: &[TrialRecord]) -> f64 {
+    let (mut hits, mut n) = (0.0, 0);
+    for t in trials.iter().filter(|t| !t.occurrences.is_empty()) {
+        hits += t.chance_detection * t.occurrences.len() as f64;
+        n += t.occurrences.len();
+    }
+    if n > 0 {
+        hits / n as f64
+    } else {
+        f64::NAN
+    }
+}
+
+/// Accidental occurrences with the object placed / all accidental; resolved
+/// by reverse execution / own-detected accidental; persistent with the object
+/// placed / all persistent; persistent met with a learned branch and placed /
+/// all met with one (`None`: no branch was taken).
+fn recovery_rates(all: &[&OccurrenceResult]) -> (f64, f64, f64, Option<f64>) {
+    let count = |f: &dyn Fn(&OccurrenceResult) -> bool| all.iter().filter(|r| f(r)).count();
+    let pers = |r: &OccurrenceResult| r.occurrence.kind.persistent();
+    let accidental = count(&|r| !pers(r));
+    let acc_placed = count(&|r| !pers(r) && r.object_placed);
+    let acc_own = count(&|r| !pers(r) && r.alarm.is_some());
+    let by_reverse =
+        |r: &OccurrenceResult| r.resolved_by.as_deref() == Some(ReverseExecution::NAME);
+    let acc_rev = count(&|r| !pers(r) && by_reverse(r));
+    let pers_placed = count(&|r| pers(r) && r.object_placed);
+    let reused = count(&|r| pers(r) && r.reused_branch);
+    let reused_ok = count(&|r| pers(r) && r.reused_branch && r.object_placed);
+    (
+        ratio(acc_placed, accidental),
+        ratio(acc_rev, acc_own),
+        ratio(pers_placed, all.len() - accidental),
+        (reused > 0).then(|| ratio(reused_ok, reused)),
+    )
 }
 
 /// Correct diagnoses of each diagnoser variant on the same alarms / `own`.
