@@ -21,24 +21,28 @@
 //!
 //! **Effect.** An occurrence *explains* alarms (they are repeats, not false
 //! alarms) as long as its effect lasts in its cycle, though only one within
-//! the budget detects it: a push or a tool for its logged duration plus the
-//! contact budget; a slip or a missed grasp until the gripper holds an object
-//! again; a wall for the rest of its cycle (later cycles are recurrences).
+//! the budget detects it: a push for its logged duration plus the contact
+//! budget; a slip or a missed grasp until the gripper holds an object again;
+//! a tool left on the path or a wall for the rest of its cycle (the tool is
+//! taken back when the cycle ends; a wall's later cycles are recurrences).
 //!
 //! **Alarms.** In time order, an alarm is (1) a *detection* of the earliest
 //! undetected occurrence whose budget contains it, (2) a *repeat* if an
 //! occurrence explains it (inside a detected one's budget, or a standing
-//! wall), or (3) a *false alarm*. Alarms raised during a recovery retry are
+//! obstacle), or (3) a *false alarm*. Alarms raised during a recovery retry are
 //! kept apart: they can detect an occurrence (a retry-only detection, which
 //! gets no diagnosis and no recovery of its own) and are false alarms when
 //! nothing explains them.
 //!
-//! **Chance baseline.** The same alarms scored against the same budgets
-//! placed uniformly at random over the trial ([`chance_detection`]): what a
-//! detector whose alarms bear no relation to the anomalies would score.
+//! **Chance baseline.** The same alarms scored by the same rule against the
+//! same budgets at onsets shuffled uniformly over the trial, seeded
+//! ([`chance_detection`]): what a detector whose alarms bear no relation to
+//! the anomalies would score.
 
 use crate::sim::baxter::kitting::LogRow;
 use crate::sim::baxter::{AnomalyEvent, AnomalyKind, Skill};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 
 /// Detection budget of a contact (a push on the arm), s.
@@ -120,15 +124,13 @@ fn deadline(kind: AnomalyKind, start: f64, log: &[LogRow]) -> f64 {
 /// When the effect of an occurrence of `kind` at `start` ends (module docs).
 fn effect_end(kind: AnomalyKind, start: f64, duration: Option<f64>, log: &[LogRow]) -> f64 {
     match kind {
-        AnomalyKind::HumanCollision | AnomalyKind::ToolCollision => {
-            start + duration.unwrap_or(0.0) + CONTACT_BUDGET_S
-        }
+        AnomalyKind::HumanCollision => start + duration.unwrap_or(0.0) + CONTACT_BUDGET_S,
         AnomalyKind::Slip | AnomalyKind::MissedGrasp => log
             .iter()
             .skip_while(|r| r.t < start + 1e-9)
             .find(|r| r.holding)
             .map_or(f64::INFINITY, |r| r.t),
-        AnomalyKind::WallCollision => f64::INFINITY,
+        AnomalyKind::ToolCollision | AnomalyKind::WallCollision => f64::INFINITY,
     }
 }
 
@@ -150,7 +152,7 @@ pub fn occurrences(events: &[AnomalyEvent], log: &[LogRow]) -> Vec<Occurrence> {
             occurrence(e.kind, e.object, e.start_time, e.duration, false, natural)
         })
         .collect();
-    if let Some(wall) = events.iter().find(|e| e.kind.persistent()) {
+    if let Some(wall) = events.iter().find(|e| e.kind.recurs()) {
         let mut seen = wall.object;
         for r in log {
             if r.cycle > seen && r.phase == Some(Skill::PrePlace) {
@@ -217,34 +219,49 @@ pub fn assign(occ: &[Occurrence], alarms: &[Alarm]) -> Vec<Verdict> {
     verdicts
 }
 
-/// Chance baseline of one trial: the expected fraction of `occ` that
-/// `alarm_times` would detect if each occurrence's budget window (same
-/// length) were placed uniformly at random in `[0, duration]` — the measure
-/// of window positions that contain an alarm, over all positions.
-pub fn chance_detection(occ: &[Occurrence], alarm_times: &[f64], duration: f64) -> f64 {
+/// Draws of shuffled onsets per trial for the chance baseline.
+pub const CHANCE_DRAWS: usize = 200;
+
+/// Chance baseline of one trial: the mean fraction of `occ` that the very
+/// same `alarms` detect, by [`assign`], when each occurrence is moved to an
+/// onset drawn uniformly in `[0, duration − budget]` (its budget length kept,
+/// its cycle the one running at the new onset, `cycle_at`), over
+/// [`CHANCE_DRAWS`] draws seeded with `seed`: what a detector whose alarms
+/// bear no relation to the anomalies would score.
+pub fn chance_detection(
+    occ: &[Occurrence],
+    alarms: &[Alarm],
+    duration: f64,
+    cycle_at: impl Fn(f64) -> usize,
+    seed: u64,
+) -> f64 {
     if occ.is_empty() {
         return f64::NAN;
     }
-    let mut times = alarm_times.to_vec();
-    times.sort_by(f64::total_cmp);
-    let hit = |w: f64| {
-        let span = (duration - w).max(1e-9);
-        // Start positions u ∈ [0, span] with an alarm in [u, u + w]: the
-        // union of [a − w, a] ∩ [0, span].
-        let (mut covered, mut reach) = (0.0, 0.0_f64);
-        for &a in &times {
-            let (lo, hi) = ((a - w).max(0.0).max(reach), a.min(span));
-            if hi > lo {
-                covered += hi - lo;
-            }
-            reach = reach.max(hi);
-        }
-        covered / span
-    };
-    occ.iter()
-        .map(|o| hit(o.deadline - o.start).min(1.0))
-        .sum::<f64>()
-        / occ.len() as f64
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut hits = 0;
+    for _ in 0..CHANCE_DRAWS {
+        let mut moved: Vec<Occurrence> = occ
+            .iter()
+            .map(|o| {
+                let budget = (o.deadline - o.start).max(0.0);
+                let start = rng.random_range(0.0..=(duration - budget).max(0.0));
+                Occurrence {
+                    cycle: cycle_at(start),
+                    start,
+                    deadline: start + budget,
+                    effect_end: start + budget,
+                    ..o.clone()
+                }
+            })
+            .collect();
+        moved.sort_by(|a, b| a.start.total_cmp(&b.start));
+        hits += assign(&moved, alarms)
+            .iter()
+            .filter(|v| matches!(v, Verdict::Detects(_)))
+            .count();
+    }
+    hits as f64 / (CHANCE_DRAWS * occ.len()) as f64
 }
 
 #[cfg(test)]
@@ -361,16 +378,49 @@ mod tests {
     }
 
     #[test]
-    fn chance_is_the_covered_fraction_of_window_positions() {
+    fn a_tool_explains_the_rest_of_its_cycle_but_does_not_recur() {
+        let mut l = log(&SPANS, 8.0, 9.0);
+        l.extend(log(&SPANS, 8.0, 9.0).into_iter().map(|mut r| {
+            r.t += 8.0;
+            r.cycle = 1;
+            r
+        }));
+        let occ = occurrences(&[event(AnomalyKind::ToolCollision, 3.5, None)], &l);
+        assert_eq!(occ.len(), 1, "a tool is taken back when its cycle ends");
+        assert_eq!(
+            assign(&occ, &[own(4.0), own(7.5)]),
+            vec![Verdict::Detects(0), Verdict::Repeat(0)]
+        );
+        let next_cycle = Alarm {
+            time: 9.0,
+            cycle: 1,
+            source: AlarmSource::Own,
+        };
+        assert_eq!(assign(&occ, &[next_cycle]), vec![Verdict::False]);
+    }
+
+    #[test]
+    fn chance_scores_the_same_alarms_at_shuffled_onsets() {
         let l = log(&SPANS, 8.0, 9.0);
         let occ = occurrences(&[event(AnomalyKind::HumanCollision, 3.0, Some(0.2))], &l);
-        // Window 0.5 s in a 10 s trial: positions u ∈ [0, 9.5]; one alarm at 5 s
-        // is covered for u ∈ [4.5, 5] → 0.5 / 9.5.
-        let c = chance_detection(&occ, &[5.0], 10.0);
-        assert!((c - 0.5 / 9.5).abs() < 1e-12, "{c}");
-        // Overlapping alarms are not counted twice.
-        let c2 = chance_detection(&occ, &[5.0, 5.2], 10.0);
-        assert!((c2 - 0.7 / 9.5).abs() < 1e-12, "{c2}");
-        assert!(chance_detection(&[], &[5.0], 10.0).is_nan());
+        let in_cycle = |c: usize| {
+            move |t: f64| Alarm {
+                time: t,
+                cycle: c,
+                source: AlarmSource::Own,
+            }
+        };
+        // An alarm every 0.25 s: every 0.5 s budget contains one, wherever it lands.
+        let dense: Vec<Alarm> = (0..=40).map(|k| in_cycle(0)(k as f64 * 0.25)).collect();
+        assert_eq!(chance_detection(&occ, &dense, 10.0, |_| 0, 1), 1.0);
+        // The same alarms in another cycle detect nothing (the rule matches cycles).
+        let elsewhere: Vec<Alarm> = (0..=40).map(|k| in_cycle(1)(k as f64 * 0.25)).collect();
+        assert_eq!(chance_detection(&occ, &elsewhere, 10.0, |_| 0, 1), 0.0);
+        // One alarm at 5 s: covered for onsets in [4.5, 5] of [0, 9.5], ≈ 0.053.
+        let one = [in_cycle(0)(5.0)];
+        let c = chance_detection(&occ, &one, 10.0, |_| 0, 7);
+        assert!(c > 0.0 && c < 0.15, "{c}");
+        assert_eq!(c, chance_detection(&occ, &one, 10.0, |_| 0, 7), "seeded");
+        assert!(chance_detection(&[], &one, 10.0, |_| 0, 7).is_nan());
     }
 }
