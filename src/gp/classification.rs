@@ -14,114 +14,31 @@
 //!   `π̄* ≈ σ(κ f̄*)`, `κ = (1 + π V / 8)^{−½}`.
 //! * Approximate log marginal likelihood, GPML Eq. 3.32 (Alg. 3.1 line 10).
 //!
-//! The default kernel is [`Linear`] and the default decision threshold on the
+//! The default kernel is [`Linear`](super::Linear) and the default decision threshold on the
 //! predicted probability is 0.78, as in Del Duchetto et al. (RA-L 2018).
 //! Hyper-parameters are not optimised here (GPML Alg. 5.1 is not implemented): the
 //! kernel is used as given.
 
-use super::cholesky::{Cholesky, JitterPolicy};
-use super::kernel::{check_kernel_name, row_sq_norms, InnerProducts, Kernel, Linear};
+use super::cholesky::Cholesky;
+use super::kernel::{check_kernel_name, row_sq_norms, InnerProducts, Kernel};
 use super::{mat_to_rows, rows_to_mat, sigmoid, GpError};
 use crate::model_file::ModelFormat;
 use faer::{Mat, MatRef};
 use serde::{Deserialize, Serialize};
 
-/// Checked hyper-parameters of [`GpClassifier`] (builder; validated by
-/// [`GpClassifierParams::check`] or [`GpClassifierParams::fit`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GpClassifierParams<K> {
-    /// Covariance function of the latent function.
-    pub kernel: K,
-    /// Probability above which [`GpClassifier::classify`] answers `true`
-    /// (default 0.78).
-    pub threshold: f64,
-    /// Maximum Newton iterations (default 100).
-    pub max_iters: usize,
-    /// Convergence tolerance on the change of `Ψ(f)` (default 1e-9).
-    pub tol: f64,
-    /// Jitter policy of the Cholesky factorisations.
-    pub jitter: JitterPolicy,
-}
-
-impl Default for GpClassifierParams<Linear> {
-    fn default() -> Self {
-        Self::new(Linear::default())
-    }
-}
+mod params;
+pub use params::{GpClassifierParams, GpClassifierValidParams};
 
 impl<K: Kernel> GpClassifierParams<K> {
-    /// Defaults around `kernel`.
-    pub fn new(kernel: K) -> Self {
-        Self {
-            kernel,
-            threshold: 0.78,
-            max_iters: 100,
-            tol: 1e-9,
-            jitter: JitterPolicy::default(),
-        }
-    }
-
-    /// Set the kernel.
-    pub fn kernel(mut self, kernel: K) -> Self {
-        self.kernel = kernel;
-        self
-    }
-
-    /// Set the decision threshold on the predicted probability.
-    pub fn threshold(mut self, t: f64) -> Self {
-        self.threshold = t;
-        self
-    }
-
-    /// Set the maximum number of Newton iterations.
-    pub fn max_iters(mut self, n: usize) -> Self {
-        self.max_iters = n;
-        self
-    }
-
-    /// Set the Newton tolerance.
-    pub fn tol(mut self, t: f64) -> Self {
-        self.tol = t;
-        self
-    }
-
-    /// Set the jitter policy.
-    pub fn jitter(mut self, j: JitterPolicy) -> Self {
-        self.jitter = j;
-        self
-    }
-
-    /// Validate every value.
-    pub fn check(self) -> Result<Self, GpError> {
-        self.kernel.validate()?;
-        if !(self.threshold > 0.0 && self.threshold < 1.0) {
-            return Err(GpError::InvalidParam {
-                name: "threshold",
-                value: self.threshold,
-                reason: "must be in (0, 1)",
-            });
-        }
-        if self.max_iters == 0 {
-            return Err(GpError::InvalidParam {
-                name: "max_iters",
-                value: 0.0,
-                reason: "must be >= 1",
-            });
-        }
-        if !(self.tol.is_finite() && self.tol > 0.0) {
-            return Err(GpError::InvalidParam {
-                name: "tol",
-                value: self.tol,
-                reason: "must be finite and > 0",
-            });
-        }
-        self.jitter.check()?;
-        Ok(self)
-    }
-
     /// Validate, then fit on rows `x` with labels `y` (`true` = positive class).
     pub fn fit<R: AsRef<[f64]>>(&self, x: &[R], y: &[bool]) -> Result<GpClassifier<K>, GpError> {
-        let params = self.clone().check()?;
+        self.clone().check()?.fit(x, y)
+    }
+}
+
+impl<K: Kernel> GpClassifierValidParams<K> {
+    /// Fit on rows `x` with labels `y` (`true` = positive class).
+    pub fn fit<R: AsRef<[f64]>>(&self, x: &[R], y: &[bool]) -> Result<GpClassifier<K>, GpError> {
         let xm = rows_to_mat(x, None, "training inputs")?;
         if y.len() != xm.nrows() {
             return Err(GpError::InvalidData(format!(
@@ -130,7 +47,7 @@ impl<K: Kernel> GpClassifierParams<K> {
                 y.len()
             )));
         }
-        GpClassifier::fit_mat(params, xm, y.to_vec())
+        GpClassifier::fit_mat(self.clone(), xm, y.to_vec())
     }
 }
 
@@ -142,7 +59,7 @@ impl<K: Kernel> GpClassifierParams<K> {
     bound = "K: Kernel"
 )]
 pub struct GpClassifier<K: Kernel> {
-    params: GpClassifierParams<K>,
+    params: GpClassifierValidParams<K>,
     x: Mat<f64>,
     /// Squared norms of the training rows (cached for predictions).
     x_sq: Vec<f64>,
@@ -164,7 +81,7 @@ pub struct GpClassifier<K: Kernel> {
 #[serde(bound = "K: Kernel")]
 struct GpClassifierFile<K: Kernel> {
     kernel_name: String,
-    params: GpClassifierParams<K>,
+    params: GpClassifierValidParams<K>,
     x: Vec<Vec<f64>>,
     y: Vec<bool>,
     f_hat: Vec<f64>,
@@ -196,7 +113,7 @@ impl<K: Kernel> TryFrom<GpClassifierFile<K>> for GpClassifier<K> {
     type Error = GpError;
     fn try_from(f: GpClassifierFile<K>) -> Result<Self, GpError> {
         check_kernel_name::<K>(&f.kernel_name)?;
-        let params = f.params.check()?;
+        let params = f.params;
         let x = rows_to_mat(&f.x, None, "stored inputs")?;
         if f.y.len() != x.nrows() || f.f_hat.len() != x.nrows() {
             return Err(GpError::InconsistentModel(format!(
@@ -212,7 +129,7 @@ impl<K: Kernel> TryFrom<GpClassifierFile<K>> for GpClassifier<K> {
                 "non-finite latent mode or jitter".into(),
             ));
         }
-        let k = params.kernel.gram(x.as_ref());
+        let k = params.kernel_ref().gram(x.as_ref());
         let (grad, sqrt_w) = likelihood_terms(&f.f_hat, &f.y);
         let b = b_matrix(&k, &sqrt_w);
         let chol_b = Cholesky::with_added(b.as_ref(), f.jitter_added, f.jitter)?;
@@ -302,9 +219,15 @@ fn col(v: &[f64]) -> Mat<f64> {
 }
 
 impl<K: Kernel> GpClassifier<K> {
-    fn fit_mat(params: GpClassifierParams<K>, x: Mat<f64>, y: Vec<bool>) -> Result<Self, GpError> {
+    fn fit_mat(
+        params: GpClassifierValidParams<K>,
+        x: Mat<f64>,
+        y: Vec<bool>,
+    ) -> Result<Self, GpError> {
         let n = x.nrows();
-        let k = params.kernel.matrix_from(&InnerProducts::new(x.as_ref()));
+        let k = params
+            .kernel_ref()
+            .matrix_from(&InnerProducts::new(x.as_ref()));
         let mut f = vec![0.0; n];
         let mut a = vec![0.0; n];
         let psi = |a: &[f64], f: &[f64]| {
@@ -313,12 +236,12 @@ impl<K: Kernel> GpClassifier<K> {
         let mut obj = psi(&a, &f);
         let mut iters = 0;
         let mut converged = false;
-        while iters < params.max_iters {
+        while iters < params.max_iters() {
             iters += 1;
             // GPML Alg. 3.1 lines 4–8.
             let (grad, sw) = likelihood_terms(&f, &y);
             let b = b_matrix(&k, &sw);
-            let chol = Cholesky::new(b.as_ref(), &params.jitter)?;
+            let chol = Cholesky::new(b.as_ref(), &params.jitter())?;
             let w: Vec<f64> = sw.iter().map(|s| s * s).collect();
             let bvec: Vec<f64> = (0..n).map(|i| w[i] * f[i] + grad[i]).collect();
             let kb = mat_vec(&k, &bvec);
@@ -347,14 +270,14 @@ impl<K: Kernel> GpClassifier<K> {
             a = a_try;
             f = f_try;
             obj = obj_try;
-            if change.abs() < params.tol * (1.0 + obj.abs()) {
+            if change.abs() < params.tol() * (1.0 + obj.abs()) {
                 converged = true;
                 break;
             }
         }
         let (grad, sw) = likelihood_terms(&f, &y);
         let b = b_matrix(&k, &sw);
-        let chol_b = Cholesky::new(b.as_ref(), &params.jitter)?;
+        let chol_b = Cholesky::new(b.as_ref(), &params.jitter())?;
         // GPML Alg. 3.1 line 10: log q(y|X,θ) = Ψ(f̂) − Σ log L_ii.
         let log_marginal = obj - 0.5 * chol_b.log_det();
         Ok(Self {
@@ -385,7 +308,7 @@ impl<K: Kernel> GpClassifier<K> {
     fn latent(&self, xs: MatRef<'_, f64>) -> (Vec<f64>, Vec<f64>) {
         let ks = self
             .params
-            .kernel
+            .kernel_ref()
             .matrix_from(&InnerProducts::cross_with_norms(
                 xs,
                 self.x.as_ref(),
@@ -399,7 +322,7 @@ impl<K: Kernel> GpClassifier<K> {
         let mut v = Mat::from_fn(n, m, |j, i| self.sqrt_w[j] * ks[(i, j)]);
         drop(ks);
         self.chol_b.solve_l_in_place(&mut v);
-        let kss = self.params.kernel.diag(xs);
+        let kss = self.params.kernel_ref().diag(xs);
         let var = (0..m)
             .map(|i| {
                 let s: f64 = v.col_as_slice(i).iter().map(|a| a * a).sum();
@@ -428,7 +351,7 @@ impl<K: Kernel> GpClassifier<K> {
         Ok(self
             .predict_proba(xs)?
             .into_iter()
-            .map(|p| p > self.params.threshold)
+            .map(|p| p > self.params.threshold())
             .collect())
     }
 
@@ -448,7 +371,7 @@ impl<K: Kernel> GpClassifier<K> {
     }
 
     /// The hyper-parameters.
-    pub fn params(&self) -> &GpClassifierParams<K> {
+    pub fn params(&self) -> &GpClassifierValidParams<K> {
         &self.params
     }
 }

@@ -29,6 +29,29 @@
 //! Inputs are given as rows (`&[R]` with `R: AsRef<[f64]>`, one sample per row);
 //! internally they are held in column-major [`faer::Mat`]s.
 
+/// A builder setter `fn $name(self, v) -> Self` on a checked-parameters
+/// builder holding its values in `.0` (the generic builders of this module;
+/// [`crate::checked_params!`] writes the non-generic ones).
+macro_rules! setter {
+    ($name:ident, $ty:ty, $doc:literal) => {
+        #[doc = $doc]
+        pub fn $name(mut self, v: $ty) -> Self {
+            self.0.$name = v;
+            self
+        }
+    };
+}
+
+/// A getter on validated parameters holding their values in `.0`.
+macro_rules! getter {
+    ($name:ident, $ty:ty, $builder:literal) => {
+        #[doc = concat!("The value of `", stringify!($name), "` (see [`", $builder, "`]).")]
+        pub fn $name(&self) -> $ty {
+            self.0.$name.clone()
+        }
+    };
+}
+
 pub mod cholesky;
 pub mod classification;
 pub mod kernel;
@@ -37,9 +60,11 @@ pub mod regression;
 pub mod sparse;
 
 pub use cholesky::{Cholesky, CholeskyError, JitterPolicy};
-pub use classification::{GpClassifier, GpClassifierParams};
+pub use classification::{GpClassifier, GpClassifierParams, GpClassifierValidParams};
 pub use kernel::{Kernel, Linear, SquaredExponential};
-pub use regression::{GpRegression, GpRegressionParams, OptimizerReport, Prediction};
+pub use regression::{
+    GpRegression, GpRegressionParams, GpRegressionValidParams, OptimizerReport, Prediction,
+};
 pub use sparse::{SparseGp, SparseGpParams, SparseGpValidParams};
 
 use faer::Mat;

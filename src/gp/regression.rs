@@ -26,7 +26,7 @@
 //! and per output in the original units.
 
 use super::cholesky::{Cholesky, JitterPolicy};
-use super::kernel::{check_kernel_name, row_sq_norms, InnerProducts, Kernel, SquaredExponential};
+use super::kernel::{check_kernel_name, row_sq_norms, InnerProducts, Kernel};
 use super::lbfgs::{minimize, LbfgsSettings};
 use super::{mat_to_rows, rows_to_mat, GpError};
 use crate::model_file::ModelFormat;
@@ -35,158 +35,27 @@ use serde::{Deserialize, Serialize};
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
-/// Checked hyper-parameters of [`GpRegression`] (builder, like linfa's
-/// `ParamGuard`: set with the chained methods, validated by
-/// [`GpRegressionParams::check`] or by [`GpRegressionParams::fit`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GpRegressionParams<K> {
-    /// Covariance function; its hyper-parameters are the starting point of the
-    /// optimiser (or the final values when `optimize` is false).
-    pub kernel: K,
-    /// Observation noise standard deviation σ_n, in normalised output units when
-    /// `normalize_y` is set (default 0.1).
-    pub noise_std: f64,
-    /// Maximise the log marginal likelihood over the hyper-parameters (default true).
-    pub optimize: bool,
-    /// Include `log σ_n` in the optimisation (default true).
-    pub optimize_noise: bool,
-    /// Maximum L-BFGS iterations (default 100).
-    pub max_iters: u64,
-    /// L-BFGS stopping tolerance on the gradient norm (default 1e-5).
-    pub grad_tol: f64,
-    /// Normalise every output to zero mean and unit variance (default true).
-    pub normalize_y: bool,
-    /// Jitter policy of the Cholesky factorisations.
-    pub jitter: JitterPolicy,
-    /// Normalised predictive-variance threshold above which a prediction is not
-    /// trusted (default 0.03, the τ of Del Duchetto et al. 2018).
-    pub variance_threshold: f64,
-    /// Box (on every log hyper-parameter) outside which the optimiser is
-    /// penalised (default `[ln 1e-5, ln 1e5]`).
-    pub log_bounds: (f64, f64),
-}
+mod params;
+pub use params::{GpRegressionParams, GpRegressionValidParams};
 
 impl<K: Kernel> GpRegressionParams<K> {
-    /// Defaults around `kernel` (see the field docs).
-    pub fn new(kernel: K) -> Self {
-        Self {
-            kernel,
-            noise_std: 0.1,
-            optimize: true,
-            optimize_noise: true,
-            max_iters: 100,
-            grad_tol: 1e-5,
-            normalize_y: true,
-            jitter: JitterPolicy::default(),
-            variance_threshold: 0.03,
-            log_bounds: (1e-5f64.ln(), 1e5f64.ln()),
-        }
-    }
-
-    /// Set the kernel (and so the optimiser's starting point).
-    pub fn kernel(mut self, kernel: K) -> Self {
-        self.kernel = kernel;
-        self
-    }
-
-    /// Set σ_n.
-    pub fn noise_std(mut self, v: f64) -> Self {
-        self.noise_std = v;
-        self
-    }
-
-    /// Switch hyper-parameter optimisation on or off.
-    pub fn optimize(mut self, v: bool) -> Self {
-        self.optimize = v;
-        self
-    }
-
-    /// Optimise σ_n too (or keep it fixed).
-    pub fn optimize_noise(mut self, v: bool) -> Self {
-        self.optimize_noise = v;
-        self
-    }
-
-    /// Maximum optimiser iterations.
-    pub fn max_iters(mut self, v: u64) -> Self {
-        self.max_iters = v;
-        self
-    }
-
-    /// Gradient-norm tolerance of the optimiser.
-    pub fn grad_tol(mut self, v: f64) -> Self {
-        self.grad_tol = v;
-        self
-    }
-
-    /// Output normalisation on or off.
-    pub fn normalize_y(mut self, v: bool) -> Self {
-        self.normalize_y = v;
-        self
-    }
-
-    /// Cholesky jitter policy.
-    pub fn jitter(mut self, v: JitterPolicy) -> Self {
-        self.jitter = v;
-        self
-    }
-
-    /// Variance threshold τ.
-    pub fn variance_threshold(mut self, v: f64) -> Self {
-        self.variance_threshold = v;
-        self
-    }
-
-    /// Optimiser box on the log hyper-parameters.
-    pub fn log_bounds(mut self, lo: f64, hi: f64) -> Self {
-        self.log_bounds = (lo, hi);
-        self
-    }
-
-    /// Validate every value.
-    pub fn check(self) -> Result<Self, GpError> {
-        self.kernel.validate()?;
-        if !(self.noise_std.is_finite() && self.noise_std > 0.0) {
-            return Err(GpError::InvalidParam {
-                name: "noise_std",
-                value: self.noise_std,
-                reason:
-                    "must be finite and > 0 (use a small value such as 1e-6 for noiseless data)",
-            });
-        }
-        if !(self.grad_tol.is_finite() && self.grad_tol >= 0.0) {
-            return Err(GpError::InvalidParam {
-                name: "grad_tol",
-                value: self.grad_tol,
-                reason: "must be finite and >= 0",
-            });
-        }
-        if !(self.variance_threshold.is_finite() && self.variance_threshold > 0.0) {
-            return Err(GpError::InvalidParam {
-                name: "variance_threshold",
-                value: self.variance_threshold,
-                reason: "must be finite and > 0",
-            });
-        }
-        let (lo, hi) = self.log_bounds;
-        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-            return Err(GpError::InvalidParam {
-                name: "log_bounds",
-                value: lo,
-                reason: "need finite lo < hi",
-            });
-        }
-        self.jitter.check()?;
-        Ok(self)
-    }
-
     /// Validate, then fit on rows `x` (n × d) and targets `y` (n × p).
     pub fn fit<R: AsRef<[f64]>, S: AsRef<[f64]>>(
         &self,
         x: &[R],
         y: &[S],
     ) -> Result<GpRegression<K>, GpError> {
-        let params = self.clone().check()?;
+        self.clone().check()?.fit(x, y)
+    }
+}
+
+impl<K: Kernel> GpRegressionValidParams<K> {
+    /// Fit on rows `x` (n × d) and targets `y` (n × p).
+    pub fn fit<R: AsRef<[f64]>, S: AsRef<[f64]>>(
+        &self,
+        x: &[R],
+        y: &[S],
+    ) -> Result<GpRegression<K>, GpError> {
         let xm = rows_to_mat(x, None, "training inputs")?;
         let ym = rows_to_mat(y, None, "training targets")?;
         if ym.nrows() != xm.nrows() {
@@ -196,26 +65,7 @@ impl<K: Kernel> GpRegressionParams<K> {
                 ym.nrows()
             )));
         }
-        GpRegression::fit_mats(params, xm, ym)
-    }
-}
-
-impl GpRegressionParams<SquaredExponential> {
-    /// Defaults with a squared-exponential kernel (ℓ = 1, σ_f = 1).
-    pub fn squared_exponential() -> Self {
-        Self::new(SquaredExponential::default())
-    }
-
-    /// Initial (or fixed) length-scale ℓ of the squared-exponential kernel.
-    pub fn length_scale(mut self, l: f64) -> Self {
-        self.kernel.length_scale = l;
-        self
-    }
-
-    /// Initial (or fixed) signal standard deviation σ_f.
-    pub fn signal_std(mut self, s: f64) -> Self {
-        self.kernel.signal_std = s;
-        self
+        GpRegression::fit_mats(self.clone(), xm, ym)
     }
 }
 
@@ -260,7 +110,7 @@ pub struct Prediction {
     bound = "K: Kernel"
 )]
 pub struct GpRegression<K: Kernel> {
-    params: GpRegressionParams<K>,
+    params: GpRegressionValidParams<K>,
     x: Mat<f64>,
     /// Squared norms of the training rows (cached for predictions).
     x_sq: Vec<f64>,
@@ -279,7 +129,7 @@ pub struct GpRegression<K: Kernel> {
 #[serde(bound = "K: Kernel")]
 struct GpRegressionFile<K: Kernel> {
     kernel_name: String,
-    params: GpRegressionParams<K>,
+    params: GpRegressionValidParams<K>,
     x: Vec<Vec<f64>>,
     y_normalised: Vec<Vec<f64>>,
     y_mean: Vec<f64>,
@@ -311,7 +161,7 @@ impl<K: Kernel> TryFrom<GpRegressionFile<K>> for GpRegression<K> {
     type Error = GpError;
     fn try_from(f: GpRegressionFile<K>) -> Result<Self, GpError> {
         check_kernel_name::<K>(&f.kernel_name)?;
-        let params = f.params.check()?;
+        let params = f.params;
         let x = rows_to_mat(&f.x, None, "stored inputs")?;
         let y_norm = rows_to_mat(&f.y_normalised, None, "stored targets")?;
         let p = y_norm.ncols();
@@ -332,7 +182,7 @@ impl<K: Kernel> TryFrom<GpRegressionFile<K>> for GpRegression<K> {
             )));
         }
         let ip = InnerProducts::new(x.as_ref());
-        let k = noisy_gram(&params.kernel, params.noise_std, &ip);
+        let k = noisy_gram(params.kernel_ref(), params.noise_std(), &ip);
         let chol = Cholesky::with_added(k.as_ref(), f.jitter_added, f.jitter)?;
         let alpha = chol.solve(y_norm.as_ref());
         Ok(Self {
@@ -506,14 +356,14 @@ impl<K: Kernel> NegLml<'_, K> {
 
 impl<K: Kernel> GpRegression<K> {
     fn fit_mats(
-        mut params: GpRegressionParams<K>,
+        mut params: GpRegressionValidParams<K>,
         x: Mat<f64>,
         y: Mat<f64>,
     ) -> Result<Self, GpError> {
         let (n, p) = (y.nrows(), y.ncols());
         let mut y_mean = vec![0.0; p];
         let mut y_std = vec![1.0; p];
-        if params.normalize_y {
+        if params.normalize_y() {
             for c in 0..p {
                 let m = (0..n).map(|i| y[(i, c)]).sum::<f64>() / n as f64;
                 let v = (0..n).map(|i| (y[(i, c)] - m).powi(2)).sum::<f64>() / n as f64;
@@ -525,18 +375,17 @@ impl<K: Kernel> GpRegression<K> {
         let y_norm = Mat::from_fn(n, p, |i, c| (y[(i, c)] - y_mean[c]) / y_std[c]);
         let ip = InnerProducts::new(x.as_ref());
         let mut report = None;
-        if params.optimize {
+        if params.optimize() {
             let (kernel, noise, rep) = optimise(&params, &ip, &y_norm)?;
-            params.kernel = kernel;
-            params.noise_std = noise;
+            params = params.with_fitted(kernel, noise);
             report = Some(rep);
         }
         let ev = evidence(
-            &params.kernel,
-            params.noise_std,
+            params.kernel_ref(),
+            params.noise_std(),
             &ip,
             &y_norm,
-            &params.jitter,
+            &params.jitter(),
             false,
         )?;
         Ok(Self {
@@ -572,7 +421,7 @@ impl<K: Kernel> GpRegression<K> {
         let p = self.y_mean.len();
         let ks = self
             .params
-            .kernel
+            .kernel_ref()
             .matrix_from(&InnerProducts::cross_with_norms(
                 xs,
                 self.x.as_ref(),
@@ -590,7 +439,7 @@ impl<K: Kernel> GpRegression<K> {
         let mut v = ks.transpose().to_owned(); // n × m
         drop(ks);
         self.chol.solve_l_in_place(&mut v);
-        let kss = self.params.kernel.diag(xs);
+        let kss = self.params.kernel_ref().diag(xs);
         let variance: Vec<f64> = (0..m)
             .map(|j| {
                 let s: f64 = v.col_as_slice(j).iter().map(|a| a * a).sum();
@@ -611,7 +460,7 @@ impl<K: Kernel> GpRegression<K> {
         Prediction {
             mean,
             variance,
-            noise_variance: self.params.noise_std * self.params.noise_std,
+            noise_variance: self.params.noise_std().powi(2),
             variance_original,
         }
     }
@@ -621,7 +470,7 @@ impl<K: Kernel> GpRegression<K> {
     /// `y_i` is `1 / [K_y⁻¹]_ii`), from the stored factorisation.
     pub fn loo_variances(&self) -> Vec<f64> {
         let inv = self.chol.inverse();
-        let s2 = self.params.noise_std * self.params.noise_std;
+        let s2 = self.params.noise_std().powi(2);
         (0..inv.nrows())
             .map(|i| (1.0 / inv[(i, i)] - s2).max(0.0))
             .collect()
@@ -629,7 +478,7 @@ impl<K: Kernel> GpRegression<K> {
 
     /// Whether a normalised latent variance is below the threshold τ.
     pub fn is_confident(&self, variance: f64) -> bool {
-        variance < self.params.variance_threshold
+        variance < self.params.variance_threshold()
     }
 
     /// Log marginal likelihood of the fitted hyper-parameters (normalised outputs).
@@ -652,25 +501,25 @@ impl<K: Kernel> GpRegression<K> {
             noise_std,
             &ip,
             &self.y_norm,
-            &self.params.jitter,
+            &self.params.jitter(),
             true,
         )?;
         Ok((ev.lml, ev.grad.unwrap_or_default()))
     }
 
     /// The fitted (or fixed) hyper-parameters.
-    pub fn params(&self) -> &GpRegressionParams<K> {
+    pub fn params(&self) -> &GpRegressionValidParams<K> {
         &self.params
     }
 
     /// The fitted kernel.
     pub fn kernel(&self) -> &K {
-        &self.params.kernel
+        self.params.kernel_ref()
     }
 
     /// The fitted noise standard deviation (normalised units).
     pub fn noise_std(&self) -> f64 {
-        self.params.noise_std
+        self.params.noise_std()
     }
 
     /// The optimiser's report, when the hyper-parameters were optimised.
@@ -705,27 +554,27 @@ impl<K: Kernel> GpRegression<K> {
 }
 
 fn optimise<K: Kernel>(
-    params: &GpRegressionParams<K>,
+    params: &GpRegressionValidParams<K>,
     ip: &InnerProducts,
     y: &Mat<f64>,
 ) -> Result<(K, f64, OptimizerReport), GpError> {
-    let mut theta0 = params.kernel.log_params();
-    if params.optimize_noise {
-        theta0.push(params.noise_std.ln());
+    let mut theta0 = params.kernel_ref().log_params();
+    if params.optimize_noise() {
+        theta0.push(params.noise_std().ln());
     }
     let mut problem = NegLml {
-        kernel: params.kernel.clone(),
-        log_noise: params.noise_std.ln(),
-        optimize_noise: params.optimize_noise,
+        kernel: params.kernel(),
+        log_noise: params.noise_std().ln(),
+        optimize_noise: params.optimize_noise(),
         ip,
         y,
-        jitter: params.jitter,
-        bounds: params.log_bounds,
+        jitter: params.jitter(),
+        bounds: params.log_bounds(),
         best: None,
     };
     let settings = LbfgsSettings {
-        max_iters: params.max_iters as usize,
-        grad_tol: params.grad_tol,
+        max_iters: params.max_iters() as usize,
+        grad_tol: params.grad_tol(),
         ..LbfgsSettings::default()
     };
     let mut initial_lml = None;

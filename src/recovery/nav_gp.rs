@@ -36,6 +36,7 @@ mod base;
 mod detector;
 mod drive;
 mod fit;
+mod params;
 
 pub use base::{MobileBase, NavDemonstration, PlanCue, VelocityCommand};
 pub use detector::{DetectorParams, GpFailureDetector, ValidDetectorParams};
@@ -43,6 +44,7 @@ pub use fit::{
     balance_weight, heldout_tau, manoeuvre_len, manoeuvre_samples, quantile, weigh, InputMap,
     Sample,
 };
+pub use params::{NavGpParams, ValidNavGpParams};
 
 use drive::{GpDrive, GpEnd};
 
@@ -102,106 +104,6 @@ impl std::str::FromStr for VarianceGate {
     }
 }
 
-/// Parameters of the GP recovery policy.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct NavGpParams {
-    /// Scans per window (10 doors, 20 corners).
-    pub window: usize,
-    /// Variance threshold τ on normalised outputs (0.03).
-    pub tau: f64,
-    /// Keep every `stride`-th step of a demonstration for training (3).
-    pub stride: usize,
-    /// Inducing inputs of the sparse regressor (300; every training sample
-    /// is used, the fit costs O(n m²); with 100 the corner recovery fell from
-    /// 0.55 to 0.35 at 35 demonstrations, see docs/results-navigation.md).
-    pub n_inducing: usize,
-    /// Longest autonomous recovery, steps (400 = 40 s).
-    pub max_steps: usize,
-    /// Steps of near-zero command after which the recovery hands back (10).
-    pub settle_steps: usize,
-    /// Distance driven before the stack may take over; before it the
-    /// variance gate applies, m (0.3).
-    pub min_progress: f64,
-    /// Ask the operator for a demonstration when unsure (else escalate).
-    pub ask_human: bool,
-    /// L-BFGS iterations of the bound's maximisation (60).
-    pub max_iters: u64,
-    /// Quantile of the held-out latent variances for the calibrated τ (0.95).
-    pub tau_quantile: f64,
-    /// Groups of demonstrations held out in turn to calibrate τ (5).
-    pub folds: usize,
-    /// Which variance is compared with which threshold (calibrated).
-    pub gate: VarianceGate,
-}
-
-impl Default for NavGpParams {
-    fn default() -> Self {
-        Self {
-            window: 10,
-            tau: 0.03,
-            stride: 3,
-            n_inducing: 300,
-            max_steps: 400,
-            settle_steps: 10,
-            min_progress: 0.3,
-            ask_human: true,
-            max_iters: 60,
-            tau_quantile: 0.95,
-            folds: 5,
-            gate: VarianceGate::Calibrated,
-        }
-    }
-}
-
-impl NavGpParams {
-    /// Validate (window, stride, inducing inputs, steps and folds ≥ 1; τ
-    /// finite and > 0; the quantile in [0, 1]; the progress distance finite
-    /// and ≥ 0).
-    pub fn check(&self) -> Result<(), GpError> {
-        let bad = |name, value: usize, reason| {
-            Err(GpError::InvalidParam {
-                name,
-                value: value as f64,
-                reason,
-            })
-        };
-        for (name, v) in [
-            ("window", self.window),
-            ("stride", self.stride),
-            ("n_inducing", self.n_inducing),
-            ("max_steps", self.max_steps),
-            ("folds", self.folds),
-        ] {
-            if v == 0 {
-                return bad(name, v, "must be >= 1");
-            }
-        }
-        let checks = [
-            ("tau", self.tau, self.tau.is_finite() && self.tau > 0.0),
-            (
-                "tau_quantile",
-                self.tau_quantile,
-                (0.0..=1.0).contains(&self.tau_quantile),
-            ),
-            (
-                "min_progress",
-                self.min_progress,
-                self.min_progress.is_finite() && self.min_progress >= 0.0,
-            ),
-        ];
-        for (name, value, ok) in checks {
-            if !ok {
-                return Err(GpError::InvalidParam {
-                    name,
-                    value,
-                    reason: "out of range (see NavGpParams::check)",
-                });
-            }
-        }
-        Ok(())
-    }
-}
-
 /// A place's fitted regressor: the GP, its input map and the variance
 /// threshold in force.
 #[derive(Debug, Clone)]
@@ -253,7 +155,7 @@ pub struct NavGpStats {
 #[derive(Debug, Clone, Default)]
 pub struct NavGpRecovery {
     /// Parameters.
-    pub params: NavGpParams,
+    params: ValidNavGpParams,
     /// Per-place models.
     pub places: BTreeMap<String, PlaceModel>,
     /// Statistics.
@@ -285,11 +187,16 @@ impl NavGpRecovery {
     pub const NAME: &'static str = "nav_gp";
 
     /// A policy without demonstrations.
-    pub fn new(params: NavGpParams) -> Self {
+    pub fn new(params: ValidNavGpParams) -> Self {
         Self {
             params,
             ..Self::default()
         }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ValidNavGpParams {
+        &self.params
     }
 
     /// Fit a place's regressor on demonstrations: the manoeuvre samples
@@ -306,14 +213,13 @@ impl NavGpRecovery {
         range: f64,
     ) -> Result<FittedPlace, GpError> {
         let p = &self.params;
-        p.check()?;
         let mut input = InputMap {
-            window: p.window,
+            window: p.window(),
             n_rays,
             range,
             cue_weight: 1.0,
         };
-        let mut samples = manoeuvre_samples(demos, &input, p.stride, p.min_progress);
+        let mut samples = manoeuvre_samples(demos, &input, p.stride(), p.min_progress());
         if samples.len() < 2 {
             return Err(GpError::InvalidData(
                 "fewer than two demonstration samples".into(),
@@ -324,19 +230,19 @@ impl NavGpRecovery {
         let x: Vec<&[f64]> = samples.iter().map(|s| s.1.as_slice()).collect();
         let y: Vec<[f64; 2]> = samples.iter().map(|s| [s.2.v, s.2.w]).collect();
         let gp = SparseGpParams::squared_exponential()
-            .n_inducing(p.n_inducing)
+            .n_inducing(p.n_inducing())
             .length_scale(median_distance(&x))
             .signal_std(1.0)
             .noise_std(0.1)
-            .variance_threshold(p.tau)
-            .max_iters(p.max_iters)
+            .variance_threshold(p.tau())
+            .max_iters(p.max_iters())
             .fit(&x, &y)?;
-        let tau = match p.gate {
-            VarianceGate::Paper => p.tau,
+        let tau = match p.gate() {
+            VarianceGate::Paper => p.tau(),
             VarianceGate::Calibrated => {
-                match heldout_tau(&gp, &samples, p.folds, p.tau_quantile)? {
-                    Some(t) => p.tau.max(t),
-                    None => effective_tau(&gp, p.tau, p.tau_quantile),
+                match heldout_tau(&gp, &samples, p.folds(), p.tau_quantile())? {
+                    Some(t) => p.tau().max(t),
+                    None => effective_tau(&gp, p.tau(), p.tau_quantile()),
                 }
             }
         };
@@ -395,7 +301,7 @@ impl NavGpRecovery {
                 world.hand_back();
                 Attempt::Resolved { action }
             }
-            GpEnd::Unsure(why) if driven >= self.params.min_progress => {
+            GpEnd::Unsure(why) if driven >= self.params.min_progress() => {
                 world.hand_back();
                 Attempt::Resolved {
                     action: format!("GP drove {driven:.2} m, then {why}; navigation resumes"),
@@ -405,7 +311,10 @@ impl NavGpRecovery {
             GpEnd::OutOfSteps => {
                 world.hand_back();
                 Attempt::Failed {
-                    action: format!("GP drove {} steps without finishing", self.params.max_steps),
+                    action: format!(
+                        "GP drove {} steps without finishing",
+                        self.params.max_steps()
+                    ),
                 }
             }
         }
@@ -419,7 +328,7 @@ impl NavGpRecovery {
         diagnosis: &Diagnosis,
         why: String,
     ) -> Attempt {
-        if !self.params.ask_human {
+        if !self.params.ask_human() {
             self.stats.escalations += 1;
             return Attempt::Escalate { reason: why };
         }
@@ -498,7 +407,7 @@ impl<W: MobileBase> RecoveryPolicy<W> for NavGpRecovery {
         human: &mut dyn Human<W>,
         _detector: &mut dyn Detector,
     ) -> Tick {
-        let p = self.params;
+        let p = self.params.clone();
         let Some(run) = self.running.as_mut() else {
             return Tick::Done(not_started());
         };

@@ -6,8 +6,9 @@ use faer::Mat;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use spair::gp::{
-    Cholesky, CholeskyError, GpClassifier, GpClassifierParams, GpError, GpRegression,
-    GpRegressionParams, JitterPolicy, Kernel, Linear, SquaredExponential,
+    Cholesky, CholeskyError, GpClassifier, GpClassifierParams, GpClassifierValidParams, GpError,
+    GpRegression, GpRegressionParams, GpRegressionValidParams, JitterPolicy, Kernel, Linear,
+    SquaredExponential,
 };
 use spair::model_file::{self, ModelFileError};
 
@@ -253,6 +254,31 @@ fn output_normalisation_is_stored_and_undone() {
 }
 
 #[test]
+fn validated_params_round_trip_and_bad_values_are_refused_when_read() {
+    let p = GpRegressionParams::squared_exponential()
+        .noise_std(0.25)
+        .check()
+        .unwrap();
+    let json = serde_json::to_string(&p).unwrap();
+    let back: GpRegressionValidParams<SquaredExponential> = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, p);
+    let bad = json.replace("0.25", "-0.25");
+    let e = serde_json::from_str::<GpRegressionValidParams<SquaredExponential>>(&bad).unwrap_err();
+    assert!(e.to_string().contains("noise_std"), "{e}");
+    let c = GpClassifierParams::default()
+        .threshold(0.6)
+        .check()
+        .unwrap();
+    assert_eq!(c.threshold(), 0.6);
+    let json = serde_json::to_string(&c).unwrap().replace("0.6", "1.6");
+    let e = serde_json::from_str::<GpClassifierValidParams<Linear>>(&json).unwrap_err();
+    assert!(e.to_string().contains("threshold"), "{e}");
+    // Back to a builder, changed, checked again.
+    let again = GpClassifierParams::from(c).threshold(0.0).check();
+    assert!(again.is_err());
+}
+
+#[test]
 fn builder_rejects_bad_hyper_parameters() {
     let x = [[0.0], [1.0]];
     let y = [[0.0], [1.0]];
@@ -434,5 +460,5 @@ fn model_files_round_trip() {
         clf.predict_proba(&q).unwrap(),
         cback.predict_proba(&q).unwrap()
     );
-    assert_eq!(cback.params().threshold, 0.6);
+    assert_eq!(cback.params().threshold(), 0.6);
 }

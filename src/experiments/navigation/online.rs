@@ -21,10 +21,12 @@ fn supervisor<'a>(window: usize) -> Result<Supervisor<'a, ScitosWorld>, NavExper
             .map_err(NavExperimentError::Detector)?,
     );
     Ok(Supervisor::new(Box::new(det), Box::new(PlaceDiagnoser))
-        .with_policy(Box::new(NavGpRecovery::new(NavGpParams {
-            window,
-            ..NavGpParams::default()
-        })))
+        .with_policy(Box::new(NavGpRecovery::new(
+            NavGpParams::default()
+                .window(window)
+                .check()
+                .map_err(NavExperimentError::Recovery)?,
+        )))
         .max_attempts(4))
 }
 

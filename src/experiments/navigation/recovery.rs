@@ -60,14 +60,14 @@ pub fn train_regressor(
     (window, gate, n_inducing): RegressorChoice,
     (n_rays, range): (usize, f64),
 ) -> Result<FittedRecovery, NavExperimentError> {
-    let defaults = NavGpParams::default();
-    let mut policy = NavGpRecovery::new(NavGpParams {
-        window,
-        gate,
-        n_inducing: n_inducing.unwrap_or(defaults.n_inducing),
-        ask_human: false,
-        ..defaults
-    });
+    let mut params = NavGpParams::default()
+        .window(window)
+        .gate(gate)
+        .ask_human(false);
+    if let Some(m) = n_inducing {
+        params = params.n_inducing(m);
+    }
+    let mut policy = NavGpRecovery::new(params.check().map_err(NavExperimentError::Recovery)?);
     let t0 = Instant::now();
     let fitted = policy
         .fit_demonstrations(demos, n_rays, range)

@@ -78,25 +78,6 @@ impl<K: Kernel> TryFrom<SparseGpParams<K>> for SparseGpValidParams<K> {
     }
 }
 
-macro_rules! setter {
-    ($name:ident, $ty:ty, $doc:literal) => {
-        #[doc = $doc]
-        pub fn $name(mut self, v: $ty) -> Self {
-            self.0.$name = v;
-            self
-        }
-    };
-}
-
-macro_rules! getter {
-    ($name:ident, $ty:ty) => {
-        #[doc = concat!("The value of `", stringify!($name), "` (see [`SparseGpParams`]).")]
-        pub fn $name(&self) -> $ty {
-            self.0.$name.clone()
-        }
-    };
-}
-
 impl<K: Kernel> SparseGpParams<K> {
     /// Defaults around `kernel` (see the type's docs).
     pub fn new(kernel: K) -> Self {
@@ -207,19 +188,19 @@ impl SparseGpParams<SquaredExponential> {
 }
 
 impl<K: Kernel> SparseGpValidParams<K> {
-    getter!(kernel, K);
-    getter!(noise_std, f64);
-    getter!(n_inducing, usize);
-    getter!(seed, u64);
-    getter!(optimize, bool);
-    getter!(optimize_noise, bool);
-    getter!(max_iters, u64);
-    getter!(grad_tol, f64);
-    getter!(normalize_y, bool);
-    getter!(kmm_jitter, f64);
-    getter!(jitter, JitterPolicy);
-    getter!(variance_threshold, f64);
-    getter!(log_bounds, (f64, f64));
+    getter!(kernel, K, "SparseGpParams");
+    getter!(noise_std, f64, "SparseGpParams");
+    getter!(n_inducing, usize, "SparseGpParams");
+    getter!(seed, u64, "SparseGpParams");
+    getter!(optimize, bool, "SparseGpParams");
+    getter!(optimize_noise, bool, "SparseGpParams");
+    getter!(max_iters, u64, "SparseGpParams");
+    getter!(grad_tol, f64, "SparseGpParams");
+    getter!(normalize_y, bool, "SparseGpParams");
+    getter!(kmm_jitter, f64, "SparseGpParams");
+    getter!(jitter, JitterPolicy, "SparseGpParams");
+    getter!(variance_threshold, f64, "SparseGpParams");
+    getter!(log_bounds, (f64, f64), "SparseGpParams");
 
     /// The same parameters with the fitted kernel and noise (valid: both come
     /// from a successful fit).

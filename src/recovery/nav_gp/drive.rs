@@ -3,7 +3,7 @@
 //! progress, and the hand-back when the stack can take over.
 
 use super::base::{MobileBase, VelocityCommand};
-use super::{FittedPlace, NavGpParams, VarianceGate};
+use super::{FittedPlace, ValidNavGpParams, VarianceGate};
 
 /// A GP-driven recovery under way.
 #[derive(Debug, Clone)]
@@ -44,11 +44,11 @@ impl GpDrive {
     /// commands settle near zero, or `max_steps` pass.
     pub fn step<W: MobileBase>(
         &mut self,
-        p: &NavGpParams,
+        p: &ValidNavGpParams,
         world: &mut W,
         gp_steps: &mut usize,
     ) -> Option<GpEnd> {
-        if self.steps >= p.max_steps {
+        if self.steps >= p.max_steps() {
             return Some(GpEnd::OutOfSteps);
         }
         let step = self.steps;
@@ -58,11 +58,11 @@ impl GpDrive {
         let Ok((mean, latent)) = self.fitted.gp.predict_one(&f) else {
             return Some(GpEnd::Unsure("prediction failed".to_string()));
         };
-        let var = match p.gate {
+        let var = match p.gate() {
             VarianceGate::Paper => latent + self.fitted.gp.noise_std().powi(2),
             VarianceGate::Calibrated => latent,
         };
-        if self.driven < p.min_progress && var >= self.fitted.tau {
+        if self.driven < p.min_progress() && var >= self.fitted.tau {
             let tau = self.fitted.tau;
             return Some(GpEnd::Unsure(format!(
                 "variance {var:.3} > τ = {tau:.3} after {step} steps"
@@ -82,7 +82,7 @@ impl GpDrive {
     /// The end conditions checked after a step.
     fn after_step<W: MobileBase>(
         &mut self,
-        p: &NavGpParams,
+        p: &ValidNavGpParams,
         world: &W,
         cmd: VelocityCommand,
     ) -> Option<GpEnd> {
@@ -93,7 +93,7 @@ impl GpDrive {
                 "GP reached the goal of {place} in {steps} steps"
             )));
         }
-        if self.driven >= p.min_progress && world.can_hand_back() {
+        if self.driven >= p.min_progress() && world.can_hand_back() {
             return Some(GpEnd::HandBack(format!(
                 "GP drove {:.2} m in {steps} steps, the plan ahead is clear; navigation resumes",
                 self.driven
@@ -104,11 +104,11 @@ impl GpDrive {
         } else {
             0
         };
-        if self.settled >= p.settle_steps {
+        if self.settled >= p.settle_steps() {
             return Some(GpEnd::HandBack(format!(
                 "GP settled after {steps} steps; navigation resumes"
             )));
         }
-        (self.steps >= p.max_steps).then_some(GpEnd::OutOfSteps)
+        (self.steps >= p.max_steps()).then_some(GpEnd::OutOfSteps)
     }
 }

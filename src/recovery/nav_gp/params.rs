@@ -1,0 +1,129 @@
+//! Checked parameters of the GP recovery policy ([`super::NavGpRecovery`]).
+
+use super::VarianceGate;
+use crate::gp::GpError;
+
+crate::checked_params! {
+    /// Parameters of the GP recovery policy, unchecked: defaults and one
+    /// setter per value, then [`NavGpParams::check`].
+    pub struct NavGpParams;
+    /// Validated recovery parameters (from [`NavGpParams::check`];
+    /// deserialising checks too).
+    pub struct ValidNavGpParams;
+    values NavGpValues, error GpError;
+    window: usize = "Scans per window (10 doors, 20 corners).",
+    tau: f64 = "Variance threshold τ on normalised outputs (0.03).",
+    stride: usize = "Keep every `stride`-th step of a demonstration for training (3).",
+    n_inducing: usize = "Inducing inputs of the sparse regressor (300; every training sample is used, the fit costs O(n m²); with 100 the corner recovery fell from 0.55 to 0.35 at 35 demonstrations, see docs/results-navigation.md).",
+    max_steps: usize = "Longest autonomous recovery, steps (400 = 40 s).",
+    settle_steps: usize = "Steps of near-zero command after which the recovery hands back (10).",
+    min_progress: f64 = "Distance driven before the stack may take over; before it the variance gate applies, m (0.3).",
+    ask_human: bool = "Ask the operator for a demonstration when unsure (else escalate; true).",
+    max_iters: u64 = "L-BFGS iterations of the bound's maximisation (60).",
+    tau_quantile: f64 = "Quantile of the held-out latent variances for the calibrated τ (0.95).",
+    folds: usize = "Groups of demonstrations held out in turn to calibrate τ (5).",
+    gate: VarianceGate = "Which variance is compared with which threshold (calibrated).",
+}
+
+impl Default for NavGpValues {
+    fn default() -> Self {
+        Self {
+            window: 10,
+            tau: 0.03,
+            stride: 3,
+            n_inducing: 300,
+            max_steps: 400,
+            settle_steps: 10,
+            min_progress: 0.3,
+            ask_human: true,
+            max_iters: 60,
+            tau_quantile: 0.95,
+            folds: 5,
+            gate: VarianceGate::Calibrated,
+        }
+    }
+}
+
+impl NavGpValues {
+    /// The rules: window, stride, inducing inputs, steps and folds ≥ 1; τ
+    /// finite and > 0; the quantile in [0, 1]; the progress distance finite
+    /// and ≥ 0.
+    fn validate(&self) -> Result<(), GpError> {
+        for (name, v) in [
+            ("window", self.window),
+            ("stride", self.stride),
+            ("n_inducing", self.n_inducing),
+            ("max_steps", self.max_steps),
+            ("folds", self.folds),
+        ] {
+            if v == 0 {
+                return Err(GpError::InvalidParam {
+                    name,
+                    value: 0.0,
+                    reason: "must be >= 1",
+                });
+            }
+        }
+        let checks = [
+            (
+                "tau",
+                self.tau,
+                self.tau.is_finite() && self.tau > 0.0,
+                "must be finite and > 0",
+            ),
+            (
+                "tau_quantile",
+                self.tau_quantile,
+                (0.0..=1.0).contains(&self.tau_quantile),
+                "must be in [0, 1]",
+            ),
+            (
+                "min_progress",
+                self.min_progress,
+                self.min_progress.is_finite() && self.min_progress >= 0.0,
+                "must be finite and >= 0",
+            ),
+        ];
+        for (name, value, ok, reason) in checks {
+            if !ok {
+                return Err(GpError::InvalidParam {
+                    name,
+                    value,
+                    reason,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_pass_and_bad_values_are_named() {
+        assert!(NavGpParams::default().check().is_ok());
+        let e = NavGpParams::default().stride(0).check();
+        assert!(matches!(
+            e,
+            Err(GpError::InvalidParam { name: "stride", .. })
+        ));
+        let e = NavGpParams::default().tau_quantile(1.5).check();
+        assert!(matches!(
+            e,
+            Err(GpError::InvalidParam {
+                name: "tau_quantile",
+                ..
+            })
+        ));
+        let e = NavGpParams::default().min_progress(f64::NAN).check();
+        assert!(matches!(
+            e,
+            Err(GpError::InvalidParam {
+                name: "min_progress",
+                ..
+            })
+        ));
+    }
+}
