@@ -2,7 +2,7 @@
 //! fitted on them, and the recovery of every test failure (the recovery curve
 //! and the nominal-stack baseline).
 
-use super::report::RecoveryPoint;
+use super::report::{RecoveryPoint, TrialTrace};
 use super::runs::RunRecord;
 use super::NavExperimentError;
 use crate::anomaly::{Anomaly, Attempt, Detector, Observation, Outcome, Supervisor, World};
@@ -123,17 +123,24 @@ pub fn recovery_end(outcome: &Outcome, ok: bool) -> &'static str {
     }
 }
 
-/// A recovered test failure: success, the path driven, how it ended
-/// ([`recovery_end`]).
-pub type Recovered = (bool, Vec<(f64, f64)>, &'static str);
+/// A recovered test failure: the trial's trace and the path the learned
+/// policy drove.
+pub type Recovered = (TrialTrace, Vec<(f64, f64)>);
+
+/// Bumper stops since the world's count was `before`.
+fn collisions_by(world: &ScitosWorld, before: usize) -> usize {
+    world.collisions.saturating_sub(before)
+}
 
 /// Recover one test failure from its failure state with `policy` through the
 /// [`Supervisor`] (demonstrations disabled), then let the stack finish the
-/// route: whether the goal was reached, the path the recovery drove and how it
-/// ended. `None` for a run without a failure state.
+/// route: the trial's trace ([`TrialTrace`]) and the path the recovery drove.
+/// `None` for a run without a failure state.
 pub fn recover_failure(policy: &NavGpRecovery, run: &RunRecord) -> Option<Recovered> {
     let mut world = run.snapshot.clone()?;
     let start = world.trace.len();
+    let start_leg_time = world.leg_time();
+    let edge = world.skill();
     let mut op = ScitosOperator::new(
         OperatorParams {
             allow_demonstrations: false,
@@ -145,17 +152,44 @@ pub fn recover_failure(policy: &NavGpRecovery, run: &RunRecord) -> Option<Recove
         Supervisor::new(Box::new(OperatorOnly), Box::new(PlaceDiagnoser))
             .with_policy(Box::new(policy.clone()))
             .max_attempts(3);
+    let c0 = world.collisions;
     let outcome = sup.handle(noticed_anomaly(&world), &mut world, &mut op);
-    let ok = outcome.resolved && {
+    let learned_collisions = collisions_by(&world, c0);
+    let c1 = world.collisions;
+    let (ok, refailures) = if outcome.resolved {
         let rep = sup.run(&mut world, &mut op);
-        rep.succeeded || (world.succeeded() && !rep.aborted)
+        (
+            rep.succeeded || (world.succeeded() && !rep.aborted),
+            rep.outcomes.len(),
+        )
+    } else {
+        (false, 0)
     };
-    let path = world.trace[start..]
+    let dt = world.env().cfg.dt;
+    let learned: Vec<(f64, f64)> = world.trace[start..]
         .iter()
         .filter(|t| t.driver == Driver::Recovery)
         .map(|t| (t.x, t.y))
         .collect();
-    Some((ok, path, recovery_end(&outcome, ok)))
+    let trace = TrialTrace {
+        seed: run.seed,
+        edge,
+        ok,
+        end: recovery_end(&outcome, ok).to_string(),
+        attempts: outcome
+            .attempts
+            .iter()
+            .map(|(_, a)| format!("{a:?}"))
+            .collect(),
+        start_leg_time,
+        learned_seconds: learned.len() as f64 * dt,
+        learned_collisions,
+        stack_collisions: collisions_by(&world, c1),
+        refailures,
+        end_leg_time: world.leg_time(),
+        timed_out: !ok && world.leg_time() > world.env().cfg.leg_timeout,
+    };
+    Some((trace, learned))
 }
 
 /// One point of the recovery curve, and the recovered paths: the first `m`
@@ -172,10 +206,10 @@ pub fn evaluate_recovery(
         .par_iter()
         .filter_map(|r| recover_failure(&fitted.policy, r))
         .collect();
-    let successes = results.iter().filter(|r| r.0).count();
+    let successes = results.iter().filter(|r| r.0.ok).count();
     let mut ends = std::collections::BTreeMap::new();
     for r in &results {
-        *ends.entry(r.2.to_string()).or_insert(0) += 1;
+        *ends.entry(r.0.end.clone()).or_insert(0) += 1;
     }
     let point = RecoveryPoint {
         demonstrations: m,
@@ -188,6 +222,7 @@ pub fn evaluate_recovery(
         noise_std: fitted.noise_std,
         tau: fitted.tau,
         ends,
+        trials: results.iter().map(|r| r.0.clone()).collect(),
     };
     Ok((point, results.into_iter().map(|r| r.1).collect()))
 }

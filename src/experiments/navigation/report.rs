@@ -66,6 +66,39 @@ pub struct RecoveryPoint {
     /// goal, the stack finished or failed after the hand-back.
     #[serde(default)]
     pub ends: std::collections::BTreeMap<String, usize>,
+    /// Every recovery trial, in test-failure order ([`TrialTrace`]).
+    #[serde(default)]
+    pub trials: Vec<TrialTrace>,
+}
+
+/// What happened in one recovery trial from a test failure state: enough to
+/// say why a failed one failed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialTrace {
+    /// The test run's seed.
+    pub seed: u64,
+    /// The failed edge.
+    pub edge: String,
+    /// Success (the route completed).
+    pub ok: bool,
+    /// How the first recovery ended ([`recovery_end`](super::recovery::recovery_end)).
+    pub end: String,
+    /// The first recovery's attempts, as the policy reported them.
+    pub attempts: Vec<String>,
+    /// Time on the edge when the recovery started, s.
+    pub start_leg_time: f64,
+    /// Time driven by the learned policy over the whole trial, s.
+    pub learned_seconds: f64,
+    /// Bumper stops while the learned policy drove.
+    pub learned_collisions: usize,
+    /// Bumper stops while the stack drove after the first hand-back.
+    pub stack_collisions: usize,
+    /// Anomalies the operator signalled after the first hand-back.
+    pub refailures: usize,
+    /// Time on the edge when the trial ended, s.
+    pub end_leg_time: f64,
+    /// The edge's time limit ended the trial.
+    pub timed_out: bool,
 }
 
 /// Everything measured for one pair.
