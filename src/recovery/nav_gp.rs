@@ -162,6 +162,20 @@ pub struct NavGpRecovery {
     pub stats: NavGpStats,
     /// The GP-driven recovery under way.
     running: Option<GpDrive>,
+    /// Where the last drive handed back after progress.
+    handed_back: Option<HandedBack>,
+}
+
+/// Where a learned drive handed back after making progress: a new anomaly on
+/// the same edge near it is the stack failing again in the same manoeuvre,
+/// which the next drive continues (its progress counts, so the gate, which
+/// judges a failure state, does not judge it again).
+#[derive(Debug, Clone)]
+struct HandedBack {
+    place: String,
+    edge: usize,
+    at: (f64, f64),
+    driven: f64,
 }
 
 /// Median pairwise distance of (at most 200) rows: the starting length-scale.
@@ -295,13 +309,22 @@ impl NavGpRecovery {
         human: &mut dyn Human<W>,
     ) -> Attempt {
         let driven = run.driven;
+        let progressed = driven >= self.params.min_progress();
+        let same_edge = world.edge_index() == run.edge;
+        self.handed_back = (progressed && same_edge && !matches!(end, GpEnd::OutOfSteps))
+            .then(|| HandedBack {
+                place: run.place.clone(),
+                edge: run.edge,
+                at: world.position(),
+                driven,
+            });
         self.stats.recovered_paths.push((run.place, run.path));
         match end {
             GpEnd::HandBack(action) => {
                 world.hand_back();
                 Attempt::Resolved { action }
             }
-            GpEnd::Unsure(why) if driven >= self.params.min_progress() => {
+            GpEnd::Unsure(why) if progressed => {
                 world.hand_back();
                 Attempt::Resolved {
                     action: format!("GP drove {driven:.2} m, then {why}; navigation resumes"),
@@ -318,6 +341,20 @@ impl NavGpRecovery {
                 }
             }
         }
+    }
+
+    /// The progress a new drive at `place` starts with: the last hand-back's
+    /// when it was on this edge within `retry_radius` of here, else 0.
+    fn carried<W: MobileBase>(&self, place: &str, world: &W) -> f64 {
+        let here = world.position();
+        self.handed_back
+            .as_ref()
+            .filter(|h| {
+                h.place == place
+                    && h.edge == world.edge_index()
+                    && (h.at.0 - here.0).hypot(h.at.1 - here.1) <= self.params.retry_radius()
+            })
+            .map_or(0.0, |h| h.driven)
     }
 
     fn ask<W: MobileBase>(
@@ -386,14 +423,16 @@ impl<W: MobileBase> RecoveryPolicy<W> for NavGpRecovery {
             return Tick::Done(self.ask(world, human, anomaly, diagnosis, why));
         };
         self.stats.recoveries += 1;
+        let driven = self.carried(&place, world);
         self.running = Some(GpDrive {
             fitted,
             place,
             edge: world.edge_index(),
             path: vec![world.position()],
-            driven: 0.0,
+            driven,
             steps: 0,
             settled: 0,
+            blocked: 0,
         });
         Tick::Running
     }

@@ -5,6 +5,14 @@
 use super::base::{MobileBase, VelocityCommand};
 use super::{FittedPlace, ValidNavGpParams, VarianceGate};
 
+/// Below this linear speed (m/s) a command is "still" (settle rule).
+const STILL_V: f64 = 0.03;
+/// Below this angular speed (rad/s) a command is "still".
+const STILL_W: f64 = 0.05;
+/// A step commanding at least [`STILL_V`] that moves the robot less than this
+/// (m) is blocked (the bumper stopped the base).
+const BLOCKED_MOVE: f64 = 1e-3;
+
 /// A GP-driven recovery under way.
 #[derive(Debug, Clone)]
 pub(super) struct GpDrive {
@@ -22,6 +30,8 @@ pub(super) struct GpDrive {
     pub steps: usize,
     /// Consecutive near-zero commands.
     pub settled: usize,
+    /// Consecutive steps commanding motion without moving (a bumper stop).
+    pub blocked: usize,
 }
 
 /// Why a GP-driven recovery stopped.
@@ -41,7 +51,8 @@ impl GpDrive {
     /// pass the gate (else unsure: ask or escalate); after it the learned
     /// commands are kept until the stack can take over
     /// ([`MobileBase::can_hand_back`]), the edge's goal is reached, the
-    /// commands settle near zero, or `max_steps` pass.
+    /// commands settle near zero, the base is blocked (moving commands
+    /// without motion) for `settle_steps`, or `max_steps` pass.
     pub fn step<W: MobileBase>(
         &mut self,
         p: &ValidNavGpParams,
@@ -73,9 +84,15 @@ impl GpDrive {
         world.drive_command(cmd);
         *gp_steps += 1;
         let now = world.position();
-        self.driven += (now.0 - before.0).hypot(now.1 - before.1);
+        let moved = (now.0 - before.0).hypot(now.1 - before.1);
+        self.driven += moved;
         self.path.push(now);
         self.steps += 1;
+        self.blocked = if cmd.v.abs() >= STILL_V && moved < BLOCKED_MOVE {
+            self.blocked + 1
+        } else {
+            0
+        };
         self.after_step(p, world, cmd)
     }
 
@@ -99,7 +116,7 @@ impl GpDrive {
                 self.driven
             )));
         }
-        self.settled = if cmd.v.abs() < 0.03 && cmd.w.abs() < 0.05 {
+        self.settled = if cmd.v.abs() < STILL_V && cmd.w.abs() < STILL_W {
             self.settled + 1
         } else {
             0
@@ -107,6 +124,11 @@ impl GpDrive {
         if self.settled >= p.settle_steps() {
             return Some(GpEnd::HandBack(format!(
                 "GP settled after {steps} steps; navigation resumes"
+            )));
+        }
+        if self.blocked >= p.settle_steps() {
+            return Some(GpEnd::HandBack(format!(
+                "GP blocked (commanding motion without moving) after {steps} steps; navigation resumes"
             )));
         }
         (self.steps >= p.max_steps()).then_some(GpEnd::OutOfSteps)

@@ -49,24 +49,22 @@ impl InputMap {
 
 /// The steps of a demonstration that are the manoeuvre: up to and including
 /// the first step at which the robot has moved `min_progress` m from the
-/// failure state and the stack could take over ([`NavDemonstration::clear`]);
-/// all steps when that never happens or was not recorded. The rest of the
-/// demonstration is ordinary driving that the stack does itself after the
-/// hand-back.
+/// failure state and from which on the stack could take over at every step
+/// ([`NavDemonstration::clear`]: a momentary clear stretch inside a doorway is
+/// part of the manoeuvre, where the stack fails again); all steps when that
+/// never happens or was not recorded. The rest of the demonstration is
+/// ordinary driving that the stack does itself after the hand-back.
 pub fn manoeuvre_len(demo: &NavDemonstration, min_progress: f64) -> usize {
     let n = demo.commands.len();
-    let mut driven = 0.0;
-    for i in 0..n.min(demo.clear.len()) {
-        if i > 0 {
-            if let (Some(a), Some(b)) = (demo.path.get(i - 1), demo.path.get(i)) {
-                driven += (b.0 - a.0).hypot(b.1 - a.1);
-            }
-        }
-        if demo.clear[i] && driven >= min_progress {
-            return i + 1;
-        }
-    }
-    n
+    let m = n.min(demo.clear.len());
+    let stays_clear = (0..m).rev().take_while(|&i| demo.clear[i]).last();
+    let Some(from) = stays_clear else {
+        return n;
+    };
+    let driven = driven_along(&demo.path);
+    (from..m)
+        .find(|&i| driven.get(i).is_some_and(|&d| d >= min_progress))
+        .map_or(n, |i| i + 1)
 }
 
 /// Distance driven from the start up to each point of `path`, m.
@@ -163,9 +161,12 @@ pub fn quantile(mut v: Vec<f64>, q: f64) -> Option<f64> {
 /// inducing inputs is recomputed on the other groups' samples (no
 /// re-optimisation) and its latent variance taken at the held-out group's
 /// samples in the gated stretch (the states the gate judges: a new failure
-/// state and the first `min_progress` m from it); τ is the `q`-quantile of all
-/// of them — "as familiar as the failure state of a demonstration the
-/// regressor has not seen". `None` with fewer than two demonstrations.
+/// state and the first `min_progress` m from it). The gate judges a whole
+/// stretch (it refuses at the first state above τ), so it is calibrated per
+/// stretch: τ is the `q`-quantile over held-out demonstrations of the largest
+/// latent variance in each one's stretch — a gate that lets a fraction `q` of
+/// the manoeuvres of demonstrations the regressor has not seen run through.
+/// `None` with fewer than two demonstrations.
 pub fn heldout_tau(
     gp: &SparseGp<SquaredExponential>,
     samples: &[Sample],
@@ -189,15 +190,18 @@ pub fn heldout_tau(
         let x: Vec<&[f64]> = train.iter().map(|s| s.1.as_slice()).collect();
         let y: Vec<[f64; 2]> = train.iter().map(|s| [s.2.v, s.2.w]).collect();
         let fold = params.fit_with_inducing(&x, &y, &z)?;
-        let xt: Vec<&[f64]> = test
-            .iter()
-            .filter(|s| s.3)
-            .map(|s| s.1.as_slice())
-            .collect();
-        if xt.is_empty() {
+        let gated: Vec<&&Sample> = test.iter().filter(|s| s.3).collect();
+        if gated.is_empty() {
             continue;
         }
-        held.extend(fold.predict(&xt)?.variance);
+        let xt: Vec<&[f64]> = gated.iter().map(|s| s.1.as_slice()).collect();
+        let var = fold.predict(&xt)?.variance;
+        let mut worst = std::collections::BTreeMap::new();
+        for (s, v) in gated.iter().zip(var) {
+            let w = worst.entry(s.0).or_insert(v);
+            *w = w.max(v);
+        }
+        held.extend(worst.into_values());
     }
     Ok(quantile(held, q))
 }
@@ -230,6 +234,10 @@ mod tests {
         let mut old = demo(vec![true; 6], 0.1);
         old.clear.clear();
         assert_eq!(manoeuvre_len(&old, 0.3), 6);
+        // A clear stretch the stack would lose again is part of the manoeuvre.
+        let d = demo(vec![false, true, true, false, true, true], 0.1);
+        assert_eq!(manoeuvre_len(&d, 0.0), 5);
+        assert_eq!(manoeuvre_len(&d, 0.45), 6);
     }
 
     #[test]

@@ -23,6 +23,7 @@ crate::checked_params! {
     tau_quantile: f64 = "Quantile of the held-out latent variances for the calibrated τ (0.95).",
     folds: usize = "Groups of demonstrations held out in turn to calibrate τ (5).",
     gate: VarianceGate = "Which variance is compared with which threshold (calibrated).",
+    retry_radius: f64 = "A new anomaly on the same edge within this distance of the last hand-back after progress continues that manoeuvre (its progress counts, the gate does not judge again), m (1.5: one local-planner look-ahead).",
 }
 
 impl Default for NavGpValues {
@@ -40,14 +41,15 @@ impl Default for NavGpValues {
             tau_quantile: 0.95,
             folds: 5,
             gate: VarianceGate::Calibrated,
+            retry_radius: 1.5,
         }
     }
 }
 
 impl NavGpValues {
     /// The rules: window, stride, inducing inputs, steps and folds ≥ 1; τ
-    /// finite and > 0; the quantile in [0, 1]; the progress distance finite
-    /// and ≥ 0.
+    /// finite and > 0; the quantile in [0, 1]; the progress distance and the
+    /// retry radius finite and ≥ 0.
     fn validate(&self) -> Result<(), GpError> {
         for (name, v) in [
             ("window", self.window),
@@ -81,6 +83,12 @@ impl NavGpValues {
                 "min_progress",
                 self.min_progress,
                 self.min_progress.is_finite() && self.min_progress >= 0.0,
+                "must be finite and >= 0",
+            ),
+            (
+                "retry_radius",
+                self.retry_radius,
+                self.retry_radius.is_finite() && self.retry_radius >= 0.0,
                 "must be finite and >= 0",
             ),
         ];
