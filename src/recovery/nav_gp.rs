@@ -28,7 +28,11 @@
 //!   ([`Human::demonstrate`], which joins the training set) or escalates when
 //!   asking is off. After that it keeps the learned commands until the stack
 //!   can take over ([`MobileBase::can_hand_back`]: the plan's local segment is
-//!   clear, or the goal is within tolerance), then hands back.
+//!   clear, or the goal is within tolerance), or the base is blocked (moving
+//!   commands without motion), then hands back. When the stack fails again on
+//!   the same edge within `retry_radius` of that hand-back, the next drive
+//!   continues the manoeuvre: its progress counts, so the gate (which judges a
+//!   failure state) does not judge the stack's new failure state again.
 //! * [`PlaceDiagnoser`] — one failure kind per place: the label is the place
 //!   ([`place_of`] the edge: both directions of a door are one place).
 
@@ -311,8 +315,8 @@ impl NavGpRecovery {
         let driven = run.driven;
         let progressed = driven >= self.params.min_progress();
         let same_edge = world.edge_index() == run.edge;
-        self.handed_back = (progressed && same_edge && !matches!(end, GpEnd::OutOfSteps))
-            .then(|| HandedBack {
+        self.handed_back =
+            (progressed && same_edge && !matches!(end, GpEnd::OutOfSteps)).then(|| HandedBack {
                 place: run.place.clone(),
                 edge: run.edge,
                 at: world.position(),
