@@ -8,7 +8,7 @@ use spair::hmm::HdpVarHmmValidParams;
 use spair::model_file;
 use spair::plot::{plot_segmentation, SegmentationPanel};
 use spair::segment::{
-    score_recordings, segment, KeyBoundary, Labelled, ScoredSegmentation, SegmentOptions,
+    score_recordings, segment, KeyBoundary, Labelled, RestRule, ScoredSegmentation, SegmentOptions,
     SegmentReport, Segmentation, TruthReport,
 };
 use spair::signal::{CsvSpec, Recording, DEFAULT_TIME_COLUMN};
@@ -42,6 +42,14 @@ pub struct SegmentArgs {
     /// Minimum segment duration in seconds (0 = the plain sticky HDP-VAR-HMM).
     #[arg(long, default_value_t = 0.0)]
     pub min_duration: f64,
+    /// Columns (among `--columns`) whose norm is the tool's speed: a segment whose
+    /// mean speed is below `--rest-speed` joins the segment before it (a skill
+    /// ends with a dwell at its goal; see `spair::segment`). Off when empty.
+    #[arg(long, value_delimiter = ',')]
+    pub rest_columns: Vec<String>,
+    /// Rest threshold of `--rest-columns`, in their units (e.g. m/s).
+    #[arg(long, default_value_t = 0.03)]
+    pub rest_speed: f64,
     /// Initial κ (self-transition mass).
     #[arg(long, default_value_t = HdpVarHmmValidParams::segmentation().kappa_init())]
     pub kappa: f64,
@@ -49,6 +57,10 @@ pub struct SegmentArgs {
     /// (larger = dynamics shrunk harder toward M = 0).
     #[arg(long, default_value_t = HdpVarHmmValidParams::segmentation().k_scale())]
     pub k_scale: f64,
+    /// s_F: the prior's expected noise covariance of a state is s_F · Cov(y)
+    /// (smaller = tighter states, more of them).
+    #[arg(long, default_value_t = HdpVarHmmValidParams::segmentation().s_f())]
+    pub s_f: f64,
     /// No affine term in the VAR dynamics.
     #[arg(long)]
     pub no_affine: bool,
@@ -165,14 +177,43 @@ fn settings(args: &SegmentArgs) -> anyhow::Result<(HdpVarHmmValidParams, Segment
         .params()
         .kappa_init(args.kappa)
         .k_scale(args.k_scale)
+        .s_f(args.s_f)
         .affine(!args.no_affine)
         .check()?;
     let opts = SegmentOptions {
         standardize: args.standardize,
         downsample: args.downsample.max(1),
         min_duration_s: args.min_duration,
+        rest: rest_rule(args)?,
     };
     Ok((params, opts))
+}
+
+/// `--rest-columns` as indices into `--columns`.
+fn rest_rule(args: &SegmentArgs) -> anyhow::Result<Option<RestRule>> {
+    if args.rest_columns.is_empty() {
+        return Ok(None);
+    }
+    if !(args.rest_speed.is_finite() && args.rest_speed > 0.0) {
+        bail!(
+            "--rest-speed must be a finite number > 0, got {}",
+            args.rest_speed
+        );
+    }
+    let columns = args
+        .rest_columns
+        .iter()
+        .map(|c| {
+            args.columns
+                .iter()
+                .position(|x| x == c)
+                .with_context(|| format!("--rest-columns: `{c}` is not among --columns"))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok(Some(RestRule {
+        columns,
+        speed: args.rest_speed,
+    }))
 }
 
 /// The sampler, with a progress bar unless `--quiet`.

@@ -28,7 +28,8 @@ pub struct ParamError {
 struct Values {
     /// Weak-limit truncation L (number of states available).
     truncation: usize,
-    /// VAR order r.
+    /// VAR order r; 0 (with the affine term) is a Gaussian emission per state,
+    /// `y_t = b_k + e_t`.
     ar_order: usize,
     /// Append a constant regressor (affine term b in `y_t = A ȳ_t + b + e_t`).
     affine: bool,
@@ -257,8 +258,11 @@ impl HdpVarHmmParams {
         if p.truncation < 1 {
             return err("truncation", "must be ≥ 1");
         }
-        if p.ar_order < 1 {
-            return err("ar_order", "must be ≥ 1");
+        if p.ar_order < 1 && !p.affine {
+            return err(
+                "ar_order",
+                "must be ≥ 1 (0 needs the affine term: a Gaussian emission per state)",
+            );
         }
         if p.min_dwell < 1 {
             return err("min_dwell", "must be ≥ 1");
@@ -314,6 +318,9 @@ mod tests {
         }
         let e = HdpVarHmmParams::default().burn_in(500).check();
         assert_eq!(e.map(|_| ()).map_err(|e| e.name), Err("burn_in"));
+        assert!(HdpVarHmmParams::default().ar_order(0).check().is_ok());
+        let e = HdpVarHmmParams::default().ar_order(0).affine(false).check();
+        assert_eq!(e.map(|_| ()).map_err(|e| e.name), Err("ar_order"));
         let e = HdpVarHmmParams::default().k_scale(f64::NAN).check();
         assert_eq!(e.map(|_| ()).map_err(|e| e.name), Err("k_scale"));
     }

@@ -11,6 +11,15 @@
 //! the VAR dynamics describe the motion. Every input row gets the label of its
 //! block, so the output still has one label per row.
 //!
+//! **Skills end at rest.** A demonstrated skill is a rest-to-rest motion whose
+//! end includes the dwell at its goal (a DMP converges to its goal and stays
+//! there; a grasp or a release is made at rest). Any change-point model with
+//! Gaussian noise gives such a dwell a state of its own (its noise is far
+//! smaller than the motion's), which puts a boundary at the *end* of every
+//! motion besides the one at its start. [`RestRule`] (off by default) lets every
+//! segment during which the tool is at rest join the segment before it, so that
+//! boundaries are where motions start ([`absorb_rests`]).
+//!
 //! [`score`]: the labels against a ground-truth column, per recording and pooled.
 
 use crate::hmm::{fit_valid, Design, FitResult, HdpVarHmmParams, HmmError, SegmentationModel};
@@ -36,6 +45,64 @@ pub struct SegmentOptions {
     /// sampler's minimum dwell D = max(1, round(min_duration / (period · downsample))),
     /// with the period the median sampling period of the first recording.
     pub min_duration_s: f64,
+    /// Rest segments join the segment before them (None = off).
+    #[serde(default)]
+    pub rest: Option<RestRule>,
+}
+
+/// When a segment is a rest: the mean Euclidean norm of some signal columns
+/// (raw units, before standardisation), e.g. the tool's linear velocity, over
+/// the segment's rows is below `speed`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RestRule {
+    /// Indices of the columns (into the segmented signals) whose norm is the speed.
+    pub columns: Vec<usize>,
+    /// Rest threshold on the mean norm, in the columns' units.
+    pub speed: f64,
+}
+
+/// Relabel rest segments of one recording with the state of the motion before
+/// them (a skill's final dwell belongs to the skill): a segment is the maximal
+/// run of one label in `states`; it is a rest when the mean of `speed` over its
+/// rows is below `threshold`. Only the first rest after a motion joins it: a
+/// rest that follows another rest (a further hold in a different regime, e.g.
+/// fully still after settling) keeps its own label, as does a leading rest.
+pub fn absorb_rests(states: &mut [usize], speed: &[f64], threshold: f64) {
+    let n = states.len().min(speed.len());
+    let mut motion: Option<usize> = None;
+    let mut after_rest = true;
+    let mut start = 0;
+    while start < n {
+        let own = states[start];
+        let end = (start..n).find(|&i| states[i] != own).unwrap_or(n);
+        let rest = speed[start..end].iter().sum::<f64>() / ((end - start) as f64) < threshold;
+        match motion {
+            Some(m) if rest && !after_rest => states[start..end].fill(m),
+            _ => motion = Some(own),
+        }
+        after_rest = rest;
+        start = end;
+    }
+}
+
+/// The norm of `rule`'s columns per row of `series` (raw units).
+fn rest_speed(series: &TimeSeries, rule: &RestRule) -> Result<Vec<f64>, HmmError> {
+    if let Some(&c) = rule.columns.iter().find(|&&c| c >= series.dim()) {
+        return Err(HmmError::Data(format!(
+            "rest column {c} is not among the {} segmented signals",
+            series.dim()
+        )));
+    }
+    Ok((0..series.len())
+        .map(|t| {
+            let row = series.row(t);
+            rule.columns
+                .iter()
+                .map(|&c| row[c] * row[c])
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect())
 }
 
 /// A labelled recording: one state per input row, numbered 0.. in order of first
@@ -122,29 +189,12 @@ pub fn segment<F: Fn() + Sync>(
     }
     let params = &builder.check().map_err(HmmError::Param)?;
     let result = fit_valid(&designs, params, on_iteration)?;
-    // Relabel in order of first appearance.
-    let mut order: Vec<Option<usize>> = vec![None; params.truncation()];
-    let mut next = 0;
-    let mut labelled = Vec::new();
-    for (r, z) in recordings.iter().zip(&result.states) {
-        let n_rows = r.series.len();
-        let mut states = Vec::with_capacity(n_rows);
-        for row in 0..n_rows {
-            let block = row / k;
-            // Blocks before the AR order take the state of the first modelled block.
-            let idx = block.saturating_sub(params.ar_order()).min(z.len() - 1);
-            let raw = z[idx];
-            let lab = *order[raw].get_or_insert_with(|| {
-                next += 1;
-                next - 1
-            });
-            states.push(lab);
-        }
-        labelled.push(Labelled {
-            time: r.series.time.clone(),
-            states,
-        });
-    }
+    let labelled = label_rows(recordings, &result.states, k, params, opts)?;
+    let states_used = labelled
+        .iter()
+        .flat_map(|l| l.states.iter())
+        .max()
+        .map_or(0, |m| m + 1);
     let model = SegmentationModel {
         columns: standardizer.columns.clone(),
         time_column: time_column.to_string(),
@@ -160,6 +210,65 @@ pub fn segment<F: Fn() + Sync>(
         model,
         labelled,
         fit: result,
-        states_used: next,
+        states_used,
     })
+}
+
+/// One state per input row (the state of its block; blocks before the AR order
+/// take the first modelled block's), rests absorbed if asked, numbered 0.. in
+/// order of first appearance over all recordings.
+fn label_rows(
+    recordings: &[Recording],
+    z: &[Vec<usize>],
+    k: usize,
+    params: &crate::hmm::HdpVarHmmValidParams,
+    opts: &SegmentOptions,
+) -> Result<Vec<Labelled>, HmmError> {
+    let mut order: Vec<Option<usize>> = vec![None; params.truncation()];
+    let mut next = 0;
+    let mut labelled = Vec::new();
+    for (r, z) in recordings.iter().zip(z) {
+        let last = z
+            .len()
+            .checked_sub(1)
+            .ok_or_else(|| HmmError::Data(format!("{}: no modelled sample", r.path.display())))?;
+        let mut states: Vec<usize> = (0..r.series.len())
+            .map(|row| z[(row / k).saturating_sub(params.ar_order()).min(last)])
+            .collect();
+        if let Some(rule) = &opts.rest {
+            absorb_rests(&mut states, &rest_speed(&r.series, rule)?, rule.speed);
+        }
+        for s in &mut states {
+            *s = *order[*s].get_or_insert_with(|| {
+                next += 1;
+                next - 1
+            });
+        }
+        labelled.push(Labelled {
+            time: r.series.time.clone(),
+            states,
+        });
+    }
+    Ok(labelled)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::absorb_rests;
+
+    #[test]
+    fn the_first_rest_after_a_motion_joins_it_and_a_second_rest_does_not() {
+        // rest, motion, rest (joins), other rest (stays), motion, rest (joins).
+        let mut z = vec![0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 2];
+        let speed = [0.0, 0.0, 1.0, 1.0, 0.0, 0.01, 0.0, 0.0, 1.0, 0.5, 0.0];
+        absorb_rests(&mut z, &speed, 0.05);
+        assert_eq!(z, vec![0, 0, 1, 1, 1, 1, 3, 3, 4, 4, 4]);
+    }
+
+    #[test]
+    fn a_slow_motion_above_the_threshold_keeps_its_boundary() {
+        let mut z = vec![1, 1, 2, 2];
+        absorb_rests(&mut z, &[1.0, 1.0, 0.06, 0.06], 0.05);
+        assert_eq!(z, vec![1, 1, 2, 2]);
+    }
 }

@@ -101,6 +101,7 @@ pub fn segment_demos_with(
         standardize: true,
         downsample,
         min_duration_s: 0.5,
+        rest: None,
     };
     let params = HdpVarHmmParams::default()
         .truncation(12)
