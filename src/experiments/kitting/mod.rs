@@ -307,7 +307,7 @@ pub fn run_pipeline(
     progress("segmenting demonstrations (sticky HDP-VAR-HMM)");
     let signals = match p.primitives_from {
         PrimitivesFrom::Labels => segment::SegmentSignals::ImpFeatures,
-        PrimitivesFrom::Segmentation => segment::SegmentSignals::MotionAndGripper,
+        PrimitivesFrom::Segmentation => segment::SegmentSignals::Motion,
     };
     let (segmentation, labelled) = segment::segment_demos_with(&demos.files, p.sim.seed, signals)?;
     lap("segmentation");

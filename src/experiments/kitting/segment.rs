@@ -12,7 +12,9 @@
 
 use super::{stage, KittingError};
 use crate::hmm::HdpVarHmmParams;
-use crate::segment::{score_recordings, segment, Labelled, SegmentOptions, TruthScores};
+use crate::segment::{
+    score_recordings, segment, Labelled, RestRule, SegmentOptions, TruthScores,
+};
 use crate::signal::{read_csv, CsvSpec, IMP_FEATURE_NAMES};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -39,7 +41,15 @@ pub enum SegmentSignals {
     /// Tool velocity and gripper command; 300 iterations (chosen on one
     /// data set, measured on two others: docs/results-segmentation.md).
     MotionAndGripper,
+    /// Tool velocity alone, a Gaussian emission per state (VAR order 0),
+    /// E[Σ_k] = 0.05 Cov(y), rest segments joined to the motion before them
+    /// ([`crate::segment::RestRule`]), L = 20, 400 iterations (chosen on one
+    /// data set, measured on three others: docs/results-segmentation.md).
+    Motion,
 }
+
+/// Rest threshold of [`SegmentSignals::Motion`]: mean tool speed, m/s.
+const REST_SPEED_M_S: f64 = 0.05;
 
 impl SegmentSignals {
     /// The CSV columns.
@@ -49,6 +59,7 @@ impl SegmentSignals {
             Self::MotionAndGripper => ["ee_vx", "ee_vy", "ee_vz", "gripper_closed"]
                 .map(String::from)
                 .to_vec(),
+            Self::Motion => ["ee_vx", "ee_vy", "ee_vz"].map(String::from).to_vec(),
         }
     }
 
@@ -56,6 +67,29 @@ impl SegmentSignals {
         match self {
             Self::ImpFeatures => 150,
             Self::MotionAndGripper => 300,
+            Self::Motion => 400,
+        }
+    }
+
+    /// The sampler's model settings (truncation, VAR order, s_F).
+    fn params(self) -> HdpVarHmmParams {
+        match self {
+            Self::ImpFeatures | Self::MotionAndGripper => HdpVarHmmParams::default().truncation(12),
+            Self::Motion => HdpVarHmmParams::default()
+                .truncation(20)
+                .ar_order(0)
+                .s_f(0.05),
+        }
+    }
+
+    /// Which segments are rests joined to the motion before them.
+    fn rest(self) -> Option<RestRule> {
+        match self {
+            Self::ImpFeatures | Self::MotionAndGripper => None,
+            Self::Motion => Some(RestRule {
+                columns: vec![0, 1, 2],
+                speed: REST_SPEED_M_S,
+            }),
         }
     }
 
@@ -63,6 +97,7 @@ impl SegmentSignals {
         match self {
             Self::ImpFeatures => "IMP features",
             Self::MotionAndGripper => "tool velocity and gripper command",
+            Self::Motion => "tool velocity, VAR(0), s_F 0.05, rests joined to their motion",
         }
     }
 }
@@ -74,7 +109,8 @@ pub fn segment_demos(files: &[PathBuf], seed: u64) -> Result<SegmentationSummary
 }
 
 /// Segment `signals` of the demonstrations (standardised, 10 Hz block
-/// averages, 0.5 s minimum duration, truncation 12, 2 chains) and score
+/// averages, 0.5 s minimum duration, 2 chains, the model of
+/// [`SegmentSignals`]) and score
 /// against `skill_id`; also returns the labels per row.
 pub fn segment_demos_with(
     files: &[PathBuf],
@@ -101,10 +137,10 @@ pub fn segment_demos_with(
         standardize: true,
         downsample,
         min_duration_s: 0.5,
-        rest: None,
+        rest: signals.rest(),
     };
-    let params = HdpVarHmmParams::default()
-        .truncation(12)
+    let params = signals
+        .params()
         .iterations(iterations)
         .burn_in(iterations / 3)
         .chains(2)
@@ -130,8 +166,9 @@ pub fn segment_demos_with(
         overall,
         per_demo,
         settings: format!(
-            "{}, standardised, block average {downsample}, min duration 0.5 s, L = 12, {iterations} iterations, 2 chains",
-            signals.name()
+            "{}, standardised, block average {downsample}, min duration 0.5 s, L = {}, {iterations} iterations, 2 chains",
+            signals.name(),
+            params.checked().map_or(0, |p| p.truncation())
         ),
     };
     Ok((summary, seg.labelled))
