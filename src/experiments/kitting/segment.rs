@@ -1,20 +1,20 @@
 //! Stage 2, segmentation: the sticky HDP-VAR-HMM on signals of the
 //! demonstrations, scored against the demonstrator's skills.
 //!
-//! Two settings ([`SegmentSignals`]): the six IMP features (scored only, when
-//! the primitives come from the labels), and the signals the robot learns its
-//! primitives from — the signed tool velocity `ee_v{x,y,z}` and the gripper
-//! command. Those are what a user of this robot records anyway (the arm's
-//! twist and its own gripper command), signed motion separates the directions
-//! (down to the object, up with it, across to the container) that the IMP
-//! magnitudes confuse, and the gripper command marks the grasp and the
-//! release (docs/results-segmentation.md measures both).
+//! Settings ([`SegmentSignals`]): the six IMP features (scored only, when the
+//! primitives come from the labels), and the signals the robot learns its
+//! primitives from — the signed tool velocity `ee_v{x,y,z}`, what a user of
+//! this robot records anyway (the arm's twist). Signed motion separates the
+//! directions (down to the object, up with it, across to the container) that
+//! the IMP magnitudes confuse; a Gaussian emission per state keeps the sign a
+//! VAR(1) loses, and every skill's final dwell joins its motion, so boundaries
+//! fall where motions start ([`SegmentSignals::Motion`]). The earlier setting
+//! with the gripper command ([`SegmentSignals::MotionAndGripper`]) is kept for
+//! comparison (docs/results-segmentation.md measures all three).
 
 use super::{stage, KittingError};
 use crate::hmm::HdpVarHmmParams;
-use crate::segment::{
-    score_recordings, segment, Labelled, RestRule, SegmentOptions, TruthScores,
-};
+use crate::segment::{score_recordings, segment, Labelled, RestRule, SegmentOptions, TruthScores};
 use crate::signal::{read_csv, CsvSpec, IMP_FEATURE_NAMES};
 use serde::Serialize;
 use std::path::PathBuf;
