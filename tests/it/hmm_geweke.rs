@@ -31,10 +31,12 @@ struct Setup {
     lengths: Vec<usize>,
 }
 
-fn setup(d: usize, dwell: usize) -> Setup {
-    let p = d + 1;
+/// VAR order `order` ∈ {0, 1} (0: a Gaussian emission per state, `y_t = b_k + e_t`).
+fn setup(d: usize, dwell: usize, order: usize) -> Setup {
+    let p = d * order + 1;
     let params = HdpVarHmmParams::default()
         .truncation(4)
+        .ar_order(order)
         .min_dwell(dwell)
         .seed(11)
         .alpha_kappa_prior(GammaPrior {
@@ -117,25 +119,29 @@ fn draw_z(rng: &mut StdRng, st: &ChainState, n: usize, dwell: usize) -> Vec<usiz
     z
 }
 
-/// y given (z, θ): `y_t = A_{z_t} [y_{t−1}; 1] + chol(Σ_{z_t}) ε`, y_0 = 0.
-fn draw_y(rng: &mut StdRng, st: &ChainState, d: usize) -> Vec<Design> {
+/// y given (z, θ): `y_t = A_{z_t} [y_{t−1}; 1] + chol(Σ_{z_t}) ε` with y_0 = 0
+/// (order 1), or `y_t = b_{z_t} + chol(Σ_{z_t}) ε` (order 0).
+fn draw_y(rng: &mut StdRng, st: &ChainState, d: usize, order: usize) -> Vec<Design> {
     st.z.iter()
         .map(|z| {
-            let mut data = vec![0.0; d];
+            let mut data = vec![0.0; d * order];
             for &k in z {
-                let prev: Vec<f64> = data[data.len() - d..].to_vec();
+                let prev: Vec<f64> = data[data.len() - d * order..].to_vec();
                 let chol = st.sigma[k].clone().cholesky().unwrap().l();
                 let e: Vec<f64> = (0..d).map(|_| std_normal(rng)).collect();
                 for i in 0..d {
                     let a = &st.a[k];
-                    let mut v = a[(i, d)];
+                    let mut v = a[(i, d * order)];
                     for j in 0..d {
-                        v += a[(i, j)] * prev[j] + chol[(i, j)] * e[j];
+                        v += chol[(i, j)] * e[j];
+                        if order == 1 {
+                            v += a[(i, j)] * prev[j];
+                        }
                     }
                     data.push(v);
                 }
             }
-            Design::from_rows(&data, d, 1, true).unwrap()
+            Design::from_rows(&data, d, order, true).unwrap()
         })
         .collect()
 }
@@ -237,7 +243,7 @@ fn successive_conditional(s: &Setup, iterations: usize, seed: u64) -> Vec<[f64; 
     st.rng = StdRng::seed_from_u64(seed ^ 0x5eed);
     let mut out = Vec::with_capacity(iterations);
     for _ in 0..iterations {
-        let designs = draw_y(&mut rng, &st, s.d);
+        let designs = draw_y(&mut rng, &st, s.d, s.params.ar_order());
         let mut chain = Chain::from_state(&designs, &s.params, &s.prior, 0, st).unwrap();
         chain.sweep().unwrap();
         let (m, w) = chain.tables().map(|t| (t.m.clone(), t.w.clone())).unwrap();
@@ -289,8 +295,8 @@ fn geweke_z(s: &Setup, draws: usize, iterations: usize, burn: usize) -> Vec<(f64
         .collect()
 }
 
-fn assert_geweke(d: usize, dwell: usize) {
-    let s = setup(d, dwell);
+fn assert_geweke(d: usize, dwell: usize, order: usize) {
+    let s = setup(d, dwell, order);
     let z = geweke_z(&s, 20_000, 60_000, 1_000);
     let crit = Normal::standard().inverse_cdf(1.0 - 0.01 / (2.0 * NAMES.len() as f64));
     let report: Vec<String> = NAMES
@@ -299,7 +305,7 @@ fn assert_geweke(d: usize, dwell: usize) {
         .map(|(n, (z, a, b))| format!("{n}: z = {z:.2} (marginal {a:.4}, successive {b:.4})"))
         .collect();
     eprintln!(
-        "Geweke d = {d}, dwell = {dwell}, |z| ≤ {crit:.2}:\n{}",
+        "Geweke d = {d}, dwell = {dwell}, order = {order}, |z| ≤ {crit:.2}:\n{}",
         report.join("\n")
     );
     let failed: Vec<&String> = report
@@ -313,10 +319,15 @@ fn assert_geweke(d: usize, dwell: usize) {
 
 #[test]
 fn geweke_sticky_hdp_var_hmm_d1() {
-    assert_geweke(1, 1);
+    assert_geweke(1, 1, 1);
+}
+
+#[test]
+fn geweke_sticky_hdp_gaussian_hmm_d2_min_dwell() {
+    assert_geweke(2, 3, 0);
 }
 
 #[test]
 fn geweke_sticky_hdp_var_hmm_d2_min_dwell() {
-    assert_geweke(2, 3);
+    assert_geweke(2, 3, 1);
 }
