@@ -97,3 +97,30 @@ fn segment_reports_bad_input_with_file_and_line() {
         "{err}"
     );
 }
+
+#[test]
+fn segment_refuses_rest_columns_outside_the_signals() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("a.csv");
+    let rows: String = (0..50)
+        .map(|i| format!("{},{}\n", i as f64 * 0.1, (i % 7) as f64))
+        .collect();
+    std::fs::write(&f, format!("time,a\n{rows}")).unwrap();
+    let o = spair()
+        .arg("segment")
+        .arg(&f)
+        .args([
+            "--columns",
+            "a",
+            "--rest-columns",
+            "ee_vx",
+            "--quiet",
+            "--out",
+        ])
+        .arg(dir.path().join("o"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("`ee_vx` is not among --columns"), "{err}");
+}
