@@ -5,6 +5,7 @@
 
 use anyhow::Context;
 use clap::Args;
+use spair::experiments::ms2l::diagnose::diagnose;
 use spair::experiments::ms2l::plot::{plot_histograms, plot_paths};
 use spair::experiments::ms2l::{run_baselines, run_experiment, Ms2lParams, Report};
 use spair::model_file::write_atomic;
@@ -52,6 +53,11 @@ pub struct Ms2lArgs {
     /// write `DIR/baselines.json`.
     #[arg(long)]
     pub baselines_only: bool,
+    /// Run only the behaviour-cloning diagnostics (π_p trained on the sensor
+    /// policy's and on the human's own collection run, driving alone) in the
+    /// training world and write `DIR/diagnose.json`.
+    #[arg(long)]
+    pub diagnose: bool,
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
@@ -84,6 +90,13 @@ pub fn run(a: Ms2lArgs) -> anyhow::Result<std::process::ExitCode> {
     let wall = std::time::Instant::now();
     if a.baselines_only {
         return baselines(&a, &p);
+    }
+    if a.diagnose {
+        let rows = diagnose(a.world, &p, &mut |line| eprintln!("[ms2l] {line}"))?;
+        let rp = a.out.join("diagnose.json");
+        write_atomic(&rp, &serde_json::to_vec_pretty(&rows)?)
+            .with_context(|| format!("writing {}", rp.display()))?;
+        return Ok(std::process::ExitCode::SUCCESS);
     }
     let report = run_experiment(a.world, &p, &mut |line| eprintln!("[ms2l] {line}"))?;
     let json = serde_json::to_vec_pretty(&report)?;

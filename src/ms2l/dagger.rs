@@ -87,6 +87,12 @@ pub fn imitation_error(pred: [f32; 2], human: Command, sensor: Command, gamma: f
     gamma * sq(pred, human.normalised()) + (1.0 - gamma) * sq(pred, sensor.normalised())
 }
 
+/// π_p's normalised output as the base executes it (clamped to the velocity
+/// box): the command whose error Eq. 3 measures.
+pub fn executed(pred: [f32; 2]) -> [f32; 2] {
+    Command::from_normalised(pred).normalised()
+}
+
 /// Eq. 4: `ε = [e > τ]`.
 pub fn error_label(e: f64, tau: f64) -> bool {
     e > tau
@@ -139,7 +145,7 @@ pub fn train_policies(
         .samples
         .iter()
         .zip(&pred)
-        .map(|(s, &p)| imitation_error(p, s.label, s.sensor, gamma))
+        .map(|(s, &p)| imitation_error(executed(p), s.label, s.sensor, gamma))
         .collect();
     let eps: Vec<bool> = errors.iter().map(|&e| error_label(e, tau)).collect();
     let (pi_r, pi_r_loss) = RecordingPolicy::train(net, (&feats, &eps), init.map(|m| m.1), rng)?;

@@ -23,16 +23,23 @@ use super::{Command, Ms2lError};
 use crate::sim::diff_drive::DiffDrive;
 use crate::sim::ms2l::{HumanPolicy, Ms2lWorld, Observation, Route};
 use rand::rngs::StdRng;
-use rand::RngExt;
+use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
 
 /// Who drives.
 pub enum Driver<'a> {
-    /// Algorithm 1.
+    /// Algorithm 1; in a collection run every observation is recorded with
+    /// its own command as label (behaviour cloning of the sensor policy, a
+    /// diagnostic).
     Sensor(SensorPolicy),
-    /// The privileged human; in a collection run every observation is recorded
-    /// with the human's command as label.
+    /// The tele-operating human; in a collection run every observation is
+    /// recorded with the human's command as label, `EpisodeParams::label_lag`
+    /// steps later (the command that answers it).
     Human(HumanPolicy),
+    /// π_p alone (no recording policy, unscaled speed): what π_p learned,
+    /// separated from π_r.
+    Imitation(&'a NavPolicy),
     /// π_p with `v` scaled by `1 − π_r(x)`; in a collection run an observation
     /// is recorded, labelled by `sensor`, when `π_r(x) > β`.
     Learned {
@@ -51,6 +58,7 @@ impl Driver<'_> {
         match self {
             Self::Sensor(_) => "sensor",
             Self::Human(_) => "human",
+            Self::Imitation(_) => "imitation",
             Self::Learned { .. } => "learned",
         }
     }
@@ -69,10 +77,15 @@ pub struct EpisodeParams {
     pub loop_progress: f64,
     /// Travel within the window above which no progress means a loop, m.
     pub loop_min_travel: f64,
+    /// Steps between an observation and the human command it is labelled
+    /// with: the operator answers a frame `delay` steps after it was taken
+    /// (video latency and reaction), so the command at step `t` labels the
+    /// observation of step `t − label_lag` (0: the same step).
+    pub label_lag: usize,
 }
 
 impl EpisodeParams {
-    /// A run of `seconds` (30 s / 1 m loop detection).
+    /// A run of `seconds` (30 s / 1 m loop detection, no label lag).
     pub fn new(seconds: f64, collect: bool) -> Self {
         Self {
             seconds,
@@ -80,6 +93,7 @@ impl EpisodeParams {
             loop_window: 30.0,
             loop_progress: 1.0,
             loop_min_travel: 3.0,
+            label_lag: 0,
         }
     }
 }
@@ -117,6 +131,37 @@ pub struct EpisodeResult {
     pub path: Vec<[f64; 2]>,
     /// Mean π_r(x) over the run (learned driver), else 0.
     pub mean_p_r: f64,
+    /// For the first [`ORACLE_BUDGET`] recorded samples of a learned run:
+    /// whether the sensor policy, driving from the sample's pose, collides
+    /// within [`ORACLE_HORIZON`] s (its label is a failure label). Computed
+    /// for evaluation only; training never reads it.
+    pub sensor_fails: Vec<bool>,
+}
+
+/// Recorded samples per run checked by the evaluation oracle.
+pub const ORACLE_BUDGET: usize = 300;
+
+/// Horizon of the evaluation oracle, s.
+pub const ORACLE_HORIZON: f64 = 3.0;
+
+/// Whether Algorithm 1, driving from `pose` for `horizon` seconds, collides
+/// (the evaluation oracle of a sensor label; its own random stream).
+pub fn sensor_fails_from(
+    world: &Ms2lWorld,
+    sensor: &SensorPolicy,
+    pose: (f64, f64, f64),
+    horizon: f64,
+    rng: &mut StdRng,
+) -> Result<bool, Ms2lError> {
+    let mut base = world.spawn(pose)?;
+    for _ in 0..(horizon / world.dt).round() as usize {
+        let st = base.state;
+        let c = sensor.act(&world.sense((st.x, st.y, st.theta), rng));
+        if world.step(&mut base, c.v, c.w, rng) {
+            return Ok(true);
+        }
+    }
+    Ok(false)
 }
 
 /// What a collection run records, and π_r's running sum.
@@ -126,6 +171,14 @@ struct Recorder<'s> {
     iteration: usize,
     recorded: Vec<Sample>,
     sum_p: f64,
+    /// The human's pending observations (features, sensor command), oldest
+    /// first, waiting for the command that answers them.
+    pending: VecDeque<(Vec<f32>, Command)>,
+    label_lag: usize,
+    /// The world, for the evaluation oracle of recorded sensor labels.
+    world: &'s Ms2lWorld,
+    oracle_rng: StdRng,
+    sensor_fails: Vec<bool>,
 }
 
 impl Recorder<'_> {
@@ -140,17 +193,23 @@ impl Recorder<'_> {
         rng: &mut StdRng,
     ) -> Result<Command, Ms2lError> {
         Ok(match driver {
-            Driver::Sensor(p) => p.act(obs),
+            Driver::Sensor(p) => {
+                let c = p.act(obs);
+                if self.collect {
+                    self.push(x, c, c, LabelSource::Sensor);
+                }
+                c
+            }
+            Driver::Imitation(pi_p) => Command::from_normalised(pi_p.predict_one(&x)?.0),
             Driver::Human(h) => {
                 let c = h.act(pose, dt, rng);
                 if self.collect {
-                    self.recorded.push(Sample {
-                        x,
-                        label: c,
-                        sensor: self.sensor.act(obs),
-                        source: LabelSource::Human,
-                        iteration: self.iteration,
-                    });
+                    self.pending.push_back((x, self.sensor.act(obs)));
+                    if self.pending.len() > self.label_lag {
+                        if let Some((x0, s0)) = self.pending.pop_front() {
+                            self.push(x0, c, s0, LabelSource::Human);
+                        }
+                    }
                 }
                 c
             }
@@ -160,17 +219,31 @@ impl Recorder<'_> {
                 self.sum_p += p_r;
                 if self.collect && should_record(p_r, *beta) {
                     let label = self.sensor.act(obs);
-                    self.recorded.push(Sample {
-                        x,
-                        label,
-                        sensor: label,
-                        source: LabelSource::Sensor,
-                        iteration: self.iteration,
-                    });
+                    self.push(x, label, label, LabelSource::Sensor);
+                    if self.sensor_fails.len() < ORACLE_BUDGET {
+                        let fails = sensor_fails_from(
+                            self.world,
+                            self.sensor,
+                            pose,
+                            ORACLE_HORIZON,
+                            &mut self.oracle_rng,
+                        )?;
+                        self.sensor_fails.push(fails);
+                    }
                 }
                 scaled_command(Command::from_normalised(a), p_r)
             }
         })
+    }
+
+    fn push(&mut self, x: Vec<f32>, label: Command, sensor: Command, source: LabelSource) {
+        self.recorded.push(Sample {
+            x,
+            label,
+            sensor,
+            source,
+            iteration: self.iteration,
+        });
     }
 }
 
@@ -292,6 +365,11 @@ pub fn run_episode(
         iteration,
         recorded: Vec::new(),
         sum_p: 0.0,
+        pending: VecDeque::new(),
+        label_lag: ep.label_lag,
+        world,
+        oracle_rng: StdRng::seed_from_u64(0x0AC1E ^ iteration as u64),
+        sensor_fails: Vec::new(),
     };
     let (mut resets, mut seen) = (0usize, 0usize);
     let sonar = world.sonar.params;
@@ -316,6 +394,8 @@ pub fn run_episode(
                 break;
             }
             resets += 1;
+            // Frames before the reset get no answer.
+            rec.pending.clear();
             let (b, s) = respawn(world, &track.route, driver, rng)?;
             base = b;
             track.restart(s);
@@ -330,6 +410,7 @@ pub fn run_episode(
         seen,
         resets,
         recorded: rec.recorded,
+        sensor_fails: rec.sensor_fails,
         path,
         mean_p_r: if seen > 0 {
             rec.sum_p / seen as f64

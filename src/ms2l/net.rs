@@ -22,7 +22,7 @@
 //! iteration's weights (copied, so the previous model is unchanged), so a
 //! run is reproducible for a seed.
 
-use super::features::EXTRA;
+use super::features::{EXTRA, PLANES};
 use super::{invalid, Ms2lError};
 use candle_core::{DType, Device, Tensor, Var};
 use candle_nn::{Optimizer, ParamsAdamW};
@@ -31,12 +31,38 @@ use rand::seq::SliceRandom;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
+/// Which image planes of the feature vector π_p's convolutions read
+/// ([`super::features`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NetInput {
+    /// The grey camera image only.
+    Grey,
+    /// The stereo inverse-depth image only (what Algorithm 1 reads).
+    Depth,
+    /// Both, as two channels.
+    GreyDepth,
+}
+
+impl NetInput {
+    /// First plane and number of planes.
+    fn planes(self) -> (usize, usize) {
+        match self {
+            Self::Grey => (0, 1),
+            Self::Depth => (1, 1),
+            Self::GreyDepth => (0, 2),
+        }
+    }
+}
+
 /// Network sizes and training settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct NetParams {
-    /// Image size `[width, height]` at the start of π_p's input.
+    /// Image size `[width, height]` of each plane at the start of π_p's input.
     pub image: [usize; 2],
+    /// The planes π_p's convolutions read.
+    pub input: NetInput,
     /// Channels of π_p's three convolutions.
     pub channels: [usize; 3],
     /// Hidden layer widths of π_p (the second is the feature layer of π_r).
@@ -57,11 +83,12 @@ impl Default for NetParams {
     fn default() -> Self {
         Self {
             image: [32, 32],
+            input: NetInput::GreyDepth,
             channels: [4, 8, 8],
             hidden: [64, 32],
             r_hidden: 16,
-            epochs: 10,
-            batch: 128,
+            epochs: 60,
+            batch: 64,
             lr: 2e-3,
             weight_decay: 1e-4,
         }
@@ -93,9 +120,9 @@ impl NetParams {
         Ok(())
     }
 
-    /// Input length of π_p: the image and the sonars.
+    /// Input length of π_p: the image planes and the sonars.
     pub fn input_len(&self) -> usize {
-        self.image[0] * self.image[1] + EXTRA
+        PLANES * self.image[0] * self.image[1] + EXTRA
     }
 }
 
@@ -197,8 +224,10 @@ fn conv_out(n: usize, k: usize) -> usize {
 struct Net {
     convs: Vec<Conv>,
     dense: Vec<Dense>,
-    /// `[width, height]` of the image part (unused without convolutions).
+    /// `[width, height]` of the image planes (unused without convolutions).
     image: [usize; 2],
+    /// The planes the convolutions read.
+    input: NetInput,
 }
 
 impl Net {
@@ -206,7 +235,7 @@ impl Net {
     fn nav(p: &NetParams, rng: &mut StdRng) -> Result<Self, Ms2lError> {
         let [w, h] = p.image;
         let mut convs = Vec::new();
-        let (mut cw, mut ch, mut c_in) = (w, h, 1);
+        let (mut cw, mut ch, mut c_in) = (w, h, p.input.planes().1);
         for (i, &c) in p.channels.iter().enumerate() {
             let k = if i == 0 { 5 } else { 3 };
             convs.push(Conv::new(c_in, c, k, rng)?);
@@ -218,6 +247,7 @@ impl Net {
             convs,
             dense: Self::dense(&sizes, rng)?,
             image: p.image,
+            input: p.input,
         })
     }
 
@@ -227,6 +257,7 @@ impl Net {
             convs: Vec::new(),
             dense: Self::dense(sizes, rng)?,
             image: [0, 0],
+            input: NetInput::Grey,
         })
     }
 
@@ -270,6 +301,7 @@ impl Net {
                 .map(Dense::copy)
                 .collect::<candle_core::Result<_>>()?,
             image: self.image,
+            input: self.input,
         })
     }
 
@@ -279,11 +311,17 @@ impl Net {
         } else {
             let n = x.dim(0)?;
             let [w, hh] = self.image;
-            let mut m = x.narrow(1, 0, w * hh)?.reshape((n, 1, hh, w))?;
+            let (first, count) = self.input.planes();
+            let mut m = x
+                .narrow(1, 0, PLANES * w * hh)?
+                .reshape((n, PLANES, hh, w))?
+                .narrow(1, first, count)?
+                .contiguous()?;
             for c in &self.convs {
                 m = c.forward(&m)?;
             }
-            let extra = x.narrow(1, w * hh, x.dim(1)? - w * hh)?;
+            let img = PLANES * w * hh;
+            let extra = x.narrow(1, img, x.dim(1)? - img)?;
             Tensor::cat(&[&m.flatten_from(1)?, &extra], 1)?
         };
         let last = self.dense.len() - 1;

@@ -53,6 +53,9 @@ pub fn dagger_iteration(
         recorded,
         ratio: recorded as f64 / res.seen.max(1) as f64,
         mean_p_r: res.mean_p_r,
+        oracle_checked: res.sensor_fails.len(),
+        recorded_precision: res.sensor_fails.iter().filter(|&&f| !f).count() as f64
+            / res.sensor_fails.len().max(1) as f64,
         dataset_size: size,
         train,
         v_hist,
@@ -64,7 +67,7 @@ pub fn dagger_iteration(
 /// The log line of an iteration.
 pub fn describe(row: &IterationReport) -> String {
     format!(
-        "iteration {} ({}): distance {:.1} m, time {:.1} s ({:?}), recorded {}/{} ({:.1} %), |D| = {}, π_p loss {:.4}, ε rate {:.2}",
+        "iteration {} ({}): distance {:.1} m, time {:.1} s ({:?}), recorded {}/{} ({:.1} %, precision {:.2} of {}), mean π_r {:.2}, |D| = {}, π_p loss {:.4}, ε rate {:.2}",
         row.iteration,
         row.driver,
         row.distance,
@@ -73,6 +76,9 @@ pub fn describe(row: &IterationReport) -> String {
         row.recorded,
         row.seen,
         100.0 * row.ratio,
+        row.recorded_precision,
+        row.oracle_checked,
+        row.mean_p_r,
         row.dataset_size,
         row.train.pi_p_loss,
         row.train.positive_rate

@@ -20,6 +20,7 @@
 
 pub mod ablation;
 pub mod comparison;
+pub mod diagnose;
 pub mod iterations;
 pub mod params;
 pub mod plot;

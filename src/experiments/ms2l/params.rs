@@ -37,6 +37,10 @@ pub struct Ms2lParams {
     pub human: HumanParams,
     /// Histogram bins.
     pub bins: usize,
+    /// Label each human command with the observation it answers, `human.delay`
+    /// steps earlier (the operator's video latency and reaction), instead of
+    /// the observation of the same step.
+    pub align_labels: bool,
 }
 
 impl Default for Ms2lParams {
@@ -56,11 +60,21 @@ impl Default for Ms2lParams {
             sensor: SensorPolicyParams::default(),
             human: HumanParams::default(),
             bins: 20,
+            align_labels: true,
         }
     }
 }
 
 impl Ms2lParams {
+    /// The label lag of the human's samples, steps.
+    pub fn label_lag(&self) -> usize {
+        if self.align_labels {
+            self.human.delay
+        } else {
+            0
+        }
+    }
+
     /// Check the values.
     pub fn check(&self) -> Result<(), Ms2lError> {
         if self.iterations == 0 {

@@ -60,6 +60,12 @@ pub struct IterationReport {
     pub ratio: f64,
     /// Mean π_r(x) while driving (0 for the human).
     pub mean_p_r: f64,
+    /// Recorded samples checked by the evaluation oracle (the first ≤ 300).
+    pub oracle_checked: usize,
+    /// Precision of the recorded set: the fraction of the checked samples
+    /// whose sensor label is not a failure label (Algorithm 1 driving from the
+    /// sample's pose does not collide within 3 s). Evaluation only.
+    pub recorded_precision: f64,
     /// Size of the aggregate after this iteration.
     pub dataset_size: usize,
     /// Training of π_p and π_r on the aggregate.

@@ -51,7 +51,8 @@ pub fn human_run(
     let route = Route::new(world.maps.route.clone())?;
     let mut rng = stream(p.seed, 1);
     let mut human = Driver::Human(HumanPolicy::new(p.human, route)?);
-    let ep = EpisodeParams::new(p.iteration_seconds, true);
+    let mut ep = EpisodeParams::new(p.iteration_seconds, true);
+    ep.label_lag = p.label_lag();
     run_episode(
         world,
         &mut human,
