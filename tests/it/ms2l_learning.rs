@@ -1,14 +1,19 @@
 //! MS2L learning: Algorithm 1 on hand-made observations (every branch), the
-//! error metric and its label, the recording rule, DAgger aggregation, and a
-//! seeded smoke run of the whole experiment with one short iteration.
+//! error metric and its label, the recording rule, DAgger aggregation, the
+//! human's label lag, the network's input planes, and a seeded smoke run of
+//! the whole experiment with one short iteration.
 
 use spair::experiments::ms2l::{run_experiment, Ms2lParams};
 use spair::ms2l::dagger::{
-    error_label, imitation_error, scaled_command, should_record, Dataset, LabelSource, Sample,
+    error_label, executed, imitation_error, scaled_command, should_record, Dataset, LabelSource,
+    Sample,
 };
+use spair::ms2l::episode::{run_episode, Driver, EpisodeParams};
+use spair::ms2l::features::{feature_len, features};
 use spair::ms2l::sensor_policy::Branch;
 use spair::ms2l::{Command, SensorPolicy, SensorPolicyParams};
-use spair::sim::ms2l::{DepthImage, Observation, WorldKind};
+use spair::sim::ms2l::{DepthImage, HumanPolicy, Ms2lWorld, Observation, Route, WorldKind};
+use rand::SeedableRng;
 
 /// A 30 × 6 image whose left / middle / right thirds hold the given depths
 /// (0 = no depth).
@@ -130,6 +135,53 @@ fn error_metric_and_recording_rule() {
     let c = scaled_command(Command::new(0.4, 1.0), 0.75);
     assert!((c.v - 0.1).abs() < 1e-12 && c.w == 1.0);
     assert_eq!(scaled_command(Command::new(0.4, 1.0), 1.0).v, 0.0);
+    // The error is measured on the command the base executes (clamped).
+    assert_eq!(executed([1.3, -0.2]), [1.0, -0.2]);
+    assert_eq!(executed([-2.0, 1.5]), [-1.0, 1.0]);
+}
+
+/// A human collection run of `steps` in the hallway with `lag`.
+fn human_samples(lag: usize, steps: usize) -> Vec<Sample> {
+    let world = Ms2lWorld::new(WorldKind::Hallway);
+    let route = Route::new(world.maps.route.clone()).unwrap();
+    let mut d = Driver::Human(HumanPolicy::new(Default::default(), route).unwrap());
+    let mut ep = EpisodeParams::new(steps as f64 * world.dt, true);
+    ep.label_lag = lag;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+    let r = run_episode(&world, &mut d, &policy(), world.maps.start, &ep, 1, &mut rng).unwrap();
+    assert_eq!(r.resets, 0);
+    r.recorded
+}
+
+#[test]
+fn human_commands_label_the_frame_they_answer() {
+    let (same, lagged) = (human_samples(0, 60), human_samples(9, 60));
+    assert_eq!(same.len(), 60);
+    assert_eq!(lagged.len(), 51);
+    for (k, s) in lagged.iter().enumerate() {
+        // The observation of step k, the command of step k + 9.
+        assert_eq!(s.x, same[k].x);
+        assert_eq!(s.label, same[k + 9].label);
+        assert_eq!(s.sensor, same[k].sensor);
+    }
+    assert!(lagged.iter().zip(&same).any(|(a, b)| a.label != b.label));
+}
+
+#[test]
+fn features_hold_grey_and_inverse_depth_planes() {
+    let world = Ms2lWorld::new(WorldKind::Hallway);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+    let obs = world.sense(world.maps.start, &mut rng);
+    let x = features(&obs, &world.sonar.params);
+    let n = obs.grey.width * obs.grey.height;
+    assert_eq!(x.len(), 2 * n + 2);
+    assert_eq!(x.len(), feature_len(&world.grey.params));
+    // Grey plane centred, inverse depth in [0, 1], 0 exactly where stereo
+    // found no depth.
+    assert!(x[..n].iter().all(|g| (-0.5..=0.5).contains(g)));
+    assert!(x[n..2 * n].iter().all(|d| (0.0..=1.0).contains(d)));
+    let invalid = obs.image.depth.iter().any(|&d| d == 0.0);
+    assert_eq!(invalid, x[n..2 * n].contains(&0.0));
 }
 
 #[test]
@@ -176,14 +228,16 @@ fn seeded_smoke_run() {
     let it1 = &r.iterations[0];
     assert_eq!(it1.driver, "human");
     assert_eq!(it1.seen, 120);
-    // Iteration 1 records every observation (human-labelled).
-    assert_eq!(it1.recorded, 120);
-    assert_eq!(it1.dataset_size, 120);
+    // Iteration 1 records every observation the human answered (human-labelled).
+    assert_eq!(it1.recorded, 120 - p.label_lag());
+    assert_eq!(it1.dataset_size, it1.recorded);
     let it2 = &r.iterations[1];
     assert_eq!(it2.driver, "learned");
     assert_eq!(it2.seen, 120);
-    assert_eq!(it2.dataset_size, 120 + it2.recorded);
+    assert_eq!(it2.dataset_size, it1.recorded + it2.recorded);
     assert!(it2.ratio <= 1.0);
+    assert!(it2.oracle_checked <= it2.recorded.min(300));
+    assert!((0.0..=1.0).contains(&it2.recorded_precision));
     assert_eq!(r.beta_ablation.len(), 1);
     assert_eq!(r.comparison.len(), 9);
     assert!(r.comparison.iter().all(|c| c.distances.len() == 1));
