@@ -3,6 +3,7 @@
 //! human's label lag, the network's input planes, and a seeded smoke run of
 //! the whole experiment with one short iteration.
 
+use rand::SeedableRng;
 use spair::experiments::ms2l::{run_experiment, Ms2lParams};
 use spair::ms2l::dagger::{
     error_label, executed, imitation_error, scaled_command, should_record, Dataset, LabelSource,
@@ -13,7 +14,6 @@ use spair::ms2l::features::{feature_len, features};
 use spair::ms2l::sensor_policy::Branch;
 use spair::ms2l::{Command, SensorPolicy, SensorPolicyParams};
 use spair::sim::ms2l::{DepthImage, HumanPolicy, Ms2lWorld, Observation, Route, WorldKind};
-use rand::SeedableRng;
 
 /// A 30 × 6 image whose left / middle / right thirds hold the given depths
 /// (0 = no depth).
@@ -148,7 +148,16 @@ fn human_samples(lag: usize, steps: usize) -> Vec<Sample> {
     let mut ep = EpisodeParams::new(steps as f64 * world.dt, true);
     ep.label_lag = lag;
     let mut rng = rand::rngs::StdRng::seed_from_u64(3);
-    let r = run_episode(&world, &mut d, &policy(), world.maps.start, &ep, 1, &mut rng).unwrap();
+    let r = run_episode(
+        &world,
+        &mut d,
+        &policy(),
+        world.maps.start,
+        &ep,
+        1,
+        &mut rng,
+    )
+    .unwrap();
     assert_eq!(r.resets, 0);
     r.recorded
 }
