@@ -181,7 +181,28 @@ struct Recorder<'s> {
     sensor_fails: Vec<bool>,
 }
 
-impl Recorder<'_> {
+impl<'s> Recorder<'s> {
+    /// Nothing recorded yet.
+    fn new(
+        world: &'s Ms2lWorld,
+        sensor: &'s SensorPolicy,
+        ep: &EpisodeParams,
+        iteration: usize,
+    ) -> Self {
+        Self {
+            sensor,
+            collect: ep.collect,
+            iteration,
+            recorded: Vec::new(),
+            sum_p: 0.0,
+            pending: VecDeque::new(),
+            label_lag: ep.label_lag,
+            world,
+            oracle_rng: StdRng::seed_from_u64(0x0AC1E ^ iteration as u64),
+            sensor_fails: Vec::new(),
+        }
+    }
+
     /// The driver's command for observation `obs` (features `x`) at `pose`,
     /// recording the sample when the driver's rule says so.
     fn act(
@@ -359,18 +380,7 @@ pub fn run_episode(
     let mut base = world.spawn(start)?;
     let mut first: Option<(f64, f64, EndReason)> = None;
     let mut path = vec![[start.0, start.1]];
-    let mut rec = Recorder {
-        sensor,
-        collect: ep.collect,
-        iteration,
-        recorded: Vec::new(),
-        sum_p: 0.0,
-        pending: VecDeque::new(),
-        label_lag: ep.label_lag,
-        world,
-        oracle_rng: StdRng::seed_from_u64(0x0AC1E ^ iteration as u64),
-        sensor_fails: Vec::new(),
-    };
+    let mut rec = Recorder::new(world, sensor, ep, iteration);
     let (mut resets, mut seen) = (0usize, 0usize);
     let sonar = world.sonar.params;
     for step in 0..steps {

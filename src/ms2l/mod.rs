@@ -16,8 +16,8 @@
 //! * [`sensor_policy`] — Algorithm 1 (depth image left/middle/right, ultrasonic
 //!   fall-back);
 //! * [`features`] — the observation as the networks' input vector;
-//! * [`net`] — π_p (navigation, a candle CNN on the grey and depth images, Eq. 2) and π_r (recording,
-//!   a classifier on π_p's last hidden layer, BCE);
+//! * [`net`] — π_p (navigation, a candle CNN on the grey and depth images,
+//!   Eq. 2) and π_r (recording, a classifier on π_p's last hidden layer, BCE);
 //! * [`dagger`] — samples, the error metric (Eq. 3), its label (Eq. 4), the
 //!   recording rule, dataset aggregation;
 //! * [`episode`] — running a policy in a world (distance and time before the

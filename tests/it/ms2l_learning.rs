@@ -189,7 +189,7 @@ fn features_hold_grey_and_inverse_depth_planes() {
     // found no depth.
     assert!(x[..n].iter().all(|g| (-0.5..=0.5).contains(g)));
     assert!(x[n..2 * n].iter().all(|d| (0.0..=1.0).contains(d)));
-    let invalid = obs.image.depth.iter().any(|&d| d == 0.0);
+    let invalid = obs.image.depth.contains(&0.0);
     assert_eq!(invalid, x[n..2 * n].contains(&0.0));
 }
 
