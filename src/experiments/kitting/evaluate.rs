@@ -125,6 +125,9 @@ pub struct TrialRecord {
     pub interventions: Vec<WorldEvent>,
     /// Whether the supervisor stopped on an unresolved anomaly.
     pub aborted: bool,
+    /// Why the world stopped the task (a cycle used its time budget); the
+    /// trial then did not succeed.
+    pub stopped: Option<WorldEvent>,
     /// The supervisor's outcomes (every alarm with its diagnosis and attempts).
     pub outcomes: Vec<Outcome>,
     /// The monitor trace.
@@ -222,6 +225,7 @@ impl TrialRecord {
             execution_failures: world.failures.clone(),
             interventions: world.interventions.clone(),
             aborted: report.aborted,
+            stopped: world.stopped.clone(),
             outcomes: report.outcomes,
             trace,
             log: world.log.clone(),

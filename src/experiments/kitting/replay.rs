@@ -211,6 +211,7 @@ mod tests {
             execution_failures: Vec::new(),
             interventions: Vec::new(),
             aborted: false,
+            stopped: None,
             outcomes: Vec::new(),
             trace: Vec::new(),
             log,

@@ -171,6 +171,9 @@ pub struct Summary {
     pub trials_successful: f64,
     /// Primitives the robot could not execute (each abandoned its cycle).
     pub execution_failures: usize,
+    /// Trials the world stopped because a cycle used its time budget
+    /// (counted as not successful).
+    pub trials_stopped_by_time_budget: usize,
     /// People's interventions besides what the robot asked (co-worker putting
     /// a fallen object back).
     pub interventions: usize,
@@ -227,6 +230,7 @@ pub fn summarise(trials: &[TrialRecord]) -> Summary {
         objects_placed: ratio(placed, objects),
         trials_successful: ratio(trials.iter().filter(|t| t.succeeded).count(), trials.len()),
         execution_failures: trials.iter().map(|t| t.execution_failures.len()).sum(),
+        trials_stopped_by_time_budget: trials.iter().filter(|t| t.stopped.is_some()).count(),
         interventions: trials.iter().map(|t| t.interventions.len()).sum(),
         human_requests: trials
             .iter()
@@ -358,6 +362,10 @@ impl Summary {
             ("trials successful", pct(self.trials_successful)),
             ("execution failures", self.execution_failures.to_string()),
             (
+                "trials stopped by the time budget",
+                self.trials_stopped_by_time_budget.to_string(),
+            ),
+            (
                 "human requests / interventions",
                 format!("{} / {}", self.human_requests, self.interventions),
             ),
@@ -412,6 +420,7 @@ mod tests {
             execution_failures: Vec::new(),
             interventions: Vec::new(),
             aborted: false,
+            stopped: None,
             outcomes: Vec::new(),
             trace: Vec::new(),
             log: Vec::new(),

@@ -19,6 +19,16 @@
 //! object is no longer standing in the pick region (it fell, or rolled away), the
 //! co-worker puts it back there first, as a person working beside the robot would.
 //!
+//! # Time budget
+//! A cycle has a time budget of [`CYCLE_BUDGET_FACTOR`] times its nominal
+//! duration (the sum of its planned primitives' durations, fixed when the
+//! cycle starts): recoveries that keep the arm busy without getting the
+//! cycle done (a branch taken again and again, reversals that never pass)
+//! cannot run forever. When the budget is used the world stops the task, as
+//! an operator would stop the cell: the cycle is scored as it stands, the
+//! objects not yet started are not placed, the stop is recorded
+//! ([`KittingWorld::stopped`]) and the task does not succeed.
+//!
 //! # Taught motions (IMP book §6.4)
 //! The world executes a motion the robot learned from a human demonstration
 //! in place of primitive `B_i` ([`Teachable::execute_in_place`]): it first backs
@@ -48,6 +58,10 @@ use serde::Serialize;
 
 /// Label of the samples while the arm returns to an earlier primitive.
 pub const REVERSE_LABEL: &str = "reverse";
+
+/// A cycle's time budget, in multiples of its nominal duration (see the
+/// [module docs](self#time-budget)).
+pub const CYCLE_BUDGET_FACTOR: f64 = 10.0;
 
 /// How the primitives are executed.
 #[derive(Clone)]
@@ -225,6 +239,11 @@ pub struct KittingWorld {
     pub failures: Vec<WorldEvent>,
     /// What people did to the world besides what the robot asked of them.
     pub interventions: Vec<WorldEvent>,
+    /// Why the task was stopped before its end (the cycle used its time budget).
+    pub stopped: Option<WorldEvent>,
+    /// Start and nominal duration of the current cycle, s.
+    cycle_clock: (f64, f64),
+    budget_factor: f64,
     abandon_cycle: bool,
     finished: bool,
     dt: f64,
@@ -308,12 +327,31 @@ impl KittingWorld {
             log: Vec::new(),
             failures: Vec::new(),
             interventions: Vec::new(),
+            stopped: None,
+            cycle_clock: (0.0, 0.0),
+            budget_factor: CYCLE_BUDGET_FACTOR,
             abandon_cycle: false,
             finished: false,
             dt,
         };
         w.start_cycle()?;
         Ok(w)
+    }
+
+    /// A cycle's time budget in multiples of its nominal duration
+    /// (default [`CYCLE_BUDGET_FACTOR`]; at least 1).
+    pub fn with_cycle_budget(mut self, factor: f64) -> Self {
+        self.budget_factor = if factor.is_nan() {
+            1.0
+        } else {
+            factor.max(1.0)
+        };
+        self
+    }
+
+    /// The current cycle's time budget, s.
+    pub fn cycle_budget(&self) -> f64 {
+        self.budget_factor * self.cycle_clock.1
     }
 
     /// The parameters the world was built with.
@@ -392,6 +430,7 @@ impl KittingWorld {
                 problem: "the co-worker has no object left to hand over".into(),
             })?;
         self.replan()?;
+        self.cycle_clock = (self.t, self.plan.iter().map(|s| s.duration).sum());
         self.scheduled = schedule(&self.params.anomalies, self.wall.is_some(), &mut self.rng);
         self.placed.push(false);
         self.skill_i = 0;
@@ -559,6 +598,27 @@ impl KittingWorld {
         self.start_cycle()
     }
 
+    /// The cycle used its time budget: score it as it stands and stop the task.
+    fn stop_over_budget(&mut self) {
+        let ok = self.world.object_in_container(self.obj);
+        if let Some(p) = self.placed.last_mut() {
+            *p = ok;
+        }
+        let (start, nominal) = self.cycle_clock;
+        self.stopped = Some(WorldEvent {
+            time: self.t,
+            cycle: self.cycle,
+            what: format!(
+                "cycle {} not done {:.1} s after its start at {start:.1} s \
+                 (budget {:.0} × its nominal {nominal:.1} s): the task was stopped",
+                self.cycle,
+                self.t - start,
+                self.budget_factor
+            ),
+        });
+        self.finished = true;
+    }
+
     /// Ground truth of failures nobody injected ([`natural_failure`]).
     fn log_natural_failure(&mut self) {
         let mut skill = self.plan[self.skill_i].skill;
@@ -643,6 +703,10 @@ impl KittingWorld {
         if self.finished {
             return Ok(None);
         }
+        if self.t - self.cycle_clock.0 >= self.cycle_budget() {
+            self.stop_over_budget();
+            return Ok(None);
+        }
         if self.t_skill >= self.motion.duration - 1e-9 {
             self.advance()?;
             if self.finished {
@@ -718,7 +782,9 @@ impl SupervisedWorld for KittingWorld {
     }
 
     fn succeeded(&self) -> bool {
-        self.placed.len() == self.params.objects && self.placed.iter().all(|p| *p)
+        self.stopped.is_none()
+            && self.placed.len() == self.params.objects
+            && self.placed.iter().all(|p| *p)
     }
 }
 
@@ -739,6 +805,9 @@ impl Reversible for KittingWorld {
     }
 
     fn reverse_to(&mut self, k: usize) -> Result<(), CapabilityError> {
+        if self.finished {
+            return Err(CapabilityError::new("reverse_to", "the task has ended"));
+        }
         if k > self.skill_i || k >= self.plan.len() {
             let why = format!("cannot reverse to primitive {k} from {}", self.skill_i);
             return Err(CapabilityError::new("reverse_to", why));
@@ -776,8 +845,16 @@ impl Reversible for KittingWorld {
 }
 
 impl Teachable for KittingWorld {
+    /// The execution of `behaviour` the cycle is in, or else the last one it
+    /// passed, or else the next one: a learned state may serve several nodes
+    /// of the cycle (the same label at several positions).
     fn behaviour_span(&self, behaviour: &str) -> Option<BehaviourSpan> {
-        let index = (0..self.plan.len()).position(|i| self.behaviour_name(i) == behaviour)?;
+        let named = |i: &usize| self.behaviour_name(*i) == behaviour;
+        let now = self.skill_i.min(self.plan.len().saturating_sub(1));
+        let index = (0..=now)
+            .rev()
+            .find(named)
+            .or_else(|| (now..self.plan.len()).find(named))?;
         let path = &self.plan[index].path;
         Some(BehaviourSpan {
             index,
@@ -792,6 +869,12 @@ impl Teachable for KittingWorld {
         label: &str,
         taught: Vec<Vec<f64>>,
     ) -> Result<(), CapabilityError> {
+        if self.finished {
+            return Err(CapabilityError::new(
+                "execute_in_place",
+                "the task has ended",
+            ));
+        }
         if span.index >= self.plan.len() {
             let why = format!("no primitive {} in the cycle", span.index);
             return Err(CapabilityError::new("execute_in_place", why));
