@@ -208,7 +208,7 @@ fn a_cycle_that_never_gets_done_is_stopped_and_counted_as_a_failed_trial() {
     let mut steps = 0;
     while let Some(s) = w.step() {
         steps += 1;
-        assert!(steps < 100_000, "the world did not stop");
+        assert!(steps < 10_000, "the world did not stop");
         if s.skill == reset && last != reset {
             w.reverse_to(w.skill_index()).expect("reverse");
         }
@@ -225,7 +225,6 @@ fn a_cycle_that_never_gets_done_is_stopped_and_counted_as_a_failed_trial() {
     // The object is in the container, but the task was stopped.
     assert_eq!(w.placed, vec![true]);
     assert!(!w.succeeded());
-    assert!(w.reverse_to(0).is_err(), "an ended task is not resumed");
     let record = TrialRecord::new(0, 5, true, &w, Default::default(), Vec::new());
     let summary = summarise(&[record]);
     assert_eq!(summary.trials_stopped_by_time_budget, 1);

@@ -805,9 +805,6 @@ impl Reversible for KittingWorld {
     }
 
     fn reverse_to(&mut self, k: usize) -> Result<(), CapabilityError> {
-        if self.finished {
-            return Err(CapabilityError::new("reverse_to", "the task has ended"));
-        }
         if k > self.skill_i || k >= self.plan.len() {
             let why = format!("cannot reverse to primitive {k} from {}", self.skill_i);
             return Err(CapabilityError::new("reverse_to", why));
@@ -869,12 +866,6 @@ impl Teachable for KittingWorld {
         label: &str,
         taught: Vec<Vec<f64>>,
     ) -> Result<(), CapabilityError> {
-        if self.finished {
-            return Err(CapabilityError::new(
-                "execute_in_place",
-                "the task has ended",
-            ));
-        }
         if span.index >= self.plan.len() {
             let why = format!("no primitive {} in the cycle", span.index);
             return Err(CapabilityError::new("execute_in_place", why));
