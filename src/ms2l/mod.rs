@@ -16,7 +16,7 @@
 //! * [`sensor_policy`] — Algorithm 1 (depth image left/middle/right, ultrasonic
 //!   fall-back);
 //! * [`features`] — the observation as the networks' input vector;
-//! * [`net`] — π_p (navigation, a candle CNN on the grey and depth images,
+//! * [`net`] — π_p (navigation, a small CNN on the grey and depth images,
 //!   Eq. 2) and π_r (recording, a classifier on π_p's last hidden layer, BCE);
 //! * [`dagger`] — samples, the error metric (Eq. 3), its label (Eq. 4), the
 //!   recording rule, dataset aggregation;
@@ -51,9 +51,16 @@ pub enum Ms2lError {
         /// Valid range.
         reason: &'static str,
     },
-    /// The neural-network backend failed.
-    #[error("neural network: {0}")]
-    Net(#[from] candle_core::Error),
+    /// An array of the wrong length reached the networks.
+    #[error("neural network: {what} has length {found}, expected {expected}")]
+    Shape {
+        /// What was measured.
+        what: &'static str,
+        /// The length the network needs.
+        expected: usize,
+        /// The length given.
+        found: usize,
+    },
     /// The world failed.
     #[error(transparent)]
     Sim(#[from] crate::sim::ms2l::Ms2lSimError),
