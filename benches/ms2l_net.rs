@@ -52,5 +52,47 @@ fn nav_training(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, nav_training);
+/// The first convolution's product `Y = W · cols` (4 × 50 by 50 × 256, the
+/// largest of π_p) per sample: the axpy loops of `spair::ms2l::net` (copied
+/// here, the layer is private) against faer's sequential matmul.
+fn conv1_matmul(c: &mut Criterion) {
+    let (co, k, pos) = (4, 50, 256);
+    let mut rng = StdRng::seed_from_u64(3);
+    let mut r = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-1.0..1.0)).collect() };
+    let (w, cols) = (r(co * k), r(k * pos));
+    let mut y = vec![0.0f32; co * pos];
+    let mut group = c.benchmark_group("ms2l_conv1_matmul");
+    group.bench_function("axpy_loops", |b| {
+        b.iter(|| {
+            for (yc, wr) in y.chunks_exact_mut(pos).zip(w.chunks_exact(k)) {
+                yc.fill(0.0);
+                for (&wk, col) in wr.iter().zip(cols.chunks_exact(pos)) {
+                    for (y, &x) in yc.iter_mut().zip(col) {
+                        *y += wk * x;
+                    }
+                }
+            }
+            y[0]
+        })
+    });
+    let wm = faer::MatRef::from_row_major_slice(&w, co, k);
+    let cm = faer::MatRef::from_row_major_slice(&cols, k, pos);
+    let mut ym = faer::Mat::<f32>::zeros(co, pos);
+    group.bench_function("faer_seq", |b| {
+        b.iter(|| {
+            faer::linalg::matmul::matmul(
+                ym.as_mut(),
+                faer::Accum::Replace,
+                wm,
+                cm,
+                1.0,
+                faer::Par::Seq,
+            );
+            ym[(0, 0)]
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, nav_training, conv1_matmul);
 criterion_main!(benches);

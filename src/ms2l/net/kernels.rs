@@ -89,6 +89,18 @@ impl ConvShape {
     fn source(&self, o: usize, t: usize, n: usize) -> Option<usize> {
         (2 * o + t).checked_sub(self.k / 2).filter(|&i| i < n)
     }
+
+    /// The output columns `lo..hi` whose input column `2o + t − k/2` lies in
+    /// `0..w`, and the input column of `lo` (at most `w`: `lo == hi` then).
+    fn valid(&self, t: usize) -> (usize, usize, usize) {
+        let pad = self.k / 2;
+        let lo = pad.saturating_sub(t).div_ceil(2);
+        let hi = (self.w + pad)
+            .checked_sub(t + 1)
+            .map_or(0, |m| (m / 2 + 1).min(self.ow));
+        let lo = lo.min(hi);
+        (lo, hi, (2 * lo + t).saturating_sub(pad).min(self.w))
+    }
 }
 
 /// The im2col matrix of one input `x` (length [`ConvShape::in_len`]):
@@ -98,14 +110,17 @@ pub(super) fn im2col(s: &ConvShape, x: &[f32], cols: &mut [f32]) {
     let p = s.positions();
     for (row, dst) in cols.chunks_exact_mut(p).take(s.rows()).enumerate() {
         let (c, ky, kx) = (row / (s.k * s.k), (row / s.k) % s.k, row % s.k);
+        let (lo, hi, start) = s.valid(kx);
         for (oy, line) in dst.chunks_exact_mut(s.ow).enumerate() {
             let Some(iy) = s.source(oy, ky, s.h) else {
                 line.fill(0.0);
                 continue;
             };
             let src = &x[(c * s.h + iy) * s.w..][..s.w];
-            for (ox, d) in line.iter_mut().enumerate() {
-                *d = s.source(ox, kx, s.w).map_or(0.0, |ix| src[ix]);
+            line[..lo].fill(0.0);
+            line[hi..].fill(0.0);
+            for (d, &v) in line[lo..hi].iter_mut().zip(src[start..].iter().step_by(2)) {
+                *d = v;
             }
         }
     }
@@ -117,16 +132,62 @@ pub(super) fn col2im(s: &ConvShape, dcols: &[f32], dx: &mut [f32]) {
     let p = s.positions();
     for (row, src) in dcols.chunks_exact(p).take(s.rows()).enumerate() {
         let (c, ky, kx) = (row / (s.k * s.k), (row / s.k) % s.k, row % s.k);
+        let (lo, hi, start) = s.valid(kx);
         for (oy, line) in src.chunks_exact(s.ow).enumerate() {
             let Some(iy) = s.source(oy, ky, s.h) else {
                 continue;
             };
             let dst = &mut dx[(c * s.h + iy) * s.w..][..s.w];
-            for (ox, &g) in line.iter().enumerate() {
-                if let Some(ix) = s.source(ox, kx, s.w) {
-                    dst[ix] += g;
+            for (d, &g) in dst[start..].iter_mut().step_by(2).zip(&line[lo..hi]) {
+                *d += g;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// im2col entry by entry from its definition.
+    fn reference(s: &ConvShape, x: &[f32]) -> Vec<f32> {
+        let mut out = Vec::new();
+        for row in 0..s.rows() {
+            let (c, ky, kx) = (row / (s.k * s.k), (row / s.k) % s.k, row % s.k);
+            for oy in 0..s.oh {
+                for ox in 0..s.ow {
+                    let v = match (s.source(oy, ky, s.h), s.source(ox, kx, s.w)) {
+                        (Some(iy), Some(ix)) => x[(c * s.h + iy) * s.w + ix],
+                        _ => 0.0,
+                    };
+                    out.push(v);
                 }
             }
+        }
+        out
+    }
+
+    #[test]
+    fn im2col_and_its_adjoint_match_the_definition() {
+        for (k, h, w) in [
+            (5, 32, 32),
+            (5, 9, 8),
+            (3, 1, 1),
+            (3, 2, 3),
+            (5, 1, 2),
+            (3, 7, 6),
+        ] {
+            let s = ConvShape::new(2, h, w, k);
+            let x: Vec<f32> = (0..s.in_len()).map(|i| i as f32 + 1.0).collect();
+            let mut cols = vec![f32::NAN; s.rows() * s.positions()];
+            im2col(&s, &x, &mut cols);
+            assert_eq!(cols, reference(&s, &x), "k {k}, {h} × {w}");
+            // ⟨im2col(x), g⟩ = ⟨x, col2im(g)⟩ for g = im2col(x).
+            let mut dx = vec![0.0; s.in_len()];
+            col2im(&s, &cols, &mut dx);
+            let lhs: f64 = cols.iter().map(|&v| v as f64 * v as f64).sum();
+            let rhs: f64 = x.iter().zip(&dx).map(|(&a, &b)| a as f64 * b as f64).sum();
+            assert!((lhs - rhs).abs() <= 1e-9 * lhs.max(1.0), "k {k}, {h} × {w}");
         }
     }
 }
