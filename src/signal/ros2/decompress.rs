@@ -15,6 +15,7 @@ pub(super) enum ChunkError {
     #[error("{0} chunks need spair's `compression` feature")]
     NotBuilt(&'static str),
     /// The compressed stream is broken.
+    #[cfg(feature = "compression")]
     #[error("{codec}: {source}")]
     Codec {
         /// zstd or lz4.
