@@ -171,6 +171,8 @@ pub fn segment<'py>(
         standardize,
         downsample,
         min_duration_s: min_duration,
+        // The rest rule (`spair segment --rest-columns`) is not exposed here.
+        rest: None,
     };
     let out = py
         .detach(|| fit(&recs, "time", &params, &opts, || {}))
