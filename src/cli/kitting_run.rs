@@ -6,6 +6,7 @@ use clap::Args;
 use spair::anomaly::Outcome;
 use spair::experiments::kitting::evaluate::TrialRecord;
 use spair::experiments::kitting::report::{write_trial_csvs, KittingReport};
+use spair::experiments::kitting::reverse_targets::ReverseTargetRow;
 use spair::experiments::kitting::summary::{Summary, TypeSummary};
 use spair::experiments::kitting::{run_pipeline, KittingRunParams, PipelineOutput, PrimitivesFrom};
 use spair::introspect::MonitorValidParams;
@@ -93,6 +94,7 @@ pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
     let out = run_pipeline(&p, &a.out, &progress)?;
     let typed = KittingReport::new(&p, &out);
     print_table(&typed.summary, &out);
+    print_reverse_targets(&typed.reverse_targets);
     write_plots(&a.out, &out.trials)?;
     write_trajectories(&a.out.join("trajectories"), &out.trials)?;
     write_trial_csvs(&a.out.join("trials"), &out.trials)?;
@@ -177,6 +179,25 @@ fn print_table(s: &Summary, out: &PipelineOutput) {
             r.false_alarms,
             r.false_alarms as f64 / r.cycles.max(1) as f64,
             r.false_alarms_nominal_trials,
+        );
+    }
+}
+
+/// The IMP book's Table 6.1: first reverse target per accidental fault.
+fn print_reverse_targets(rows: &[ReverseTargetRow]) {
+    println!(
+        "reverse targets per accidental fault (share of the fault's occurrences, object placed):"
+    );
+    for r in rows {
+        println!(
+            "  {:<16} {:<14} {:>3} ({:>5}), {} by a person, placed {}/{}",
+            r.fault,
+            r.target,
+            r.count,
+            pct(r.share),
+            r.chosen_by_human,
+            r.object_placed,
+            r.count
         );
     }
 }

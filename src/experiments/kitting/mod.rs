@@ -46,6 +46,7 @@ pub mod learned;
 pub mod primitives;
 pub mod replay;
 pub mod report;
+pub mod reverse_targets;
 pub mod scoring;
 pub mod segment;
 pub mod summary;

@@ -4,6 +4,7 @@
 use super::diagnose::SkillLikelihood;
 use super::evaluate::TrialRecord;
 use super::replay::ReplayFigures;
+use super::reverse_targets::{reverse_target_table, ReverseTargetRow};
 use super::segment::SegmentationSummary;
 use super::summary::{summarise, Summary};
 use super::{stage, KittingError, KittingRunParams, PipelineOutput};
@@ -51,6 +52,9 @@ pub struct KittingReport<'a> {
     pub trials: &'a [TrialRecord],
     /// The learned reverse policy (Eq. 6.3).
     pub reverse_policy: Vec<ReverseRow>,
+    /// The reverse targets taken per accidental fault, with their success
+    /// (the IMP book's Table 6.1).
+    pub reverse_targets: Vec<ReverseTargetRow>,
     /// The human-interaction policy's counters.
     pub human_interaction: HumanCounts<'a>,
     /// Branches whose introspection model was retrained.
@@ -176,6 +180,7 @@ impl<'a> KittingReport<'a> {
             summary: summarise(&out.trials),
             trials: &out.trials,
             reverse_policy: reverse_table(&out.reverse, &out.behaviours),
+            reverse_targets: reverse_target_table(&out.trials),
             human_interaction: human_counts(&out.human),
             retrained_branches: &out.retrained_branches,
             branches: (library.branches.iter())

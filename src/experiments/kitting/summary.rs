@@ -374,7 +374,7 @@ impl Summary {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::experiments::kitting::scoring::Occurrence;
 
@@ -404,7 +404,11 @@ mod tests {
         }
     }
 
-    fn trial(placed: Vec<bool>, succeeded: bool, occ: Vec<OccurrenceResult>) -> TrialRecord {
+    pub(crate) fn trial(
+        placed: Vec<bool>,
+        succeeded: bool,
+        occ: Vec<OccurrenceResult>,
+    ) -> TrialRecord {
         TrialRecord {
             index: 0,
             seed: 0,
