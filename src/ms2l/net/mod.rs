@@ -27,15 +27,20 @@
 //! * [`layers`] — dense and convolution layers, forward and backward;
 //! * [`model`] — the stacked network and its passes over a batch;
 //! * [`adam`] — Adam and the cosine decay;
-//! * [`train`] — the losses and the mini-batch loop.
+//! * [`train`] — the losses and the mini-batch loop;
+//! * [`stored`] — the policies as architecture and weight tensors (model
+//!   files), and the input gradient of π_p's outputs (saliency).
 
 mod adam;
 mod kernels;
 mod layers;
 mod model;
+mod stored;
 #[cfg(test)]
 mod tests;
 mod train;
+
+pub use stored::NavArch;
 
 use super::features::{EXTRA, PLANES};
 use super::{invalid, Ms2lError};

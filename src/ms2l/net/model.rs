@@ -46,6 +46,30 @@ impl Acts {
     }
 }
 
+/// The geometry of π_p: per convolution its shape and output channels
+/// (5×5 then 3×3, stride 2, on the `input` planes of a `[w, h]` image), and
+/// the dense layer sizes `[flattened maps + sonars, hidden…, 2]`.
+pub(super) fn nav_layout(
+    image: [usize; 2],
+    input: NetInput,
+    channels: &[usize],
+    hidden: &[usize],
+) -> (Vec<(ConvShape, usize)>, Vec<usize>) {
+    let [w, h] = image;
+    let mut convs = Vec::with_capacity(channels.len());
+    let (mut cw, mut ch, mut c_in) = (w, h, input.planes().1);
+    for (i, &c) in channels.iter().enumerate() {
+        let k = if i == 0 { 5 } else { 3 };
+        let shape = ConvShape::new(c_in, ch, cw, k);
+        convs.push((shape, c));
+        (cw, ch, c_in) = (shape.ow, shape.oh, c);
+    }
+    let mut sizes = vec![cw * ch * c_in + EXTRA];
+    sizes.extend_from_slice(hidden);
+    sizes.push(2);
+    (convs, sizes)
+}
+
 impl Net {
     /// π_p's shape: convolutions 5×5 then 3×3 of `channels` on the
     /// `input` planes of a `[w, h]` image, then dense `hidden` and 2 outputs.
@@ -56,18 +80,11 @@ impl Net {
         hidden: &[usize],
         rng: &mut StdRng,
     ) -> Self {
-        let [w, h] = image;
-        let mut convs: Vec<Conv> = Vec::new();
-        let (mut cw, mut ch, mut c_in) = (w, h, input.planes().1);
-        for (i, &c) in channels.iter().enumerate() {
-            let k = if i == 0 { 5 } else { 3 };
-            let shape = ConvShape::new(c_in, ch, cw, k);
-            convs.push(Conv::new(shape, c, rng));
-            (cw, ch, c_in) = (shape.ow, shape.oh, c);
-        }
-        let mut sizes = vec![cw * ch * c_in + EXTRA];
-        sizes.extend_from_slice(hidden);
-        sizes.push(2);
+        let (shapes, sizes) = nav_layout(image, input, channels, hidden);
+        let convs = shapes
+            .into_iter()
+            .map(|(shape, c)| Conv::new(shape, c, rng))
+            .collect();
         Self {
             convs,
             dense: Self::dense(&sizes, rng),
@@ -155,4 +172,5 @@ impl Net {
     }
 }
 
+mod grad;
 mod pass;

@@ -287,3 +287,52 @@ fn shape_mismatches_are_errors() {
         .predict(&[])
         .is_ok_and(|(a, f)| a.is_empty() && f.is_empty()));
 }
+
+#[test]
+fn input_gradient_matches_finite_differences() {
+    for (seed, input) in [
+        (9, NetInput::GreyDepth),
+        (10, NetInput::Grey),
+        (11, NetInput::Depth),
+    ] {
+        let (pi_p, _, _) = train_both(seed);
+        let p = NetParams {
+            input,
+            ..small_params()
+        };
+        let mut rng = StdRng::seed_from_u64(seed);
+        let (xs, ys) = nav_data(&p, 20, &mut rng);
+        let labels: Vec<[f32; 2]> = ys.chunks_exact(2).map(|r| [r[0], r[1]]).collect();
+        let pi_p = match input {
+            NetInput::Depth => pi_p,
+            _ => {
+                NavPolicy::train(&p, (&xs, &labels), None, &mut rng)
+                    .unwrap()
+                    .0
+            }
+        };
+        let plane = p.image[0] * p.image[1];
+        for k in 0..2 {
+            let g = pi_p.input_gradient(&xs[0], k).unwrap();
+            assert_eq!(g.len(), xs[0].len());
+            let num = numeric(&mut xs[0].clone(), &mut |x| {
+                pi_p.predict_one(x).unwrap().0[k] as f64
+            });
+            let e = rel_err(&num, &widen(&g));
+            assert!(e < 1e-2, "{input:?} output {k}: relative error {e}");
+            // A plane the convolutions do not read has no influence.
+            let unread = match input {
+                NetInput::Grey => Some(plane..2 * plane),
+                NetInput::Depth => Some(0..plane),
+                NetInput::GreyDepth => None,
+            };
+            if let Some(r) = unread {
+                assert!(g[r].iter().all(|&v| v == 0.0), "{input:?}");
+            }
+            assert!(g.iter().any(|&v| v != 0.0), "{input:?} output {k}");
+        }
+    }
+    let (pi_p, _, _) = train_both(12);
+    assert!(pi_p.input_gradient(&[0.0; 3], 0).is_err());
+    assert!(pi_p.input_gradient(&vec![0.0; pi_p.dim()], 2).is_err());
+}
