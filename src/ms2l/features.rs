@@ -19,7 +19,10 @@ pub const EXTRA: usize = 2;
 pub const PLANES: usize = 2;
 
 /// Depth at which the inverse-depth plane saturates at 1, m.
-const Z0: f32 = 0.5;
+pub const Z0: f32 = 0.5;
+
+/// Subtracted from every grey level (centring the grey plane).
+pub const GREY_OFFSET: f32 = 0.5;
 
 /// Length of the feature vector for a camera.
 pub fn feature_len(cam: &CameraParams) -> usize {
@@ -30,7 +33,7 @@ pub fn feature_len(cam: &CameraParams) -> usize {
 pub fn features(obs: &Observation, sonar: &SonarParams) -> Vec<f32> {
     let (gw, gh) = (obs.grey.width, obs.grey.height);
     let mut out = Vec::with_capacity(PLANES * gw * gh + EXTRA);
-    out.extend(obs.grey.pixels.iter().map(|g| g - 0.5));
+    out.extend(obs.grey.pixels.iter().map(|g| g - GREY_OFFSET));
     let d = &obs.image;
     for r in 0..gh {
         let dr = (r * d.height) / gh.max(1);

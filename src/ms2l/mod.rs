@@ -22,6 +22,7 @@
 //!   recording rule, dataset aggregation;
 //! * [`episode`] — running a policy in a world (distance and time before the
 //!   first collision, loop detection, recording);
+//! * [`saved`] — π_p and π_r as versioned model files;
 //!
 //! What the robot learns lives here; the simulated world and the scripted
 //! human are in [`crate::sim::ms2l`], the experiments (Tables I–III, Fig. 10)
@@ -31,6 +32,7 @@ pub mod dagger;
 pub mod episode;
 pub mod features;
 pub mod net;
+pub mod saved;
 pub mod sensor_policy;
 
 pub use dagger::{Dataset, LabelSource, Sample};
