@@ -15,7 +15,7 @@ const POLICIES: [&str; 3] = ["sensor", "human", "learned"];
 
 /// The test runs of `policy` in world `w` (route `wroute`): its row, and the
 /// first run's path when `w` is the training world.
-fn compare_one(
+pub(super) fn compare_one(
     (w, wroute): (&Ms2lWorld, &Route),
     policy: &str,
     models: Option<&Models>,

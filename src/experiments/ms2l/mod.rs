@@ -17,20 +17,27 @@
 //!   training world).
 //! * **Report** ([`report`], [`plot`]) — the result types of `report.json` and
 //!   the SVG figures.
+//! * **Kept models** ([`drive`], [`saliency`]) — the final π_p and π_r as
+//!   model files ([`crate::ms2l::saved`]), driven again in any world, and the
+//!   saliency of π_p's decision (the paper's Fig. 11).
 
 pub mod ablation;
 pub mod comparison;
 pub mod diagnose;
+pub mod drive;
 pub mod iterations;
 pub mod params;
 pub mod plot;
 pub mod report;
 pub mod runs;
+pub mod saliency;
 
 pub use params::Ms2lParams;
 pub use report::{
     AblationReport, ComparisonReport, Histogram, IterationReport, PathReport, Report, Targets,
 };
+
+pub use iterations::Models;
 
 use crate::ms2l::dagger::Dataset;
 use crate::ms2l::{Ms2lError, SensorPolicy};
@@ -43,6 +50,16 @@ pub fn run_experiment(
     p: &Ms2lParams,
     log: &mut dyn FnMut(&str),
 ) -> Result<Report, Ms2lError> {
+    Ok(run_experiment_models(kind, p, log)?.0)
+}
+
+/// [`run_experiment`], also returning the final π_p and π_r (the learned
+/// policy of the comparison).
+pub fn run_experiment_models(
+    kind: WorldKind,
+    p: &Ms2lParams,
+    log: &mut dyn FnMut(&str),
+) -> Result<(Report, Models), Ms2lError> {
     p.check()?;
     let world = Ms2lWorld::new(kind);
     let sensor = SensorPolicy::new(p.sensor)?;
@@ -67,7 +84,7 @@ pub fn run_experiment(
     let models = models.ok_or(Ms2lError::EmptyData("models"))?;
     let (comparison, paths) = comparison::compare_policies(kind, Some(&models), &sensor, p, log)?;
     let targets = comparison::targets(&comparison, &iterations);
-    Ok(Report {
+    let report = Report {
         spair_version: env!("CARGO_PKG_VERSION").into(),
         world: kind,
         params: p.clone(),
@@ -76,7 +93,8 @@ pub fn run_experiment(
         comparison,
         targets,
         paths,
-    })
+    };
+    Ok((report, models))
 }
 
 /// The baselines alone (the sensor policy and the human in every world, the
