@@ -46,6 +46,9 @@ impl Acts {
     }
 }
 
+/// Per convolution its shape and output channels; the dense layer sizes.
+pub(super) type NavLayout = (Vec<(ConvShape, usize)>, Vec<usize>);
+
 /// The geometry of π_p: per convolution its shape and output channels
 /// (5×5 then 3×3, stride 2, on the `input` planes of a `[w, h]` image), and
 /// the dense layer sizes `[flattened maps + sonars, hidden…, 2]`.
@@ -54,7 +57,7 @@ pub(super) fn nav_layout(
     input: NetInput,
     channels: &[usize],
     hidden: &[usize],
-) -> (Vec<(ConvShape, usize)>, Vec<usize>) {
+) -> NavLayout {
     let [w, h] = image;
     let mut convs = Vec::with_capacity(channels.len());
     let (mut cw, mut ch, mut c_in) = (w, h, input.planes().1);

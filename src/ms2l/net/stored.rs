@@ -6,7 +6,7 @@
 
 use super::kernels::ConvShape;
 use super::layers::{Conv, Dense};
-use super::model::{nav_layout, Net};
+use super::model::{nav_layout, NavLayout, Net};
 use super::{NavPolicy, NetInput, NetParams, RecordingPolicy};
 use crate::ms2l::Ms2lError;
 use serde::{Deserialize, Serialize};
@@ -43,7 +43,7 @@ impl NavArch {
     }
 
     /// The convolution shapes and dense sizes, or why the sizes are refused.
-    fn layout(&self) -> Result<(Vec<(ConvShape, usize)>, Vec<usize>), String> {
+    fn layout(&self) -> Result<NavLayout, String> {
         let [w, h] = self.image;
         if !(8..=MAX_SIDE).contains(&w) || !(8..=MAX_SIDE).contains(&h) {
             return Err(format!("image {w} × {h} is outside 8…{MAX_SIDE} pixels"));
