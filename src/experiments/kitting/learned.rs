@@ -13,7 +13,12 @@
 //!   executes the most frequent sequence (ties: the first seen); each position
 //!   of it is a *node*, whose demonstrations are the aligned segments of the
 //!   objects demonstrated with that sequence. A state may appear at several
-//!   nodes (one shape, a goal per node).
+//!   nodes (a goal, DMP and gripper event per node).
+//! - **Introspection key** per node ([`node_label`]): the samples a node
+//!   produces carry its own label, so the monitor (and its `μ − cσ`
+//!   threshold), the skill-outcome check, the diagnoser's `p(skill | type)`
+//!   and the learned recovery branches are each trained on, and used at, that
+//!   node alone, not on the pooled curves of every node of its state.
 //! - **Gripper event** per node: the change of the gripper command its
 //!   demonstrations make (a change within [`EVENT_GRACE_S`] after a segment
 //!   ends still belongs to it: the fingers close as the next motion starts),
@@ -76,7 +81,8 @@ pub struct LearnedNode {
     pub position: usize,
     /// Hidden state (= learned primitive) it executes.
     pub state: usize,
-    /// Label of its samples (`s<state>`; the monitor's key).
+    /// Label of its samples ([`node_label`]; the key of its monitor,
+    /// diagnoser statistics and recovery branches).
     pub label: String,
     /// Aligned demonstrations.
     pub demonstrations: usize,
@@ -102,6 +108,13 @@ pub struct LearnedNode {
     orientation: UnitQuaternion<f64>,
     #[serde(skip)]
     primitive: usize,
+}
+
+/// The label of the samples of node `position`, which executes hidden state
+/// `state`: `s<state>@n<position>` (e.g. `s2@n6`). One label per node, so a
+/// state serving several nodes gets an introspection model per node.
+pub fn node_label(state: usize, position: usize) -> String {
+    format!("s{state}@n{position}")
 }
 
 /// One demonstration row: joints, tool pose, gripper command, object.
@@ -453,7 +466,7 @@ fn learn_node(
     LearnedNode {
         position,
         state,
-        label: format!("s{state}"),
+        label: node_label(state, position),
         demonstrations: segs.len(),
         duration,
         cartesian: gripper.is_some_and(|g| g.at >= APPROACH_FRACTION * duration),
@@ -625,7 +638,7 @@ fn notes(nodes: &[LearnedNode]) -> Vec<String> {
         skills.dedup();
         if skills.len() > 1 {
             out.push(format!(
-                "state {s} serves {}: one monitor, a DMP, goal and gripper event per node",
+                "state {s} serves {}: a DMP, goal, gripper event and monitor per node",
                 skills.join(", ")
             ));
         }

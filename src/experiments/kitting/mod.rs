@@ -13,7 +13,8 @@
 //!      and the gripper events are learned from the segments, and the robot
 //!      plans each cycle from what it perceives
 //!      ([`Executor::Planned`](crate::sim::baxter::kitting::Executor::Planned));
-//!      monitors and diagnoser are keyed by the learned primitives;
+//!      monitors, diagnoser statistics and recovery branches are keyed by
+//!      the nodes of the learned task graph ([`learned::node_label`]);
 //!    - `labels` ([`primitives`], the ablation): one DMP per labelled skill
 //!      from every execution of it (joint space for free motion, Cartesian
 //!      for Pick and Place) in the scripted order Home → … → Reset; the
