@@ -25,17 +25,24 @@ fn report_bytes(p: &KittingRunParams) -> String {
 
 #[test]
 fn one_object_pipeline_gives_byte_identical_reports() {
-    let p = tiny(3);
-    let first = report_bytes(&p);
-    // Not assert_eq: the diff of two reports is pages long.
-    assert!(
-        first == report_bytes(&p),
-        "same seed, different report.json"
-    );
-    let v: serde_json::Value = serde_json::from_str(&first).expect("json");
+    let mut p = tiny(3);
+    for from in [PrimitivesFrom::Segmentation, PrimitivesFrom::Labels] {
+        p.primitives_from = from;
+        let first = report_bytes(&p);
+        // Not assert_eq: the diff of two reports is pages long.
+        assert!(
+            first == report_bytes(&p),
+            "{from:?}: same seed, different report.json"
+        );
+        check_denominators(&first);
+    }
+}
+
+/// Two trials of one object each: the denominators are the objects given and
+/// every cycle of both trials.
+fn check_denominators(first: &str) {
+    let v: serde_json::Value = serde_json::from_str(first).expect("json");
     let s = &v["summary"];
-    // Two trials of one object each: the denominators are the objects given
-    // and every cycle of both trials.
     assert_eq!(v["trials"].as_array().map(Vec::len), Some(2));
     let placed = s["objects_placed"].as_f64().expect("objects_placed");
     assert!([0.0, 0.5, 1.0].contains(&placed), "objects placed {placed}");
@@ -51,7 +58,14 @@ fn one_object_pipeline_gives_byte_identical_reports() {
 #[test]
 fn one_object_pipeline_learns_its_task_from_the_segmentation() {
     let mut p = tiny(4);
-    p.primitives_from = PrimitivesFrom::Segmentation;
+    assert_eq!(
+        p.primitives_from,
+        PrimitivesFrom::Segmentation,
+        "the default"
+    );
+    // Each node's monitor needs 3 successful nominal executions of it; at this
+    // seed one of the first three one-object runs does not place its object.
+    p.nominal_runs = 4;
     let text = report_bytes(&p);
     let v: serde_json::Value = serde_json::from_str(&text).expect("json");
     assert_eq!(v["parameters"]["primitives_from"], "segmentation");
@@ -72,9 +86,13 @@ fn one_object_pipeline_learns_its_task_from_the_segmentation() {
     // Every state of the segmentation is matched to a skill.
     let prims = task["primitives"].as_array().expect("primitives");
     assert!(prims.iter().all(|s| s["skill"].is_string()));
-    // The monitor is keyed by the learned primitives, not by skill names.
+    // The monitor is keyed by the nodes of the learned task (`s<state>@n<node>`),
+    // not by skill names.
     let skills = v["monitor"]["skills"].as_array().expect("monitor");
-    assert!(skills
-        .iter()
-        .all(|s| s["skill"].as_str().is_some_and(|k| k.starts_with('s'))));
+    let keys: Vec<&str> = skills.iter().filter_map(|s| s["skill"].as_str()).collect();
+    assert_eq!(keys.len(), skills.len());
+    assert!(
+        keys.iter().all(|k| k.starts_with('s') && k.contains("@n")),
+        "{keys:?}"
+    );
 }

@@ -7,8 +7,8 @@
 //! 2. **Segment** ([`segment`]): the sticky HDP-VAR-HMM segments the
 //!    demonstrations; its agreement with the demonstrator's skills is reported.
 //! 3. **Learn primitives**, by [`PrimitivesFrom`]:
-//!    - `segmentation` ([`learned`]): the segmentation of the tool velocity
-//!      and gripper command; every hidden state is a primitive, the task
+//!    - `segmentation` ([`learned`], the default): the segmentation of the
+//!      tool velocity; every hidden state is a primitive, the task
 //!      graph, the goals (relative to the object, the container or absolute)
 //!      and the gripper events are learned from the segments, and the robot
 //!      plans each cycle from what it perceives
@@ -162,9 +162,10 @@ impl KittingRunParams {
             .spread(Spread::Moments)
             .hmm(HdpVarHmmValidParams::monitoring().with_seed(seed));
         Self {
-            // The labels stay the default until the primitives learned from the
-            // segmentation place objects as reliably (docs/results-kitting.md).
-            primitives_from: PrimitivesFrom::Labels,
+            // Segmentation: on seeds 0–3 it detects, diagnoses and places at
+            // least as well as the labelled skills, averaged
+            // (docs/results-kitting.md, "Measured: labels against segmentation").
+            primitives_from: PrimitivesFrom::Segmentation,
             sim: RunParams {
                 rate: 50.0,
                 substeps: 4,
