@@ -132,6 +132,22 @@ fn collisions_by(world: &ScitosWorld, before: usize) -> usize {
     world.collisions.saturating_sub(before)
 }
 
+/// An outcome's attempts as the policies reported them.
+fn attempts_of(outcome: &Outcome) -> Vec<String> {
+    outcome
+        .attempts
+        .iter()
+        .map(|(_, a)| format!("{a:?}"))
+        .collect()
+}
+
+/// Distance from the believed pose to the edge's goal, m.
+fn goal_distance(world: &ScitosWorld) -> f64 {
+    let (x, y, _) = world.believed_pose();
+    let (gx, gy, _) = world.leg_goal();
+    (gx - x).hypot(gy - y)
+}
+
 /// Recover one test failure from its failure state with `policy` through the
 /// [`Supervisor`] (demonstrations disabled), then let the stack finish the
 /// route: the trial's trace ([`TrialTrace`]) and the path the recovery drove.
@@ -156,14 +172,15 @@ pub fn recover_failure(policy: &NavGpRecovery, run: &RunRecord) -> Option<Recove
     let outcome = sup.handle(noticed_anomaly(&world), &mut world, &mut op);
     let learned_collisions = collisions_by(&world, c0);
     let c1 = world.collisions;
-    let (ok, refailures) = if outcome.resolved {
+    let (ok, refailures, last_attempts) = if outcome.resolved {
         let rep = sup.run(&mut world, &mut op);
         (
             rep.succeeded || (world.succeeded() && !rep.aborted),
             rep.outcomes.len(),
+            rep.outcomes.last().map(attempts_of).unwrap_or_default(),
         )
     } else {
-        (false, 0)
+        (false, 0, Vec::new())
     };
     let dt = world.env().cfg.dt;
     let learned: Vec<(f64, f64)> = world.trace[start..]
@@ -176,11 +193,7 @@ pub fn recover_failure(policy: &NavGpRecovery, run: &RunRecord) -> Option<Recove
         edge,
         ok,
         end: recovery_end(&outcome, ok).to_string(),
-        attempts: outcome
-            .attempts
-            .iter()
-            .map(|(_, a)| format!("{a:?}"))
-            .collect(),
+        attempts: attempts_of(&outcome),
         start_leg_time,
         learned_seconds: learned.len() as f64 * dt,
         learned_collisions,
@@ -188,6 +201,11 @@ pub fn recover_failure(policy: &NavGpRecovery, run: &RunRecord) -> Option<Recove
         refailures,
         end_leg_time: world.leg_time(),
         timed_out: !ok && world.leg_time() > world.env().cfg.leg_timeout,
+        last_learned_at: learned.last().copied(),
+        end_at: world.trace.last().map(|t| (t.x, t.y)),
+        end_mode: format!("{:?}", world.mode()),
+        end_goal_distance: goal_distance(&world),
+        last_attempts,
     };
     Some((trace, learned))
 }

@@ -99,6 +99,22 @@ pub struct TrialTrace {
     pub end_leg_time: f64,
     /// The edge's time limit ended the trial.
     pub timed_out: bool,
+    /// Where the learned policy last drove (true position, m; `None`: it
+    /// never drove).
+    #[serde(default)]
+    pub last_learned_at: Option<(f64, f64)>,
+    /// Where the trial ended (true position, m).
+    #[serde(default)]
+    pub end_at: Option<(f64, f64)>,
+    /// The stack's mode when the trial ended (`RotateToGoal`, `Following`, …).
+    #[serde(default)]
+    pub end_mode: String,
+    /// Distance from the believed pose to the edge's goal at the end, m.
+    #[serde(default)]
+    pub end_goal_distance: f64,
+    /// The attempts of the last anomaly after the first hand-back.
+    #[serde(default)]
+    pub last_attempts: Vec<String>,
 }
 
 /// Everything measured for one pair.
