@@ -33,6 +33,12 @@
 //!   the same edge within `retry_radius` of that hand-back, the next drive
 //!   continues the manoeuvre: its progress counts, so the gate (which judges a
 //!   failure state) does not judge the stack's new failure state again.
+//!   When the bumper stops a learned command ([`MobileBase::bumped`]) the
+//!   drive backs off: it retraces its own commands backwards, then backs
+//!   straight up, until it is `back_off` m from the contact, and the learned
+//!   commands resume from that free pose (at most `max_back_offs` times; the
+//!   next stop hands back as blocked). Only demonstrations that reached the
+//!   edge's goal are learned from ([`manoeuvre_samples`]).
 //! * [`PlaceDiagnoser`] — one failure kind per place: the label is the place
 //!   ([`place_of`] the edge: both directions of a door are one place).
 
@@ -53,7 +59,7 @@ pub use params::{NavGpParams, ValidNavGpParams};
 use drive::{GpDrive, GpEnd};
 
 /// Values of the [`PlanCue`] block of a regressor input.
-const CUE_DIMS: usize = 3;
+const CUE_DIMS: usize = PlanCue::DIMS;
 
 use super::reverse::not_started;
 use crate::anomaly::{
@@ -151,6 +157,9 @@ pub struct NavGpStats {
     pub demonstrations_asked: usize,
     /// Escalations (variance above τ, not allowed to ask).
     pub escalations: usize,
+    /// Back-offs from bumper contacts.
+    #[serde(default)]
+    pub back_offs: usize,
     /// Paths driven by the GP (true positions), with their place.
     pub recovered_paths: Vec<(String, Vec<(f64, f64)>)>,
 }
@@ -237,7 +246,8 @@ impl NavGpRecovery {
             range,
             cue_weight: 1.0,
         };
-        let mut samples = manoeuvre_samples(demos, &input, p.stride(), p.min_progress());
+        let stretches = (p.min_progress(), p.goal_approach());
+        let mut samples = manoeuvre_samples(demos, &input, p.stride(), stretches);
         if samples.len() < 2 {
             return Err(GpError::InvalidData(
                 "fewer than two demonstration samples".into(),
@@ -313,6 +323,7 @@ impl NavGpRecovery {
         human: &mut dyn Human<W>,
     ) -> Attempt {
         let driven = run.driven;
+        self.stats.back_offs += run.back_offs;
         let progressed = driven >= self.params.min_progress();
         let same_edge = world.edge_index() == run.edge;
         self.handed_back =
@@ -437,6 +448,9 @@ impl<W: MobileBase> RecoveryPolicy<W> for NavGpRecovery {
             steps: 0,
             settled: 0,
             blocked: 0,
+            history: Vec::new(),
+            backing: None,
+            back_offs: 0,
         });
         Tick::Running
     }
@@ -466,6 +480,7 @@ impl<W: MobileBase> RecoveryPolicy<W> for NavGpRecovery {
     /// Stop driving (the path so far is recorded) and hand back.
     fn cancel(&mut self, world: &mut W) {
         if let Some(run) = self.running.take() {
+            self.stats.back_offs += run.back_offs;
             self.stats.recovered_paths.push((run.place, run.path));
             world.hand_back();
         }

@@ -439,3 +439,154 @@ fn variance_gate_parses_and_the_paper_gate_keeps_tau() {
     assert!(train_regressor(&demos, (0, VarianceGate::Calibrated, None), n_rays).is_err());
     assert!(train_regressor(&demos, (10, VarianceGate::Paper, Some(0)), n_rays).is_err());
 }
+
+/// A demonstration driven in the open on w2 -> w3: `steps` commands of
+/// `(v, 0)` with the scans, cues and hand-back flags the operator records.
+fn straight_demo(
+    env: &NavEnv,
+    seed: u64,
+    v: f64,
+    steps: usize,
+    reached: bool,
+) -> spair::recovery::nav_gp::NavDemonstration {
+    use spair::recovery::nav_gp::{MobileBase, NavDemonstration, VelocityCommand};
+    use spair::sim::scitos::{Driver, ScitosWorld};
+    let route: Vec<String> = vec!["w2".into(), "w3".into()];
+    let mut w = ScitosWorld::new(env, &route, seed).unwrap();
+    for _ in 0..env.cfg.feature_history {
+        w.drive(0.0, 0.0, Driver::Teleop);
+    }
+    let mut demo = NavDemonstration {
+        skill: "w2->w3".into(),
+        features: Vec::new(),
+        commands: Vec::new(),
+        cues: Vec::new(),
+        clear: Vec::new(),
+        path: vec![MobileBase::position(&w)],
+        reached,
+    };
+    for _ in 0..steps {
+        demo.features
+            .push(w.features(env.cfg.feature_history).unwrap());
+        demo.commands.push(VelocityCommand::new(v, 0.0));
+        demo.cues.push(MobileBase::plan_cue(&w).unwrap_or_default());
+        demo.clear.push(false);
+        w.drive(v, 0.0, Driver::Teleop);
+        demo.path.push(MobileBase::position(&w));
+    }
+    demo
+}
+
+#[test]
+fn the_regressor_learns_only_from_demonstrations_that_reached_the_goal() {
+    use spair::recovery::nav_gp::{NavGpParams, NavGpRecovery};
+    let env = lab_env();
+    let policy = NavGpRecovery::new(
+        NavGpParams::default()
+            .window(2)
+            .n_inducing(20)
+            .check()
+            .unwrap(),
+    );
+    let scans = (
+        env.cfg.virtual_laser.n_rays,
+        env.cfg.virtual_laser.max_range,
+    );
+    let good = vec![
+        straight_demo(&env, 1, 0.3, 30, true),
+        straight_demo(&env, 2, 0.3, 30, true),
+    ];
+    let n = policy
+        .fit_demonstrations(&good, scans.0, scans.1)
+        .unwrap()
+        .samples;
+    assert!(n >= 10, "{n} samples");
+    let mut with_failed = good.clone();
+    with_failed.push(straight_demo(&env, 3, -0.1, 60, false));
+    let m = policy
+        .fit_demonstrations(&with_failed, scans.0, scans.1)
+        .unwrap()
+        .samples;
+    assert_eq!(
+        m, n,
+        "a demonstration that did not reach the goal adds no sample"
+    );
+}
+
+#[test]
+fn a_bumper_stop_backs_the_base_off_the_contact_before_the_learned_commands_resume() {
+    use spair::anomaly::{Attempt, Diagnosis, Human, Nature, RecoveryPolicy};
+    use spair::recovery::nav_gp::{MobileBase, NavGpParams, NavGpRecovery, VarianceGate};
+    use spair::sim::scitos::{OperatorParams, ScitosOperator, ScitosWorld};
+    struct Never;
+    impl Detector for Never {
+        fn observe(&mut self, _obs: Observation<'_>) -> Option<Anomaly> {
+            None
+        }
+        fn reset(&mut self) {}
+    }
+    let env = lab_env();
+    let scans = (
+        env.cfg.virtual_laser.n_rays,
+        env.cfg.virtual_laser.max_range,
+    );
+    // A regressor that only ever drives forward, and a gate that lets it.
+    let params = NavGpParams::default()
+        .window(2)
+        .n_inducing(20)
+        .gate(VarianceGate::Paper)
+        .tau(1e9)
+        .ask_human(false)
+        .check()
+        .unwrap();
+    let mut policy = NavGpRecovery::new(params.clone());
+    let demos = vec![
+        straight_demo(&env, 1, 0.3, 30, true),
+        straight_demo(&env, 2, 0.3, 30, true),
+    ];
+    let fitted = policy.fit_demonstrations(&demos, scans.0, scans.1).unwrap();
+    policy.set_place("w5-w6", demos, fitted);
+    // At w6, facing the wall 5 cm ahead of the footprint.
+    let route: Vec<String> = vec!["w6".into(), "w5".into()];
+    let mut world = ScitosWorld::new(&env, &route, 4).unwrap();
+    let (x, y) = (0.5, 14.5);
+    world.base.state.x = x;
+    world.base.state.y = y;
+    world.base.state.theta = std::f64::consts::FRAC_PI_2;
+    world.base.odometry = (x, y, std::f64::consts::FRAC_PI_2);
+    let anomaly =
+        Anomaly::noticed_by_human(world.time(), world.skill(), world.leg_time(), Vec::new());
+    let diagnosis = Diagnosis::new("w5-w6", 1.0, Nature::Persistent);
+    let mut op = ScitosOperator::new(OperatorParams::default(), 1);
+    let human: &mut dyn Human<ScitosWorld> = &mut op;
+    let mut status = policy.start(&anomaly, &diagnosis, &mut world, human, &mut Never);
+    let mut contact = None;
+    let mut farthest: f64 = 0.0;
+    let mut ticks = 0;
+    let attempt = loop {
+        match status {
+            spair::anomaly::Tick::Done(a) => break a,
+            spair::anomaly::Tick::Running => {}
+        }
+        status = policy.tick(&anomaly, &diagnosis, &mut world, human, &mut Never);
+        ticks += 1;
+        let here = MobileBase::position(&world);
+        if MobileBase::bumped(&world) && contact.is_none() {
+            contact = Some(here);
+        }
+        if let Some(c) = contact {
+            farthest = farthest.max((here.0 - c.0).hypot(here.1 - c.1));
+        }
+        assert!(ticks < 2_000, "the drive ends");
+    };
+    assert!(contact.is_some(), "the forward regressor hit the wall");
+    assert!(
+        farthest >= params.back_off() - 0.02,
+        "backed off {farthest:.3} m from the contact"
+    );
+    assert_eq!(policy.stats.back_offs, params.max_back_offs());
+    match attempt {
+        Attempt::Resolved { action } => assert!(action.contains("blocked"), "{action}"),
+        other => panic!("expected a blocked hand-back, got {other:?}"),
+    }
+}

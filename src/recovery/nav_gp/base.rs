@@ -31,17 +31,29 @@ pub struct PlanCue {
     pub bearing: f64,
     /// Distance to the edge's goal, m.
     pub goal_distance: f64,
+    /// Bearing of the plan's point one footprint diameter ahead (the edge's
+    /// goal when nearer), in the robot frame, rad: the robot's offset from the
+    /// plan where it passes a doorway, which the far bearing hides (0 in
+    /// demonstrations recorded without it).
+    #[serde(default)]
+    pub near_bearing: f64,
 }
 
 impl PlanCue {
-    /// The cue as regressor inputs: `(cos b, sin b, min(d, range) / range)`
-    /// (unit-free; `range` is the virtual laser's radius, the scans' scale).
-    pub fn inputs(&self, range: f64) -> [f64; 3] {
+    /// Regressor inputs of a cue ([`Self::inputs`]).
+    pub const DIMS: usize = 5;
+
+    /// The cue as regressor inputs: `(cos b, sin b, min(d, range) / range,
+    /// cos b_near, sin b_near)` (unit-free; `range` is the virtual laser's
+    /// radius, the scans' scale).
+    pub fn inputs(&self, range: f64) -> [f64; Self::DIMS] {
         let r = range.max(1e-9);
         [
             self.bearing.cos(),
             self.bearing.sin(),
             self.goal_distance.clamp(0.0, r) / r,
+            self.near_bearing.cos(),
+            self.near_bearing.sin(),
         ]
     }
 }
@@ -108,4 +120,8 @@ pub trait MobileBase: World<Demonstration = NavDemonstration> {
 
     /// Whether the route has ended (completed or timed out).
     fn route_finished(&self) -> bool;
+
+    /// Whether the bumper stopped the last control step (the base touched an
+    /// obstacle and did not move).
+    fn bumped(&self) -> bool;
 }

@@ -87,21 +87,37 @@ pub type Sample = (usize, Vec<f64>, VelocityCommand, bool);
 
 /// The manoeuvre samples of `demos`, every `stride`-th step, as raw rows
 /// (scan block and unweighted cue block, see [`InputMap`] with weight 1).
+/// Only demonstrations that reached the edge's goal are learned from: one
+/// that did not is not a recovery (the operator's controller pushed into a
+/// jamb or ran out of time), and its steps would teach the regressor that
+/// motion. Besides the manoeuvre, the demonstration's goal approach is
+/// learned: its steps within `goal_approach` m of the edge's goal (by the
+/// recorded cue), where the stack can fail too (the local planner does not
+/// converge into the goal tolerance) and the recovery then starts or
+/// continues.
 pub fn manoeuvre_samples(
     demos: &[NavDemonstration],
     map: &InputMap,
     stride: usize,
-    min_progress: f64,
+    (min_progress, goal_approach): (f64, f64),
 ) -> Vec<Sample> {
     let unit = InputMap {
         cue_weight: 1.0,
         ..*map
     };
     let mut out = Vec::new();
-    for (k, d) in demos.iter().enumerate() {
+    for (k, d) in demos.iter().enumerate().filter(|(_, d)| d.reached) {
         let len = manoeuvre_len(d, min_progress);
         let driven = driven_along(&d.path);
-        for i in (0..len).step_by(stride.max(1)) {
+        let approach = (len..d.commands.len())
+            .find(|&i| {
+                d.cues
+                    .get(i)
+                    .is_some_and(|c| c.goal_distance <= goal_approach)
+            })
+            .unwrap_or(d.commands.len());
+        let steps = (0..len).step_by(stride.max(1));
+        for i in steps.chain((approach..d.commands.len()).step_by(stride.max(1))) {
             let (Some(f), Some(c)) = (d.features.get(i), d.commands.get(i)) else {
                 continue;
             };
@@ -251,9 +267,10 @@ mod tests {
         let cue = PlanCue {
             bearing: std::f64::consts::FRAC_PI_2,
             goal_distance: 6.0,
+            near_bearing: std::f64::consts::PI,
         };
         let row = map.row(&[3.0, 3.0, 1.5, 0.0, 3.0], Some(&cue)).unwrap();
-        let want = [1.0, 0.5, 0.0, 1.0, 0.0, 2.0, 2.0];
+        let want = [1.0, 0.5, 0.0, 1.0, 0.0, 2.0, 2.0, -2.0, 0.0];
         assert_eq!(row.len(), want.len());
         for (a, b) in row.iter().zip(want) {
             assert!((a - b).abs() < 1e-12, "{row:?}");

@@ -24,6 +24,10 @@ crate::checked_params! {
     folds: usize = "Groups of demonstrations held out in turn to calibrate τ (5).",
     gate: VarianceGate = "Which variance is compared with which threshold (calibrated).",
     retry_radius: f64 = "A new anomaly on the same edge within this distance of the last hand-back after progress continues that manoeuvre (its progress counts, the gate does not judge again), m (1.5: one local-planner look-ahead).",
+    back_off: f64 = "When the bumper stops a learned drive, it backs off this far from the contact (retracing its own commands, then straight back) before the learned commands resume, m (0.30: nav2's backup_dist).",
+    back_off_speed: f64 = "Reverse speed of a back-off, m/s (0.1: the Scitos' move_base min_vel_x).",
+    max_back_offs: usize = "Back-offs per drive; the next bumper stop hands back as blocked (3).",
+    goal_approach: f64 = "A demonstration's steps within this distance of the edge's goal are learned beside the manoeuvre (the stack can fail to converge there), m (0.6: one Scitos footprint diameter).",
 }
 
 impl Default for NavGpValues {
@@ -42,14 +46,20 @@ impl Default for NavGpValues {
             folds: 5,
             gate: VarianceGate::Calibrated,
             retry_radius: 1.5,
+            back_off: 0.30,
+            back_off_speed: 0.1,
+            max_back_offs: 3,
+            goal_approach: 0.6,
         }
     }
 }
 
 impl NavGpValues {
     /// The rules: window, stride, inducing inputs, steps and folds ≥ 1; τ
-    /// finite and > 0; the quantile in [0, 1]; the progress distance and the
-    /// retry radius finite and ≥ 0.
+    /// finite and > 0; the quantile in [0, 1]; the progress distance, the
+    /// retry radius, the back-off and goal-approach distances finite and ≥ 0;
+    /// the back-off
+    /// speed finite and > 0.
     fn validate(&self) -> Result<(), GpError> {
         for (name, v) in [
             ("window", self.window),
@@ -90,6 +100,24 @@ impl NavGpValues {
                 self.retry_radius,
                 self.retry_radius.is_finite() && self.retry_radius >= 0.0,
                 "must be finite and >= 0",
+            ),
+            (
+                "back_off",
+                self.back_off,
+                self.back_off.is_finite() && self.back_off >= 0.0,
+                "must be finite and >= 0",
+            ),
+            (
+                "goal_approach",
+                self.goal_approach,
+                self.goal_approach.is_finite() && self.goal_approach >= 0.0,
+                "must be finite and >= 0",
+            ),
+            (
+                "back_off_speed",
+                self.back_off_speed,
+                self.back_off_speed.is_finite() && self.back_off_speed > 0.0,
+                "must be finite and > 0",
             ),
         ];
         for (name, value, ok, reason) in checks {

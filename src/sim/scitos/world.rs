@@ -72,6 +72,8 @@ pub struct ScitosWorld {
     succeeded: bool,
     /// Steps the bumper stopped the base.
     pub collisions: usize,
+    /// Whether the bumper stopped the last step.
+    bumped: bool,
     /// Rotate recoveries run by the stack.
     pub recoveries_run: usize,
     onset: Option<f64>,
@@ -138,6 +140,7 @@ impl ScitosWorld {
             finished: false,
             succeeded: false,
             collisions: 0,
+            bumped: false,
             recoveries_run: 0,
             onset: None,
             clear_steps: 0,
@@ -229,9 +232,14 @@ impl ScitosWorld {
     }
 
     /// The index of the global path's point nearest the believed position and
-    /// the path points from it up to one `lookahead` along the path (`None`:
-    /// no path).
+    /// of the path point one `lookahead` along the path from it (`None`: no
+    /// path).
     fn plan_ahead(&self) -> Option<(usize, usize)> {
+        self.plan_point_ahead(self.env.cfg.lookahead)
+    }
+
+    /// As [`Self::plan_ahead`], `ahead` m along the path.
+    fn plan_point_ahead(&self, ahead: f64) -> Option<(usize, usize)> {
         let (x, y, _) = self.believed_pose();
         let p = &self.path;
         let near = (0..p.len()).min_by(|&i, &j| {
@@ -240,24 +248,27 @@ impl ScitosWorld {
             di.total_cmp(&dj)
         })?;
         let (mut len, mut j) = (0.0, near);
-        while j + 1 < p.len() && len < self.env.cfg.lookahead {
+        while j + 1 < p.len() && len < ahead {
             len += (p[j + 1].0 - p[j].0).hypot(p[j + 1].1 - p[j].1);
             j += 1;
         }
         Some((near, j))
     }
 
-    /// Where the plan leads (see [`MobileBase::plan_cue`]): the bearing of the
-    /// path point one `lookahead` ahead of the nearest one and the distance to
-    /// the edge's goal, from the believed pose.
+    /// Where the plan leads (see [`MobileBase::plan_cue`]): the bearings of
+    /// the path points one `lookahead` and one footprint diameter ahead of
+    /// the nearest one and the distance to the edge's goal, from the believed
+    /// pose.
     pub fn plan_cue(&self) -> Option<PlanCue> {
         let (x, y, th) = self.believed_pose();
+        let bearing = |q: (f64, f64)| wrap_angle((q.1 - y).atan2(q.0 - x) - th);
         let (_, ahead) = self.plan_ahead()?;
-        let q = self.path[ahead];
+        let (_, near) = self.plan_point_ahead(2.0 * self.env.base.drive.radius)?;
         let (gx, gy, _) = self.leg_goal();
         Some(PlanCue {
-            bearing: wrap_angle((q.1 - y).atan2(q.0 - x) - th),
+            bearing: bearing(self.path[ahead]),
             goal_distance: (gx - x).hypot(gy - y),
+            near_bearing: bearing(self.path[near]),
         })
     }
 
@@ -379,6 +390,7 @@ impl ScitosWorld {
         let dt = self.env.cfg.dt;
         let mut rng = self.step_rng();
         let r = self.base.step(&self.env.grid, v, w, dt, &mut rng);
+        self.bumped = r.collided;
         if r.collided {
             self.collisions += 1;
         }
@@ -629,6 +641,10 @@ impl MobileBase for ScitosWorld {
 
     fn route_finished(&self) -> bool {
         self.finished()
+    }
+
+    fn bumped(&self) -> bool {
+        self.bumped
     }
 }
 
