@@ -21,7 +21,8 @@
 //!   trained on the manoeuvre part of every demonstration ([`manoeuvre_len`]:
 //!   until the stack could take over), length-scale, signal and noise by
 //!   maximising the bound. It drives step by step; until the robot has moved
-//!   `min_progress` the normalised predictive variance must pass the
+//!   `min_progress` (or the goal's distance at the start, when shorter) the
+//!   normalised predictive variance must pass the
 //!   [`VarianceGate`] (the paper's Eq. 3, latent + σ_n² below τ = 0.03, or the
 //!   latent variance below τ calibrated on held-out demonstrations,
 //!   [`heldout_tau`]), else it asks the operator for a demonstration
@@ -324,7 +325,7 @@ impl NavGpRecovery {
     ) -> Attempt {
         let driven = run.driven;
         self.stats.back_offs += run.back_offs;
-        let progressed = driven >= self.params.min_progress();
+        let progressed = driven >= run.progress_needed;
         let same_edge = world.edge_index() == run.edge;
         self.handed_back =
             (progressed && same_edge && !matches!(end, GpEnd::OutOfSteps)).then(|| HandedBack {
@@ -439,7 +440,9 @@ impl<W: MobileBase> RecoveryPolicy<W> for NavGpRecovery {
         };
         self.stats.recoveries += 1;
         let driven = self.carried(&place, world);
+        let to_goal = world.plan_cue().map_or(f64::INFINITY, |c| c.goal_distance);
         self.running = Some(GpDrive {
+            progress_needed: self.params.min_progress().min(to_goal),
             fitted,
             place,
             edge: world.edge_index(),

@@ -554,6 +554,9 @@ fn a_bumper_stop_backs_the_base_off_the_contact_before_the_learned_commands_resu
     world.base.state.y = y;
     world.base.state.theta = std::f64::consts::FRAC_PI_2;
     world.base.odometry = (x, y, std::f64::consts::FRAC_PI_2);
+    for _ in 0..env.cfg.feature_history {
+        world.drive(0.0, 0.0, spair::sim::scitos::Driver::Teleop);
+    }
     let anomaly =
         Anomaly::noticed_by_human(world.time(), world.skill(), world.leg_time(), Vec::new());
     let diagnosis = Diagnosis::new("w5-w6", 1.0, Nature::Persistent);
@@ -579,14 +582,18 @@ fn a_bumper_stop_backs_the_base_off_the_contact_before_the_learned_commands_resu
         }
         assert!(ticks < 2_000, "the drive ends");
     };
-    assert!(contact.is_some(), "the forward regressor hit the wall");
+    assert!(
+        contact.is_some(),
+        "the forward regressor hit the wall: {attempt:?}"
+    );
     assert!(
         farthest >= params.back_off() - 0.02,
         "backed off {farthest:.3} m from the contact"
     );
-    assert_eq!(policy.stats.back_offs, params.max_back_offs());
-    match attempt {
-        Attempt::Resolved { action } => assert!(action.contains("blocked"), "{action}"),
-        other => panic!("expected a blocked hand-back, got {other:?}"),
-    }
+    let n = policy.stats.back_offs;
+    assert!((1..=params.max_back_offs()).contains(&n), "{n} back-offs");
+    assert!(
+        matches!(attempt, Attempt::Resolved { .. }),
+        "the drive hands back: {attempt:?}"
+    );
 }

@@ -26,6 +26,11 @@ pub(super) struct GpDrive {
     pub path: Vec<(f64, f64)>,
     /// Distance driven, m.
     pub driven: f64,
+    /// Progress before the stack may take over and the gate stops judging:
+    /// `min_progress`, or the distance to the edge's goal at the start when
+    /// that is shorter (a robot stopped near its goal cannot drive further
+    /// towards it), m.
+    pub progress_needed: f64,
     /// Commands driven so far.
     pub steps: usize,
     /// Consecutive near-zero commands.
@@ -110,8 +115,8 @@ impl GpDrive {
     /// pass the gate (else unsure: ask or escalate); after it the learned
     /// commands are kept until the stack can take over
     /// ([`MobileBase::can_hand_back`]), the edge's goal is reached, the
-    /// commands settle near zero, the base is blocked (moving commands
-    /// without motion) for `settle_steps`, or `max_steps` pass. A bumper stop
+    /// commands settle near zero, the base is blocked (bumper stops, or moving
+    /// commands without motion) for `settle_steps`, or `max_steps` pass. A bumper stop
     /// of a learned command starts a back-off ([`BackOff`], at most
     /// `max_back_offs` per drive): the robot retraces its learned commands,
     /// then backs straight up, until it is `back_off` m from the contact or
@@ -142,7 +147,7 @@ impl GpDrive {
             VarianceGate::Paper => latent + self.fitted.gp.noise_std().powi(2),
             VarianceGate::Calibrated => latent,
         };
-        if self.driven < p.min_progress() && self.back_offs == 0 && var >= self.fitted.tau {
+        if self.driven < self.progress_needed && self.back_offs == 0 && var >= self.fitted.tau {
             let tau = self.fitted.tau;
             return Some(GpEnd::Unsure(format!(
                 "variance {var:.3} > τ = {tau:.3} after {step} steps"
@@ -209,7 +214,7 @@ impl GpDrive {
         if !world.bumped() {
             self.history.push((cmd, moved));
         }
-        self.blocked = if cmd.v.abs() >= STILL_V && moved < BLOCKED_MOVE {
+        self.blocked = if world.bumped() || (cmd.v.abs() >= STILL_V && moved < BLOCKED_MOVE) {
             self.blocked + 1
         } else {
             0
@@ -228,7 +233,7 @@ impl GpDrive {
             return Some(end);
         }
         let steps = self.steps;
-        if self.driven >= p.min_progress() && world.can_hand_back() {
+        if self.driven >= self.progress_needed && world.can_hand_back() {
             return Some(GpEnd::HandBack(format!(
                 "GP drove {:.2} m in {steps} steps, the plan ahead is clear; navigation resumes",
                 self.driven
