@@ -55,6 +55,15 @@ pub struct KittingRunArgs {
     /// Monitor threshold width c in μ − cσ.
     #[arg(long, default_value_t = MonitorValidParams::default().c())]
     pub c: f64,
+    /// Seconds the monitor's score must stay below its threshold before an
+    /// alarm; default: the library's ([`KittingRunParams::new`]).
+    #[arg(long)]
+    pub persistence: Option<f64>,
+    /// Estimator of the monitor's μ(t), σ(t): `moments`, `robust` (median
+    /// and MAD) or `trimmed` (moments after removing outlier curves);
+    /// default: the library's ([`KittingRunParams::new`]).
+    #[arg(long)]
+    pub spread: Option<String>,
     /// Seed.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -80,6 +89,14 @@ pub fn run(a: KittingRunArgs) -> anyhow::Result<std::process::ExitCode> {
     p.anomaly_runs = a.anomaly_runs;
     p.diagnose_with_skill = !a.diagnose_signals_only;
     p.monitor = p.monitor.clone().c(a.c);
+    if let Some(v) = a.persistence {
+        p.monitor = p.monitor.clone().persistence(v);
+    }
+    if let Some(s) = &a.spread {
+        let spread: spair::introspect::Spread =
+            s.parse().with_context(|| format!("--spread {s}"))?;
+        p.monitor = p.monitor.clone().spread(spread);
+    }
     if let Some(s) = &a.anomalies {
         p.anomalies = AnomalyRates::parse(s)?;
     }

@@ -70,7 +70,7 @@ pub enum ThresholdError {
     #[error("too few nominal steps for latent-state thresholds")]
     TooFewSteps,
     /// An unknown [`Spread`] name.
-    #[error("unknown spread `{0}` (moments, robust)")]
+    #[error("unknown spread `{0}` (moments, robust, trimmed)")]
     UnknownSpread(String),
     /// An unknown [`Band`] name.
     #[error("band `{0}`: expected `gaussian` or `student`")]

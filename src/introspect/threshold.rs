@@ -30,6 +30,17 @@
 //! scaled median absolute deviation `1.4826·MAD` for σ(t) (consistent for the
 //! normal σ; breakdown point 50 %, Hampel 1974). With clean curves it agrees
 //! with the moments up to sampling noise.
+//!
+//! **Trimmed moments ([`Spread::Trimmed`]).** Whole outlier curves are removed
+//! before the sample moments: at every step reached by at least half of the
+//! curves, each curve's modified z-score `M_i(t) = 0.6745·(L_i(t) − L̃(t)) / MAD(t)`
+//! is computed (L̃ the median over curves, MAD the median absolute deviation); a
+//! curve with `|M_i(t)| > 3.5` at any step is an outlier (Iglewicz & Hoaglin
+//! 1993, *How to Detect and Handle Outliers*, §2.2). At most a quarter of the
+//! curves are removed (the largest `max_t |M_i(t)|` first), and never so many
+//! that fewer than [`MIN_RUNS`] remain. Unlike the median/MAD band this keeps
+//! the moments' width for the curves that are alike, and drops only the
+//! executions that are not.
 
 use super::ThresholdError;
 use serde::{Deserialize, Serialize};
@@ -55,6 +66,8 @@ pub enum Spread {
     Moments,
     /// Median and 1.4826·MAD (module docs).
     Robust,
+    /// Sample moments after removing outlier curves (module docs).
+    Trimmed,
 }
 
 impl std::str::FromStr for Spread {
@@ -63,6 +76,7 @@ impl std::str::FromStr for Spread {
         match s {
             "moments" => Ok(Spread::Moments),
             "robust" => Ok(Spread::Robust),
+            "trimmed" => Ok(Spread::Trimmed),
             other => Err(ThresholdError::UnknownSpread(other.to_string())),
         }
     }
@@ -124,6 +138,60 @@ pub fn band_multiplier(band: Band, c: f64, n: usize) -> f64 {
 /// Fewest nominal curves a step needs to get its own μ and σ.
 pub const MIN_RUNS: usize = 3;
 
+/// Cut of the modified z-score of [`Spread::Trimmed`] (Iglewicz & Hoaglin 1993).
+pub const TRIM_Z: f64 = 3.5;
+
+/// Which of `curves` [`Spread::Trimmed`] removes (module docs): per curve,
+/// `max_t |M_i(t)|` with `M_i(t) = 0.6745·(L_i(t) − L̃(t)) / MAD(t)` over the
+/// steps reached by at least half of the curves (and by [`MIN_RUNS`]); the
+/// curves above [`TRIM_Z`], at most ⌊n/4⌋ of them (largest first) and never
+/// leaving fewer than [`MIN_RUNS`].
+pub fn outlier_curves(curves: &[Vec<f64>]) -> Vec<bool> {
+    let n = curves.len();
+    let mut score = vec![0.0f64; n];
+    let need = n.div_ceil(2).max(MIN_RUNS);
+    let max_len = curves.iter().map(Vec::len).max().unwrap_or(0);
+    for t in 0..max_len {
+        let idx: Vec<usize> = (0..n).filter(|&i| t < curves[i].len()).collect();
+        if idx.len() < need {
+            break;
+        }
+        let mut vals: Vec<f64> = idx.iter().map(|&i| curves[i][t]).collect();
+        let med = median(&mut vals);
+        let mut dev: Vec<f64> = vals.iter().map(|x| (x - med).abs()).collect();
+        let mad = median(&mut dev);
+        if mad.is_nan() || mad <= 0.0 {
+            continue;
+        }
+        for &i in &idx {
+            let z = (0.6745 * (curves[i][t] - med) / mad).abs();
+            score[i] = score[i].max(z);
+        }
+    }
+    let mut order: Vec<usize> = (0..n).filter(|&i| score[i] > TRIM_Z).collect();
+    order.sort_by(|&a, &b| score[b].total_cmp(&score[a]));
+    let cap = (n / 4).min(n.saturating_sub(MIN_RUNS));
+    let mut out = vec![false; n];
+    for &i in order.iter().take(cap) {
+        out[i] = true;
+    }
+    out
+}
+
+/// The curves `spread` estimates from (all but [`outlier_curves`] for
+/// [`Spread::Trimmed`], else all) and how many were removed.
+fn kept_curves(curves: &[Vec<f64>], spread: Spread) -> (Vec<Vec<f64>>, usize) {
+    if spread != Spread::Trimmed {
+        return (curves.to_vec(), 0);
+    }
+    let out = outlier_curves(curves);
+    let kept = (curves.iter().zip(&out))
+        .filter(|(_, o)| !**o)
+        .map(|(c, _)| c.clone())
+        .collect();
+    (kept, out.iter().filter(|o| **o).count())
+}
+
 /// Mean and standard deviation of nominal cumulative log-likelihoods per step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ThresholdCurve {
@@ -139,6 +207,10 @@ pub struct ThresholdCurve {
     /// was stored: then every step counts `runs`).
     #[serde(default)]
     pub count: Vec<usize>,
+    /// Outlier curves removed before the moments ([`Spread::Trimmed`]; not
+    /// counted in `runs`).
+    #[serde(default)]
+    pub trimmed: usize,
 }
 
 impl ThresholdCurve {
@@ -162,6 +234,8 @@ impl ThresholdCurve {
                 });
             }
         }
+        let (kept, trimmed) = kept_curves(curves, spread);
+        let curves = kept.as_slice();
         let max_len = curves.iter().map(Vec::len).max().unwrap_or(0);
         let (mut mean, mut std, mut count) = (Vec::new(), Vec::new(), Vec::new());
         for t in 0..max_len {
@@ -171,7 +245,7 @@ impl ThresholdCurve {
             }
             let n = vals.len() as f64;
             let (m, sd) = match spread {
-                Spread::Moments => {
+                Spread::Moments | Spread::Trimmed => {
                     let m = vals.iter().sum::<f64>() / n;
                     let v = vals.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
                     (m, v.sqrt())
@@ -208,6 +282,7 @@ impl ThresholdCurve {
             rate,
             runs: curves.len(),
             count,
+            trimmed,
         })
     }
 

@@ -35,3 +35,4 @@ mod recovery;
 mod robot_kinematics;
 mod signal_csv;
 mod task_graph;
+mod threshold_trim;

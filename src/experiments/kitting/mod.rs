@@ -159,7 +159,9 @@ impl KittingRunParams {
             .persistence(0.1)
             // Moments, not the robust estimator: in the paired replays of seeds
             // 0–1 the median/MAD band detected more but raised 1.8–3.5× the
-            // false alarms on anomaly-free cycles (report.json, `detector_replay`).
+            // false alarms on anomaly-free cycles (report.json, `detector_replay`);
+            // the trimmed moments raised more false alarms too (seeds 0, 3, 4:
+            // docs/results-kitting.md, "where the false alarms fire").
             .spread(Spread::Moments)
             .hmm(HdpVarHmmValidParams::monitoring().with_seed(seed));
         Self {

@@ -111,22 +111,29 @@ pub fn replay<D: Detector>(
 }
 
 /// The trials replayed through the live detector's threshold estimator and
-/// the other one ([`Spread`]), each with persistence 0, 0.1 and 0.2 s, all
-/// trained on the runs the final monitor was trained on.
+/// the others ([`Spread`]: moments, median/MAD, trimmed moments), each with
+/// persistence 0, 0.1 and 0.2 s, all trained on the runs the final monitor was
+/// trained on.
 pub fn replay_variants(
     _p: &KittingRunParams,
     evaluation: &Evaluation,
 ) -> Result<Vec<ReplayFigures>, KittingError> {
     let live = &evaluation.detector;
     let live_spread = live.monitor.params.spread();
-    let other_spread = match live_spread {
-        Spread::Moments => Spread::Robust,
-        Spread::Robust => Spread::Moments,
-    };
-    let other_params = MonitorParams::from(live.monitor.params.clone()).spread(other_spread);
-    let other = train_monitor(&live.runs, &other_params).map_err(stage("replay"))?;
+    let mut others = Vec::new();
+    for spread in [Spread::Moments, Spread::Robust, Spread::Trimmed] {
+        if spread != live_spread {
+            let params = MonitorParams::from(live.monitor.params.clone()).spread(spread);
+            others.push((
+                train_monitor(&live.runs, &params).map_err(stage("replay"))?,
+                spread,
+            ));
+        }
+    }
     let mut figures = Vec::new();
-    for (model, spread) in [(&live.monitor, live_spread), (&other, other_spread)] {
+    let models =
+        std::iter::once((&live.monitor, live_spread)).chain(others.iter().map(|(m, s)| (m, *s)));
+    for (model, spread) in models {
         for persistence in [0.0, 0.1, 0.2] {
             let detection = Detection {
                 persistence,

@@ -74,6 +74,9 @@ pub struct MonitoredSkill {
     pub executions: usize,
     /// Hidden states its HMM uses.
     pub states: usize,
+    /// Held-out curves removed as outliers before its threshold's moments
+    /// ([`crate::introspect::Spread::Trimmed`]; 0 for the other estimators).
+    pub curves_trimmed: usize,
 }
 
 /// The monitor's skills and those left unmonitored (with the reason).
@@ -160,6 +163,7 @@ impl<'a> KittingReport<'a> {
                         skill: s.skill.clone(),
                         executions: s.executions,
                         states: s.hmm.num_states(),
+                        curves_trimmed: s.curve.trimmed,
                     })
                     .collect(),
                 unmonitored: out.monitor.unmonitored.clone(),
