@@ -39,8 +39,9 @@
 //! 1993, *How to Detect and Handle Outliers*, §2.2). At most a quarter of the
 //! curves are removed (the largest `max_t |M_i(t)|` first), and never so many
 //! that fewer than [`MIN_RUNS`] remain. Unlike the median/MAD band this keeps
-//! the moments' width for the curves that are alike, and drops only the
-//! executions that are not.
+//! the moments' width for the curves that are alike; being a maximum over
+//! steps, the test also removes a few of a set of Gaussian random walks (up to
+//! 2 of 40 over 60 steps in the tests), and many of heavy-tailed curves.
 
 use super::ThresholdError;
 use serde::{Deserialize, Serialize};
