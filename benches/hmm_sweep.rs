@@ -42,9 +42,9 @@ fn designs(sequences: usize, t: usize) -> Vec<Design> {
         .collect()
 }
 
-fn one_thread() -> rayon::ThreadPool {
+fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
+        .num_threads(threads)
         .build()
         .expect("pool")
 }
@@ -70,10 +70,19 @@ fn sweep(c: &mut Criterion) {
             let prior = data_prior(&designs, &params).expect("prior");
             let mut chain = Chain::new(&designs, &params, &prior, 0).expect("chain");
             group.throughput(Throughput::Elements((n_seq * t * l) as u64));
-            let id = BenchmarkId::new(format!("L{l}"), format!("{n_seq}x{t}"));
-            group.bench_function(id, |b| {
-                one_thread().install(|| b.iter(|| chain.sweep().expect("sweep")))
-            });
+            // Several sequences are sampled in parallel in the z step: also on two threads.
+            let threads: &[usize] = if n_seq > 1 { &[1, 2] } else { &[1] };
+            for &th in threads {
+                let name = if th == 1 {
+                    format!("{n_seq}x{t}")
+                } else {
+                    format!("{n_seq}x{t}_{th}threads")
+                };
+                let id = BenchmarkId::new(format!("L{l}"), name);
+                group.bench_function(id, |b| {
+                    pool(th).install(|| b.iter(|| chain.sweep().expect("sweep")))
+                });
+            }
         }
     }
     group.finish();

@@ -219,8 +219,37 @@ pub fn shifted_exp(isa: Isa, ll: &[f64], l: usize, e: &mut [f64], mx: &mut [f64]
     }
 }
 
+/// Blocks of rows whose sums one pass over k accumulates together: independent
+/// chains of additions, so that the adds of one block do not wait for the
+/// previous add of the same block (6 vector accumulators at 4 lanes each).
+const ROW_GROUP: usize = 3;
+
+/// `acc_i[q] = Σ_k blk_i[k][q] · b_k` for the `G` blocks of πᵀ starting at block
+/// `first`, each sum over k = 0, 1, …, L−1 in that order (the scalar order).
+#[inline(always)]
+fn row_sums<const G: usize>(pi_blocks: &[Lanes], l: usize, first: usize, b: &[f64]) -> [Lanes; G] {
+    let blocks: [&[Lanes]; G] = std::array::from_fn(|i| {
+        let start = (first + i) * l;
+        &pi_blocks[start..start + l]
+    });
+    let mut acc = [[0.0; LANES]; G];
+    for (k, &bk) in b.iter().enumerate() {
+        for (a, blk) in acc.iter_mut().zip(&blocks) {
+            let pk = &blk[k];
+            for q in 0..LANES {
+                a[q] += pk[q] * bk;
+            }
+        }
+    }
+    acc
+}
+
 /// One scaled backward step: `b_k = e_k·next_k`, `s_j = Σ_k π_jk b_k` (k ascending),
-/// `cur_j = s_j · (1 / c)` with `c = max_j s_j`; returns c.
+/// `cur_j = s_j · (1 / c)` with `c = max_j s_j`; returns c. The blocks of rows are
+/// summed [`ROW_GROUP`] at a time, each in the scalar order, so the values do not
+/// depend on the grouping. The maximum is taken lane by lane (`s > m` keeps m for
+/// a NaN s, as `f64::max` does; every s_j ≥ +0 and the padding rows sum to +0 or
+/// NaN, so they never change c).
 #[inline(always)]
 fn scaled_step(
     pi_blocks: &[Lanes],
@@ -233,19 +262,29 @@ fn scaled_step(
     for ((bk, ek), nk) in b.iter_mut().zip(et).zip(next) {
         *bk = ek * nk;
     }
-    let mut c = 0.0f64;
-    for (blk, out) in pi_blocks.chunks_exact(l).zip(cur.chunks_mut(LANES)) {
-        let mut acc = [0.0; LANES];
-        for (pk, &bk) in blk.iter().zip(&*b) {
-            for q in 0..LANES {
-                acc[q] += pk[q] * bk;
-            }
+    let nb = l.div_ceil(LANES);
+    let mut m = [0.0f64; LANES];
+    let mut keep = |acc: &Lanes, block: usize, cur: &mut [f64]| {
+        let out = &mut cur[block * LANES..((block + 1) * LANES).min(l)];
+        put(out, acc);
+        for q in 0..LANES {
+            m[q] = if acc[q] > m[q] { acc[q] } else { m[q] };
         }
-        put(out, &acc);
-        for &sj in &acc[..out.len()] {
-            c = c.max(sj);
+    };
+    let mut block = 0;
+    while block + ROW_GROUP <= nb {
+        let sums = row_sums::<ROW_GROUP>(pi_blocks, l, block, b);
+        for (i, acc) in sums.iter().enumerate() {
+            keep(acc, block + i, cur);
         }
+        block += ROW_GROUP;
     }
+    while block < nb {
+        let [acc] = row_sums::<1>(pi_blocks, l, block, b);
+        keep(&acc, block, cur);
+        block += 1;
+    }
+    let c = m.iter().fold(0.0f64, |c, &v| if v > c { v } else { c });
     let inv = 1.0 / c;
     for cj in cur.iter_mut() {
         *cj *= inv;
