@@ -71,10 +71,32 @@ fn run_world(world: &mut KittingWorld) {
     while world.step().is_some() {}
 }
 
+/// Anomaly-free run `k` of the learned primitives (stage seed 2, k): its
+/// successful cycles as a training run, and (successful, all) cycles. A cycle
+/// whose object did not reach the container failed on its own (e.g. the
+/// fingers struck the object) and is not nominal.
+pub fn nominal_run(
+    p: &KittingRunParams,
+    task: &RobotTask,
+    k: usize,
+) -> Result<(Run, (usize, usize)), KittingError> {
+    let seed = stage_seed(p.sim.seed, 2, k);
+    let mut w = KittingWorld::new(p.run(seed, AnomalyRates::default()), task.executor.clone())
+        .map_err(stage("nominal runs"))?;
+    run_world(&mut w);
+    let ok: Vec<LogRow> = w
+        .log
+        .iter()
+        .filter(|r| w.placed.get(r.cycle).copied().unwrap_or(false))
+        .cloned()
+        .collect();
+    let cycles = (w.placed.iter().filter(|p| **p).count(), w.placed.len());
+    Ok((run_of_log(&format!("nominal_{k}"), &ok)?, cycles))
+}
+
 /// Execute `p.nominal_runs` anomaly-free runs with the learned primitives and
-/// train the monitor and the outcome check on their successful cycles (a cycle
-/// whose object did not reach the container failed on its own, e.g. the fingers
-/// struck the object, and is not nominal).
+/// train the monitor and the outcome check on their successful cycles
+/// ([`nominal_run`]).
 pub fn train_detector(
     p: &KittingRunParams,
     task: &RobotTask,
@@ -82,19 +104,10 @@ pub fn train_detector(
     let mut runs = Vec::new();
     let mut cycles = (0usize, 0usize);
     for k in 0..p.nominal_runs {
-        let seed = stage_seed(p.sim.seed, 2, k);
-        let mut w = KittingWorld::new(p.run(seed, AnomalyRates::default()), task.executor.clone())
-            .map_err(stage("nominal runs"))?;
-        run_world(&mut w);
-        let ok: Vec<LogRow> = w
-            .log
-            .iter()
-            .filter(|r| w.placed.get(r.cycle).copied().unwrap_or(false))
-            .cloned()
-            .collect();
-        cycles.0 += w.placed.iter().filter(|p| **p).count();
-        cycles.1 += w.placed.len();
-        runs.push(run_of_log(&format!("nominal_{k}"), &ok)?);
+        let (run, (ok, all)) = nominal_run(p, task, k)?;
+        cycles.0 += ok;
+        cycles.1 += all;
+        runs.push(run);
     }
     Ok(Introspection {
         monitor: train_monitor(&runs, &p.monitor).map_err(stage("monitor"))?,
