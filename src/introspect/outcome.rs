@@ -42,6 +42,20 @@ crate::checked_params! {
     k: f64 = "threshold width: `μ + k·σ` of the nominal leave-one-out distances (> 0).",
     floor: f64 = "floor of the spread as a fraction of the feature's overall spread (≥ 0).",
     window: usize = "samples of history an alarm carries (≥ 1).",
+    log_magnitudes: bool = "compare end states in log space, `ln(v + LOG_GUARD)` per feature \
+        (for non-negative magnitudes: a noise floor and a contact differ by their ratio).",
+}
+
+/// Added to a magnitude before its logarithm, below every sensor's noise floor.
+pub const LOG_GUARD: f64 = 1e-9;
+
+/// A feature value as the outcome check compares it.
+fn magnitude(v: f64, log: bool) -> f64 {
+    if log {
+        (v.max(0.0) + LOG_GUARD).ln()
+    } else {
+        v
+    }
 }
 
 impl Default for OutcomeValues {
@@ -51,6 +65,7 @@ impl Default for OutcomeValues {
             k: 3.0,
             floor: 0.1,
             window: 25,
+            log_magnitudes: false,
         }
     }
 }
@@ -142,10 +157,12 @@ pub fn train_outcome(
                 r.name, r.series.columns
             )));
         }
+        let log = params.log_magnitudes();
         for (j, col) in all.iter_mut().enumerate() {
-            col.extend((0..r.series.len()).map(|t| r.series.data[t * d + j]));
+            col.extend((0..r.series.len()).map(|t| magnitude(r.series.data[t * d + j], log)));
         }
-        for (skill, avg) in end_states(r, params.tail()) {
+        for (skill, mut avg) in end_states(r, params.tail()) {
+            avg.iter_mut().for_each(|v| *v = magnitude(*v, log));
             match tails.iter_mut().find(|(s, _)| *s == skill) {
                 Some((_, v)) => v.push(avg),
                 None => tails.push((skill, vec![avg])),
@@ -277,7 +294,8 @@ impl<'m> OutcomeChecker<'m> {
         let d = self.model.columns.len();
         for j in 0..d {
             let avg = (0..tail).map(|b| self.row(b)[j]).sum::<f64>() / tail as f64;
-            self.end[j] = avg / self.model.skills[si].scale[j];
+            let v = magnitude(avg, self.model.params.log_magnitudes());
+            self.end[j] = v / self.model.skills[si].scale[j];
         }
         let so = &self.model.skills[si];
         Some((nearest(&so.ends, &self.end, None), so.threshold))

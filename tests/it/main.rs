@@ -35,6 +35,7 @@ mod ms2l_run_rule;
 mod ms2l_world;
 mod nav_maps;
 mod navigation;
+mod outcome;
 mod primitives;
 mod recovery;
 mod robot_kinematics;
