@@ -8,7 +8,10 @@
 //! detector is that check on the signals.
 //!
 //! For every skill it keeps the *end vectors* of the nominal executions — the
-//! mean of each feature over the last `tail` samples — scaled per feature by
+//! mean of each feature over the last `tail` samples, by default in log space
+//! (`ln(v + LOG_GUARD)`: the features are non-negative magnitudes, and an absent
+//! contact differs from a light one by the ratio of their values, 0.001 against
+//! 0.36 in tactile spread, not by their difference) — scaled per feature by
 //! their spread across executions (floored at `floor` times the feature's
 //! spread over all training data, so that a feature constant at every nominal
 //! end does not turn noise into alarms). The novelty of an end vector is its
@@ -17,8 +20,9 @@
 //! differently), and a nearest-neighbour distance respects that where a single
 //! Gaussian would not. The threshold is calibrated like the monitor's, on
 //! nominal data only: `μ + k·σ` of the leave-one-out nearest-neighbour
-//! distances of the nominal executions (default `k = 3`, the monitor's `c`),
-//! and never below [`MIN_THRESHOLD`].
+//! distances of the nominal executions (default `k = 6`: log-space distances of
+//! nominal ends are heavy-tailed, and an absent grasp lies tens of spreads
+//! away), and never below [`MIN_THRESHOLD`].
 
 use super::{IntrospectError, Run};
 use crate::anomaly::{Anomaly, AnomalySource, Detector, Observation};
@@ -31,8 +35,8 @@ pub const MIN_THRESHOLD: f64 = 1.0;
 
 crate::checked_params! {
     /// Parameters of the outcome check, unchecked: set values, then
-    /// [`OutcomeParams::check`]. Defaults: `tail = 10`, `k = 3`, `floor = 0.1`,
-    /// `window = 25`.
+    /// [`OutcomeParams::check`]. Defaults: `tail = 10`, `k = 6`, `floor = 0.1`,
+    /// `window = 25`, `log_magnitudes = true`.
     pub struct OutcomeParams;
     /// Validated parameters of the outcome check (from [`OutcomeParams::check`];
     /// a model file is checked when read).
@@ -62,10 +66,10 @@ impl Default for OutcomeValues {
     fn default() -> Self {
         Self {
             tail: 10,
-            k: 3.0,
+            k: 6.0,
             floor: 0.1,
             window: 25,
-            log_magnitudes: false,
+            log_magnitudes: true,
         }
     }
 }

@@ -148,8 +148,8 @@ fn replay_with(
 /// each with persistence 0, 0.1 and 0.2 s; then through the windowed band
 /// ([`ThresholdKind::Windowed`], alone and with the cumulative one) at c = 3,
 /// 4, 5 and persistence 0 and 0.1 s; then the live monitor with the outcome
-/// check comparing end states in the other space (log or linear magnitudes),
-/// and with its width k raised by 1, 2 and 3. All are trained on the runs the
+/// check comparing end states in the other space (linear or log magnitudes)
+/// at k = 3, 4, 5, 6, and in its own space with k raised by 1, 2 and 3. All are trained on the runs the
 /// final monitor was trained on.
 pub fn replay_variants(
     _p: &KittingRunParams,
@@ -212,20 +212,23 @@ pub fn replay_variants(
         }
     }
     let log = !live.outcome.params.log_magnitudes();
-    let params = OutcomeParams::from(live.outcome.params.clone())
-        .log_magnitudes(log)
-        .check()
-        .map_err(stage("replay"))?;
-    let outcome = train_outcome(&live.runs, &params).map_err(stage("replay"))?;
-    let name = format!("live monitor, outcome check log magnitudes {log}");
-    figures.push(replay_with(
-        &name,
-        evaluation,
-        &live.monitor,
-        &outcome,
-        live_detection,
-    )?);
     let live_k = live.outcome.params.k();
+    for k in [3.0, 4.0, 5.0, 6.0] {
+        let params = OutcomeParams::from(live.outcome.params.clone())
+            .log_magnitudes(log)
+            .k(k)
+            .check()
+            .map_err(stage("replay"))?;
+        let outcome = train_outcome(&live.runs, &params).map_err(stage("replay"))?;
+        let name = format!("live monitor, outcome check log magnitudes {log} k {k}");
+        figures.push(replay_with(
+            &name,
+            evaluation,
+            &live.monitor,
+            &outcome,
+            live_detection,
+        )?);
+    }
     for k in [live_k + 1.0, live_k + 2.0, live_k + 3.0] {
         let params = OutcomeParams::from(live.outcome.params.clone())
             .k(k)
