@@ -154,6 +154,7 @@ pub fn train_outcome(
     let columns = first.series.columns.clone();
     let mut all: Vec<Vec<f64>> = vec![Vec::new(); d];
     let mut tails: Vec<(String, Vec<Vec<f64>>)> = Vec::new();
+    let log = params.log_magnitudes();
     for r in runs {
         if r.series.columns != columns {
             return Err(IntrospectError::Data(format!(
@@ -161,7 +162,6 @@ pub fn train_outcome(
                 r.name, r.series.columns
             )));
         }
-        let log = params.log_magnitudes();
         for (j, col) in all.iter_mut().enumerate() {
             col.extend((0..r.series.len()).map(|t| magnitude(r.series.data[t * d + j], log)));
         }

@@ -211,36 +211,26 @@ pub fn replay_variants(
             }
         }
     }
-    let log = !live.outcome.params.log_magnitudes();
+    let own = live.outcome.params.log_magnitudes();
     let live_k = live.outcome.params.k();
-    for k in [3.0, 4.0, 5.0, 6.0] {
+    let other_space = [3.0, 4.0, 5.0, 6.0].map(|k| (!own, k));
+    let wider = [1.0, 2.0, 3.0].map(|dk| (own, live_k + dk));
+    for (log, k) in other_space.into_iter().chain(wider) {
         let params = OutcomeParams::from(live.outcome.params.clone())
             .log_magnitudes(log)
             .k(k)
             .check()
             .map_err(stage("replay"))?;
         let outcome = train_outcome(&live.runs, &params).map_err(stage("replay"))?;
-        let name = format!("live monitor, outcome check log magnitudes {log} k {k}");
+        let name = if log == own {
+            format!("live monitor, outcome check k {k}")
+        } else {
+            format!("live monitor, outcome check log magnitudes {log} k {k}")
+        };
         figures.push(replay_with(
             &name,
             evaluation,
             &live.monitor,
-            &outcome,
-            live_detection,
-        )?);
-    }
-    for k in [live_k + 1.0, live_k + 2.0, live_k + 3.0] {
-        let params = OutcomeParams::from(live.outcome.params.clone())
-            .k(k)
-            .check()
-            .map_err(stage("replay"))?;
-        let outcome = train_outcome(&live.runs, &params).map_err(stage("replay"))?;
-        let name = format!("live monitor, outcome check k {k}");
-        let monitor = &live.monitor;
-        figures.push(replay_with(
-            &name,
-            evaluation,
-            monitor,
             &outcome,
             live_detection,
         )?);
